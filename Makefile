@@ -1,0 +1,257 @@
+# libpa10 — build, test and install.
+#
+#   make                 library (static and shared), tools, examples
+#   make check           unit tests (CMocka) and integration tests
+#   make asan / ubsan    the same tests under AddressSanitizer / UBSan
+#   make valgrind        unit tests under valgrind
+#   make cross           freestanding build of src/ for a Cortex-M
+#   make install         PREFIX=/usr/local, DESTDIR for staging
+#   make demo            the quick-start: pa10ctl on the built-in simulator
+#
+# Variables: O=DIR (build directory, default build), V=1 (show commands),
+# WERROR=1 (warnings are errors; CI sets it), CC CFLAGS CPPFLAGS LDFLAGS.
+
+VERSION_H := include/pa10/version.h
+MAJOR := $(shell sed -n 's/^\#define PA10_VERSION_MAJOR \([0-9]*\)/\1/p' $(VERSION_H))
+MINOR := $(shell sed -n 's/^\#define PA10_VERSION_MINOR \([0-9]*\)/\1/p' $(VERSION_H))
+PATCH := $(shell sed -n 's/^\#define PA10_VERSION_PATCH \([0-9]*\)/\1/p' $(VERSION_H))
+VERSION := $(MAJOR).$(MINOR).$(PATCH)
+
+PREFIX ?= /usr/local
+BINDIR ?= $(PREFIX)/bin
+LIBDIR ?= $(PREFIX)/lib
+INCLUDEDIR ?= $(PREFIX)/include
+MANDIR ?= $(PREFIX)/share/man
+PKGCONFIGDIR ?= $(LIBDIR)/pkgconfig
+
+O ?= build
+CC ?= cc
+CFLAGS ?= -O2 -g
+AR ?= ar
+CROSS_CC ?= arm-none-eabi-gcc
+
+ifeq ($(V),1)
+Q :=
+msg = @true
+else
+Q := @
+msg = @printf '  %-7s %s\n' $(1) $(2)
+endif
+
+WARN := -Wall -Wextra -Wpedantic -Wconversion -Wsign-conversion -Wshadow \
+        -Wstrict-prototypes -Wmissing-prototypes -Wpointer-arith -Wcast-qual \
+        -Wwrite-strings -Wundef -Wvla -Wformat=2 -Wnull-dereference
+ifeq ($(WERROR),1)
+WARN += -Werror
+endif
+
+# Project flags come first; the user's CFLAGS/CPPFLAGS follow and may override.
+BASE_CPPFLAGS := -Iinclude -Isrc
+BASE_CFLAGS := -std=c11 $(WARN) -fPIC -fvisibility=hidden -MMD -MP
+# Drivers and tools may use POSIX/Linux interfaces; the core (src/) may not.
+OS_CPPFLAGS := -D_GNU_SOURCE
+
+LIB_LIBS := -lm
+TEST_LIBS := -lcmocka -lm
+
+CORE_SRC := $(sort $(wildcard src/*.c))
+DRV_SRC := $(sort $(wildcard drivers/*.c))
+LIB_OBJ := $(CORE_SRC:%.c=$(O)/%.o) $(DRV_SRC:%.c=$(O)/%.o)
+
+TOOLS := $(notdir $(patsubst %/,%,$(sort $(dir $(wildcard tools/*/*.c)))))
+TOOL_BIN := $(TOOLS:%=$(O)/%)
+
+TEST_SRC := $(sort $(wildcard tests/test_*.c))
+TEST_BIN := $(TEST_SRC:tests/%.c=$(O)/tests/%)
+TEST_SH := $(sort $(wildcard tests/it_*.sh))
+FUZZ_SRC := $(filter-out tests/fuzz_main.c,$(sort $(wildcard tests/fuzz_*.c)))
+FUZZ_BIN := $(FUZZ_SRC:tests/%.c=$(O)/tests/%)
+
+EXAMPLE_SRC := $(sort $(wildcard examples/*.c))
+EXAMPLE_BIN := $(EXAMPLE_SRC:examples/%.c=$(O)/examples/%)
+
+BENCH_SRC := $(sort $(wildcard bench/*.c))
+BENCH_BIN := $(BENCH_SRC:bench/%.c=$(O)/bench/%)
+
+STATIC_LIB := $(O)/libpa10.a
+SHARED_LIB := $(O)/libpa10.so.$(VERSION)
+SONAME := libpa10.so.$(MAJOR)
+
+PUBLIC_HEADERS := $(sort $(wildcard include/pa10/*.h))
+MAN1 := $(sort $(wildcard docs/*.1))
+
+.PHONY: all lib tools tests examples bench check unit integration asan ubsan valgrind fuzz \
+        cross install uninstall clean demo deps
+
+all: lib tools examples
+
+lib: $(STATIC_LIB) $(SHARED_LIB)
+tools: $(TOOL_BIN)
+tests: $(TEST_BIN) $(FUZZ_BIN)
+examples: $(EXAMPLE_BIN)
+bench: $(BENCH_BIN)
+
+$(O)/src/%.o: src/%.c
+	$(call msg,CC,$<)
+	@mkdir -p $(dir $@)
+	$(Q)$(CC) $(BASE_CPPFLAGS) $(CPPFLAGS) $(BASE_CFLAGS) $(CFLAGS) -c $< -o $@
+
+$(O)/drivers/%.o: drivers/%.c
+	$(call msg,CC,$<)
+	@mkdir -p $(dir $@)
+	$(Q)$(CC) $(BASE_CPPFLAGS) $(OS_CPPFLAGS) $(CPPFLAGS) $(BASE_CFLAGS) $(CFLAGS) -c $< -o $@
+
+$(STATIC_LIB): $(LIB_OBJ)
+	$(call msg,AR,$@)
+	@rm -f $@
+	$(Q)$(AR) rcs $@ $^
+
+$(SHARED_LIB): $(LIB_OBJ)
+	$(call msg,LD,$@)
+	$(Q)$(CC) -shared -Wl,-soname,$(SONAME) $(CFLAGS) $(LDFLAGS) -o $@ $^ $(LIB_LIBS)
+	$(Q)ln -sf libpa10.so.$(VERSION) $(O)/$(SONAME)
+	$(Q)ln -sf $(SONAME) $(O)/libpa10.so
+
+# Tools: every directory tools/NAME/ builds the program NAME from its *.c.
+define tool_rule
+$(O)/$(1): $(patsubst %.c,$(O)/%.o,$(wildcard tools/$(1)/*.c)) $(STATIC_LIB)
+	$$(call msg,LD,$$@)
+	$(Q)$$(CC) $$(CFLAGS) $$(LDFLAGS) -o $$@ $$^ $$(LIB_LIBS) $$(TOOL_LIBS_$(1))
+endef
+$(foreach t,$(TOOLS),$(eval $(call tool_rule,$(t))))
+
+$(O)/tools/%.o: tools/%.c
+	$(call msg,CC,$<)
+	@mkdir -p $(dir $@)
+	$(Q)$(CC) $(BASE_CPPFLAGS) $(OS_CPPFLAGS) $(CPPFLAGS) $(BASE_CFLAGS) $(CFLAGS) -c $< -o $@
+
+# Tests: one CMocka binary per tests/test_*.c, linked against the static
+# library. Every __wrap_NAME the test defines becomes -Wl,--wrap=NAME;
+# such tests are built without _FORTIFY_SOURCE so read() stays read().
+wraps = $(shell grep -o '__wrap_[A-Za-z0-9_]*' $(1) 2>/dev/null | sort -u | sed 's/^__wrap_/-Wl,--wrap=/')
+
+$(O)/tests/%.o: tests/%.c
+	$(call msg,CC,$<)
+	@mkdir -p $(dir $@)
+	$(Q)$(CC) $(BASE_CPPFLAGS) $(OS_CPPFLAGS) $(CPPFLAGS) $(BASE_CFLAGS) $(CFLAGS) -U_FORTIFY_SOURCE -c $< -o $@
+
+$(O)/tests/test_%: $(O)/tests/test_%.o $(STATIC_LIB)
+	$(call msg,LD,$@)
+	$(Q)$(CC) $(CFLAGS) $(LDFLAGS) $(call wraps,tests/test_$*.c) -o $@ $< $(STATIC_LIB) $(TEST_LIBS)
+
+# Fuzz targets, linked with the corpus replayer for `make check`.
+$(O)/tests/fuzz_%: $(O)/tests/fuzz_%.o $(O)/tests/fuzz_main.o $(STATIC_LIB)
+	$(call msg,LD,$@)
+	$(Q)$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $^ $(TEST_LIBS)
+
+# libFuzzer builds (clang): make fuzz, then run $(O)-fuzz/fuzz_NAME tests/corpus/fuzz_NAME
+fuzz:
+	$(Q)$(MAKE) --no-print-directory O=$(O)-fuzz CC=clang \
+	  CFLAGS="-O1 -g -fsanitize=fuzzer-no-link,address,undefined" lib
+	$(Q)for f in $(FUZZ_SRC); do n=$$(basename $$f .c); \
+	  clang -O1 -g -fsanitize=fuzzer,address,undefined $(BASE_CPPFLAGS) $$f $(O)-fuzz/libpa10.a -lm \
+	    -o $(O)-fuzz/$$n || exit 1; echo "  built $(O)-fuzz/$$n"; done
+
+$(O)/examples/%: examples/%.c $(STATIC_LIB)
+	$(call msg,CC,$@)
+	@mkdir -p $(dir $@)
+	$(Q)$(CC) $(BASE_CPPFLAGS) $(CPPFLAGS) $(BASE_CFLAGS) $(CFLAGS) $(LDFLAGS) -o $@ $< $(STATIC_LIB) $(LIB_LIBS)
+
+$(O)/bench/%: bench/%.c $(STATIC_LIB)
+	$(call msg,CC,$@)
+	@mkdir -p $(dir $@)
+	$(Q)$(CC) $(BASE_CPPFLAGS) $(OS_CPPFLAGS) $(CPPFLAGS) $(BASE_CFLAGS) $(CFLAGS) $(LDFLAGS) -o $@ $< $(STATIC_LIB) $(LIB_LIBS)
+
+# ---- tests ---------------------------------------------------------------
+
+deps:
+	@scripts/install-deps.sh --if-missing
+
+check: deps
+	$(Q)$(MAKE) --no-print-directory all tests
+	$(Q)$(MAKE) --no-print-directory unit integration
+
+unit: $(TEST_BIN) $(FUZZ_BIN)
+	@fail=0; for t in $(TEST_BIN); do \
+	  echo "== $$t"; $(TEST_WRAPPER) $$t || fail=1; \
+	done; \
+	for t in $(FUZZ_BIN); do n=$$(basename $$t); \
+	  echo "== $$t (corpus)"; $(TEST_WRAPPER) $$t tests/corpus/$$n/* || fail=1; \
+	done; exit $$fail
+
+integration: all
+	@fail=0; for t in $(TEST_SH); do \
+	  echo "== $$t"; O=$(O) bash $$t || fail=1; \
+	done; exit $$fail
+
+asan:
+	$(Q)$(MAKE) --no-print-directory O=$(O)-asan \
+	  CFLAGS="-O1 -g -fsanitize=address -fno-omit-frame-pointer" \
+	  LDFLAGS="-fsanitize=address" check
+
+ubsan:
+	$(Q)$(MAKE) --no-print-directory O=$(O)-ubsan \
+	  CFLAGS="-O1 -g -fsanitize=undefined -fno-sanitize-recover=all" \
+	  LDFLAGS="-fsanitize=undefined" check
+
+valgrind: deps
+	$(Q)$(MAKE) --no-print-directory all tests
+	$(Q)$(MAKE) --no-print-directory unit \
+	  TEST_WRAPPER="valgrind -q --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite,indirect"
+
+# The core must build freestanding for a Cortex-M with no include path but
+# its own: no OS header, no generated header outside include/.
+cross:
+	@mkdir -p $(O)/cross
+	$(Q)for f in $(CORE_SRC); do \
+	  printf '  %-7s %s\n' XCC $$f; \
+	  $(CROSS_CC) -std=c11 -ffreestanding -mcpu=cortex-m4 -mthumb -mfloat-abi=hard \
+	    -mfpu=fpv4-sp-d16 -Os -Wall -Wextra -Werror -Iinclude -Isrc \
+	    -c $$f -o $(O)/cross/$$(basename $$f .c).o || exit 1; \
+	done
+
+demo: all
+	$(Q)O=$(O) sh examples/demo.sh
+
+# ---- install -------------------------------------------------------------
+
+define PC_FILE
+prefix=$(PREFIX)
+exec_prefix=$${prefix}
+libdir=$(LIBDIR)
+includedir=$(INCLUDEDIR)
+
+Name: libpa10
+Description: Driver library for the Mitsubishi PA10 arm
+Version: $(VERSION)
+Libs: -L$${libdir} -lpa10
+Libs.private: $(LIB_LIBS)
+Cflags: -I$${includedir}
+endef
+export PC_FILE
+
+install: all
+	install -d $(DESTDIR)$(INCLUDEDIR)/pa10 $(DESTDIR)$(LIBDIR) $(DESTDIR)$(PKGCONFIGDIR) \
+	  $(DESTDIR)$(BINDIR) $(DESTDIR)$(MANDIR)/man1
+	install -m 644 $(PUBLIC_HEADERS) $(DESTDIR)$(INCLUDEDIR)/pa10/
+	install -m 644 $(STATIC_LIB) $(DESTDIR)$(LIBDIR)/
+	install -m 755 $(SHARED_LIB) $(DESTDIR)$(LIBDIR)/
+	ln -sf libpa10.so.$(VERSION) $(DESTDIR)$(LIBDIR)/$(SONAME)
+	ln -sf $(SONAME) $(DESTDIR)$(LIBDIR)/libpa10.so
+	printf '%s\n' "$$PC_FILE" > $(DESTDIR)$(PKGCONFIGDIR)/libpa10.pc
+	$(if $(TOOL_BIN),install -m 755 $(TOOL_BIN) $(DESTDIR)$(BINDIR)/)
+	$(if $(MAN1),install -m 644 $(MAN1) $(DESTDIR)$(MANDIR)/man1/)
+
+uninstall:
+	rm -f $(addprefix $(DESTDIR)$(INCLUDEDIR)/pa10/,$(notdir $(PUBLIC_HEADERS)))
+	-rmdir $(DESTDIR)$(INCLUDEDIR)/pa10 2>/dev/null
+	rm -f $(DESTDIR)$(LIBDIR)/libpa10.a $(DESTDIR)$(LIBDIR)/libpa10.so \
+	  $(DESTDIR)$(LIBDIR)/$(SONAME) $(DESTDIR)$(LIBDIR)/libpa10.so.$(VERSION) \
+	  $(DESTDIR)$(PKGCONFIGDIR)/libpa10.pc
+	rm -f $(addprefix $(DESTDIR)$(BINDIR)/,$(TOOLS))
+	rm -f $(addprefix $(DESTDIR)$(MANDIR)/man1/,$(notdir $(MAN1)))
+
+clean:
+	rm -rf $(O) $(O)-asan $(O)-ubsan
+
+-include $(shell find $(O) -name '*.d' 2>/dev/null)

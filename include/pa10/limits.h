@@ -1,0 +1,103 @@
+/*
+ * libpa10 limit checker: turns a requested joint-velocity setpoint into the
+ * command actually sent, one cycle at a time. docs/limits.md gives every
+ * stage with its formula.
+ *
+ * Stages, in this order, per axis:
+ *   1. non-finite rejection: any NaN/Inf in the setpoint rejects the whole
+ *      vector (PA10_ENONFINITE); the setpoint is then taken as zero on every
+ *      axis, so the arm decelerates;
+ *   2. speed clamp to ±max_speed;
+ *   3. acceleration limit: |cmd - prev| <= max_accel * period;
+ *   4. braking-distance shrink near each software limit (may decelerate
+ *      harder than stage 3 allows, never accelerate);
+ *      a joint at or beyond a software limit may only move back toward its
+ *      range, at most at return_fraction * max_speed;
+ *   5. conversion to speed counts, never above floor(max_speed * 5000).
+ * Unused slots (S3 on a PA10-6C) always get 0.
+ *
+ * Pure, deterministic, allocation-free, thread-safe on distinct data.
+ */
+#ifndef PA10_LIMITS_H
+#define PA10_LIMITS_H
+
+#include <stdint.h>
+
+#include <pa10/export.h>
+#include <pa10/joints.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Kinds of clamp and rejection, counted per axis. */
+typedef enum pa10_clamp {
+    PA10_CLAMP_NONFINITE = 0, /**< setpoint was NaN or infinite */
+    PA10_CLAMP_SPEED,         /**< speed above the axis maximum */
+    PA10_CLAMP_ACCEL,         /**< change above the acceleration limit */
+    PA10_CLAMP_BRAKE,         /**< shrunk to stop before a software limit */
+    PA10_CLAMP_RANGE,         /**< at/beyond a software limit: outward motion removed */
+    PA10_CLAMP_COUNT,         /**< count rounded above the axis maximum, cut back */
+    PA10_CLAMP_KINDS
+} pa10_clamp_t;
+
+/** Name of a clamp kind ("speed", "accel", ...) or "?". */
+PA10_API const char *pa10_clamp_name(pa10_clamp_t kind);
+
+/** Per-axis counters of every clamp and rejection, by kind. */
+typedef struct pa10_limit_counters {
+    uint32_t n[PA10_AXES][PA10_CLAMP_KINDS];
+} pa10_limit_counters_t;
+
+/**
+ * What the braking-distance stage assumes about the cabinet. The defaults
+ * (pa10_limit_params_default) are the simulator's worst plausible values,
+ * so that the promise of docs/limits.md holds against them.
+ */
+typedef struct pa10_limit_params {
+    double period;                 /**< s, host cycle period (default 0.001) */
+    double lag;                    /**< s, servo speed-lag time constant allowed for */
+    double watchdog;               /**< s, cabinet watchdog after the last command */
+    double brake_delay;            /**< s, brake engage delay */
+    double brake_decel[PA10_AXES]; /**< rad/s², weakest braked deceleration */
+    double return_fraction;        /**< of max speed, for moving back into range (0.25) */
+} pa10_limit_params_t;
+
+/** Fill `p` with the defaults for a period in seconds. Returns 0 or PA10_EINVAL. */
+PA10_API int pa10_limit_params_default(pa10_limit_params_t *p, double period);
+
+/**
+ * The largest speed (rad/s, >= 0) toward a software limit that leaves the
+ * axis able to stop before it: the smaller of
+ *   host stop:  v*(lag + period) + v²/(2*max_accel)            <= d
+ *   link lost:  v*(lag + period + watchdog + brake_delay)
+ *               + v²/(2*brake_decel)                             <= d + (servo - soft)
+ * where d >= 0 is the distance left to the software limit. Returns 0 for
+ * d <= 0. Exposed for tests and documentation.
+ */
+PA10_API double pa10_limit_brake_speed(const pa10_joint_t *j, const pa10_limit_params_t *p,
+                                       unsigned axis, double d);
+
+/**
+ * One cycle of the checker.
+ *   t, p      table and parameters in force
+ *   prev      [7] the command (rad/s) sent last cycle (as sent: counts/5000)
+ *   angle     [7] measured joint angles (rad)
+ *   setpoint  [7] requested velocities (rad/s)
+ *   cmd       [7] out: the command in rad/s, exactly counts/5000
+ *   counts    [7] out: the speed counts to send
+ *   cnt       counters to increment (may be NULL)
+ * Returns 0, PA10_ENONFINITE (the whole setpoint rejected and treated as
+ * zero; cmd/counts are still valid and decelerate), or PA10_EINVAL for NULL
+ * arguments or a non-finite measured angle (then cmd/counts are zero).
+ */
+PA10_API int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
+                              const double prev[PA10_AXES], const double angle[PA10_AXES],
+                              const double setpoint[PA10_AXES], double cmd[PA10_AXES],
+                              int16_t counts[PA10_AXES], pa10_limit_counters_t *cnt);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

@@ -1,0 +1,49 @@
+/*
+ * libpa10 version.
+ *
+ * This file is the single source of the version number: the Makefile reads
+ * PA10_VERSION_MAJOR/MINOR/PATCH from it for the soname and the .pc file.
+ */
+#ifndef PA10_VERSION_H
+#define PA10_VERSION_H
+
+#include <pa10/export.h>
+
+#define PA10_VERSION_MAJOR 0
+#define PA10_VERSION_MINOR 1
+#define PA10_VERSION_PATCH 0
+
+/** The version as one comparable number: 0xMMmmpp. */
+#define PA10_VERSION_NUMBER \
+    ((PA10_VERSION_MAJOR << 16) | (PA10_VERSION_MINOR << 8) | PA10_VERSION_PATCH)
+
+/** The version as a string literal, "MAJOR.MINOR.PATCH". */
+#define PA10_VERSION_STRING "0.1.0"
+
+/**
+ * True when the headers in use are at least version major.minor.patch.
+ * Use it to guard code that needs a newer call:
+ *   #if PA10_VERSION_CHECK(0, 2, 0)
+ */
+#define PA10_VERSION_CHECK(major, minor, patch) \
+    (PA10_VERSION_NUMBER >= (((major) << 16) | ((minor) << 8) | (patch)))
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/**
+ * The version of the library actually linked, as PA10_VERSION_NUMBER.
+ * Compare it with PA10_VERSION_NUMBER to detect a header/library mismatch.
+ * Thread-safe, never fails.
+ */
+PA10_API unsigned pa10_version(void);
+
+/** The version of the library actually linked, as a static string. */
+PA10_API const char *pa10_version_string(void);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif
