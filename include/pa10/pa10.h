@@ -1,0 +1,370 @@
+/*
+ * libpa10: drive a Mitsubishi PA10 arm by joint velocity.
+ *
+ *     pa10_t arm;
+ *     if (pa10_open(&arm, "sim:") == 0) {        // simulator; or "udp://...", ...
+ *         pa10_init(&arm);                        // reset + standby posture
+ *         pa10_on(&arm);                          // velocity control
+ *         double v[7] = {0.1};
+ *         for (int i = 0; i < 1000; i++) {        // one second at 1 kHz
+ *             pa10_set_velocity(&arm, v);         // the `vel` port, rad/s
+ *             pa10_cycle(&arm);                   // one paced lock-step exchange
+ *         }
+ *         double th[7];
+ *         pa10_get_angles(&arm, th);              // the `th` port, rad
+ *         pa10_end(&arm);
+ *         pa10_close(&arm);
+ *     }
+ *
+ * Every call returns 0 or a negative pa10_err (pa10_strerror explains it).
+ * docs/api.md describes each call's states, errors and blocking behaviour.
+ *
+ * The handle is caller-allocated; its fields are private (use the calls).
+ * Thread-safety: a handle is not thread-safe; use it from one thread, or
+ * serialise every call with your own lock. Distinct handles are independent.
+ */
+#ifndef PA10_PA10_H
+#define PA10_PA10_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <pa10/error.h>
+#include <pa10/export.h>
+#include <pa10/joints.h>
+#include <pa10/limits.h>
+#include <pa10/proto.h>
+#include <pa10/transport.h>
+#include <pa10/version.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Host states (docs/api.md has the transitions). */
+typedef enum pa10_state {
+    PA10_STATE_CLOSED = 0,    /**< no link */
+    PA10_STATE_OPEN,          /**< link open, cabinet in stop mode, nothing cycling */
+    PA10_STATE_HOLD,          /**< control mode, servo on, position held */
+    PA10_STATE_ACTIVE,        /**< velocity setpoints applied */
+    PA10_STATE_MONITOR,       /**< control mode, servo off, brakes on: angles read only */
+    PA10_STATE_BRAKE_RELEASE, /**< brakes released: the arm can fall */
+    PA10_STATE_FAULT,         /**< motion stopped after a fault; only reset leaves it */
+    PA10_STATE_ENDED          /**< servo off, link closed; reset reopens */
+} pa10_state_t;
+
+/** Why the arm is in FAULT. */
+typedef enum pa10_fault_kind {
+    PA10_FAULT_NONE = 0,
+    PA10_FAULT_AXIS_ALARM,          /**< an axis reported an alarm code */
+    PA10_FAULT_AXIS_LIMIT,          /**< an axis reported a limit bit */
+    PA10_FAULT_AXIS_UNCONTROLLABLE, /**< an axis reported "servo uncontrollable" */
+    PA10_FAULT_AXIS_SERVO_OFF,      /**< servo power off while holding or active */
+    PA10_FAULT_CPU_ALARM,           /**< the comm CPU reported an alarm code */
+    PA10_FAULT_ESTOP,               /**< emergency-stop switch open */
+    PA10_FAULT_CPU_UNCONTROLLABLE,  /**< comm CPU "uncontrollable" */
+    PA10_FAULT_LIMIT_SWITCH,        /**< limit switch open */
+    PA10_FAULT_TEACH_SWITCH,        /**< teaching switch closed */
+    PA10_FAULT_DEADMAN,             /**< dead-man released while monitored */
+    PA10_FAULT_LINK_LOST,           /**< consecutive replies missing */
+    PA10_FAULT_IO                   /**< the transport failed (see pa10_last_os_error) */
+} pa10_fault_kind_t;
+
+/** The fault that put the arm in FAULT. */
+typedef struct pa10_fault_info {
+    pa10_fault_kind_t kind;
+    int axis;          /**< 0..6, or -1 when not about one axis */
+    unsigned code;     /**< alarm code where there is one */
+    uint64_t cycle;    /**< cycle number at which it was detected */
+} pa10_fault_info_t;
+
+/** Link statistics, the same for every transport (docs/api.md). */
+typedef struct pa10_link_stats {
+    uint64_t cycles;          /**< C exchanges attempted */
+    uint64_t exchanges;       /**< all exchanges attempted (C, S, E, T, A) */
+    uint64_t replies;         /**< good replies used */
+    uint64_t late;            /**< replies that arrived after their deadline (drained, unused) */
+    uint64_t lost;            /**< exchanges whose reply never came before the deadline */
+    uint64_t out_of_seq;      /**< replies with a sequence number never sent recently */
+    uint64_t malformed;       /**< frames that failed to decode (CRC, framing, length, char) */
+    uint64_t overruns;        /**< cycles that started after their deadline */
+    uint32_t consecutive_missing; /**< current run of missing replies */
+    uint64_t last_cycle_ns;   /**< time between the last two cycle starts */
+    uint64_t worst_cycle_ns;  /**< longest time between cycle starts */
+    uint64_t last_rtt_ns;     /**< send-to-reply time of the last good reply */
+    uint64_t worst_rtt_ns;    /**< longest send-to-reply time */
+    double success_rate;      /**< fraction of the last (up to) 100 exchanges with a good reply */
+} pa10_link_stats_t;
+
+/** Everything the last cycle read (the `th` port with its timestamp, and more). */
+typedef struct pa10_feedback {
+    uint64_t time_ns;                /**< the cycle's time on the transport's clock */
+    uint64_t cycle;                  /**< the cycle's number (counts every paced cycle) */
+    bool valid;                      /**< at least one reply has been read */
+    double angle[PA10_AXES];         /**< rad, measured */
+    double speed[PA10_AXES];         /**< rad/s, measured */
+    double torque[PA10_AXES];        /**< N·m motor torque, measured */
+    uint16_t status[PA10_AXES];      /**< axis status words */
+    uint16_t cpu_status;             /**< comm-CPU status word */
+    double command[PA10_AXES];       /**< rad/s, the command sent this cycle */
+    uint16_t word;                   /**< command word sent this cycle */
+} pa10_feedback_t;
+
+/** Called after every cycle of a blocking call; return nonzero to stop it (PA10_ECANCELED). */
+typedef int (*pa10_cycle_fn)(struct pa10 *arm, void *ctx);
+
+/** Called for every frame sent ('>' ) and received ('<'); for protocol traces. */
+typedef void (*pa10_trace_fn)(void *ctx, char dir, uint64_t time_ns, const uint8_t *buf,
+                              size_t len);
+
+/** Options of a handle. Get defaults with pa10_options_default(), change, pass to pa10_open_opts(). */
+typedef struct pa10_options {
+    double rate;                 /**< Hz, cycle rate (1000); PA10_RATE_MIN..transport maximum */
+    bool force_rate;             /**< allow a rate beyond the transport's budget */
+    bool pacing;                 /**< pa10_cycle waits for the cycle's deadline (true) */
+    double reply_deadline;       /**< fraction of the period to wait for a reply (0.8) */
+    unsigned missed_replies;     /**< consecutive missing replies that mean link lost (2) */
+    double setpoint_timeout;     /**< s, setpoint watchdog (0.1) */
+    double init_speed;           /**< fraction of each max speed for init/move_to (0.25) */
+    double standby[PA10_AXES];   /**< rad, standby posture of init (all 0) */
+    double brake_dwell;          /**< s with 0x0003 before E (0.1) */
+    double servo_on_dwell;       /**< s with 0x0003 after S (0.1) */
+    double servo_off_dwell;      /**< s with the servo-off word before E in end (0.1) */
+    double hold_gain;            /**< 1/s, position-hold P gain (10) */
+    double hold_speed;           /**< fraction of max speed the hold loop may use (0.05) */
+    uint16_t servo_off_word;     /**< 0x0001 (servo off, brake on); 0x0005 for driver-B cabinets */
+    uint16_t trailer_word;       /**< trailing word of every C (0x0000) */
+    unsigned axis_base;          /**< A-command axis numbering: 1 (default) or 0 */
+    uint8_t node_host;           /**< ARCNET node id of the host (0xFF) */
+    uint8_t node_servo;          /**< ARCNET node id of the servo driver (0xFE) */
+    double bit_rate;             /**< ARCNET bit rate (10e6) */
+    pa10_joint_table_t joints;   /**< joint table in force (built-in 7C) */
+    pa10_limit_params_t limits;  /**< limit checker's assumptions (period set from rate) */
+    double offset[PA10_AXES];    /**< rad, user frame = sign * (cabinet angle - offset) */
+    int8_t sign[PA10_AXES];      /**< +1 or -1 per axis (docs/api.md "Frames") */
+} pa10_options_t;
+
+/** The lowest cycle rate accepted (Hz): one late cycle stays well inside the cabinet's watchdog. */
+#define PA10_RATE_MIN 500.0
+/** Confirmation value for pa10_brake_release (ASCII "BRK!"). */
+#define PA10_BRAKE_RELEASE_CONFIRM 0x42524B21u
+
+/** Service requests that take several cycles (pa10_request). */
+typedef enum pa10_op {
+    PA10_OP_NONE = 0,
+    PA10_OP_RESET,
+    PA10_OP_INIT,
+    PA10_OP_OFF,
+    PA10_OP_END,
+    PA10_OP_MOVE_TO,
+    PA10_OP_MONITOR
+} pa10_op_t;
+
+/** Internal: progress of a service request. */
+typedef struct pa10_request {
+    pa10_op_t op;
+    int phase;
+    int result;
+    uint64_t t0;
+    unsigned step, tries;
+    double q0[PA10_AXES], dq[PA10_AXES], target[PA10_AXES];
+    double sdot, sddot, duration;
+} pa10_request_t;
+
+/** The handle. Allocate it yourself (stack, static); fields are private. */
+typedef struct pa10 {
+    uint32_t magic;
+    pa10_state_t state;
+    int flag;
+    bool control_mode;
+    pa10_options_t opt;
+    const pa10_transport_ops_t *ops;
+    void *tstate;
+    pa10_clock_t clock;
+    int (*reopen)(struct pa10 *arm);
+    char uri[256];
+    uint64_t period_ns, next_deadline, last_start;
+    uint8_t seq;
+    uint8_t missed_seq[4];
+    unsigned missed_count;
+    pa10_feedback_t fb;
+    double cmd[PA10_AXES];
+    double setpoint[PA10_AXES];
+    bool sp_valid;
+    uint64_t sp_time;
+    bool holding;
+    double hold[PA10_AXES];
+    pa10_request_t req;
+    pa10_limit_counters_t clamps;
+    pa10_link_stats_t link;
+    uint64_t window[2];
+    unsigned window_len, window_pos;
+    pa10_fault_info_t fault;
+    int os_error;
+    char detail[160];
+    pa10_cycle_fn cycle_fn;
+    void *cycle_ctx;
+    pa10_trace_fn trace_fn;
+    void *trace_ctx;
+    unsigned char reserved[256];
+    union {
+        long double ld;
+        void *p;
+        uint64_t u;
+        unsigned char bytes[PA10_TRANSPORT_STORAGE];
+    } transport;
+} pa10_t;
+
+/* ---- options and opening (drivers/: these know every transport) -------- */
+
+/** Fill `o` with every default. Never fails for non-NULL `o` (PA10_EINVAL otherwise). */
+PA10_API int pa10_options_default(pa10_options_t *o);
+
+/**
+ * Open a transport by URI with default options: `sim:` (the built-in
+ * simulator), `udp://HOST:PORT`, `serial:/dev/ttyX?baud=N`, `fault:URI#opts`
+ * (docs/transports.md has the grammar). On success the arm is OPEN with the
+ * flag off. Errors: PA10_EINVAL, PA10_EURI (unknown scheme or option; see
+ * pa10_error_detail), PA10_EBUSY, PA10_EIO, PA10_ERATE. On error the handle
+ * is CLOSED. Does not block beyond the transport's open.
+ */
+PA10_API int pa10_open(pa10_t *arm, const char *uri);
+
+/** pa10_open with options (NULL = defaults). Options are validated (PA10_ERANGE, PA10_ECONFIG). */
+PA10_API int pa10_open_opts(pa10_t *arm, const char *uri, const pa10_options_t *opts);
+
+/**
+ * The core's own entry point, free of drivers: attach an already opened
+ * transport (ops table and its state, which must stay valid until close)
+ * and a clock (NULL: the transport's own clock, which it must then have).
+ * pa10_open() calls this. Returns 0, PA10_EINVAL, PA10_ERANGE, PA10_ERATE.
+ */
+PA10_API int pa10_attach(pa10_t *arm, const pa10_transport_ops_t *ops, void *state,
+                         const pa10_clock_t *clock, const pa10_options_t *opts);
+
+/** Storage for a driver's state inside the handle (for drivers/ and custom transports). */
+PA10_API void *pa10_transport_storage(pa10_t *arm, size_t *size);
+
+/**
+ * Close the link and release the handle (CLOSED). The arm should be ENDED
+ * first: closing a link in control mode leaves the cabinet's watchdog to
+ * brake the arm. Safe on a CLOSED or never-opened zeroed handle. Returns 0.
+ */
+PA10_API int pa10_close(pa10_t *arm);
+
+/* ---- the service calls of the original component ------------------------ */
+
+/*
+ * Blocking calls run cycles at the configured rate (absolute deadlines) until
+ * done, calling the cycle callback after each. Each returns 0, PA10_ESTATE
+ * (not allowed in this state: nothing changed), PA10_EFAULT (the arm went to
+ * FAULT meanwhile), PA10_ELINK, PA10_ECANCELED (callback), PA10_EIO.
+ */
+
+/** Reset: leave control mode if in it, clear alarms (A per axis), S, servo on, move_here. Every state but CLOSED → HOLD. */
+PA10_API int pa10_reset(pa10_t *arm);
+/** Reset, then a synchronised move to the standby posture at the init speed. → HOLD. */
+PA10_API int pa10_init(pa10_t *arm);
+/** Capture the measured angles as the hold target and drop any setpoint. HOLD, ACTIVE; immediate. */
+PA10_API int pa10_move_here(pa10_t *arm);
+/** Start velocity control: setpoints written from now on apply. HOLD, ACTIVE → ACTIVE; immediate. */
+PA10_API int pa10_on(pa10_t *arm);
+/** Decelerate to zero within the limits and hold there. HOLD, ACTIVE → HOLD; blocks until stopped. */
+PA10_API int pa10_off(pa10_t *arm);
+/** Decelerate, brake, servo off, E, close the link. Every state but CLOSED → ENDED. */
+PA10_API int pa10_end(pa10_t *arm);
+/**
+ * The interrupt flag: 1 suspends velocity control (the arm decelerates and
+ * holds, the state stays ACTIVE); 0 or 2 resume with the next fresh
+ * setpoint. Any other value: PA10_EINVAL. Any state; immediate.
+ */
+PA10_API int pa10_set_flg(pa10_t *arm, int flg);
+/** The interrupt flag: 0 (off) or 1 (on). */
+PA10_API int pa10_get_flg(const pa10_t *arm);
+
+/**
+ * The `vel` port: seven joint velocities, rad/s, S1..W2. Validated in every
+ * state: a NaN or infinity returns PA10_ENONFINITE, drops the vector and any
+ * earlier setpoint (the arm decelerates and holds). Stored only in ACTIVE
+ * with the flag off (returns 0 either way); a stored setpoint applies for at
+ * most the setpoint timeout. Never blocks.
+ */
+PA10_API int pa10_set_velocity(pa10_t *arm, const double vel[PA10_AXES]);
+
+/** The `th` port: the seven measured joint angles of the last cycle, rad. */
+PA10_API int pa10_get_angles(const pa10_t *arm, double th[PA10_AXES]);
+
+/**
+ * One cycle: wait for the cycle's absolute deadline (when pacing is on),
+ * then one lock-step exchange: limit check, C command, reply, supervision.
+ * In states without traffic (OPEN, ENDED, FAULT, BRAKE_RELEASE) it only
+ * keeps time. Returns 0, PA10_EFAULT (entered FAULT in this cycle),
+ * PA10_ESTATE (CLOSED), PA10_EIO.
+ */
+PA10_API int pa10_cycle(pa10_t *arm);
+
+/** A synchronised joint move to `th` (rad, within the software limits: PA10_ERANGE) at the init speed. HOLD → HOLD. */
+PA10_API int pa10_move_to(pa10_t *arm, const double th[PA10_AXES]);
+
+/** Read-only session: control mode, servo off, brakes on, angles read. OPEN, HOLD, ENDED, FAULT → MONITOR. */
+PA10_API int pa10_monitor(pa10_t *arm);
+
+/**
+ * DANGEROUS: the cabinet's brake-release mode (T): brakes released, servo
+ * off, the arm can fall under gravity. Only with confirm ==
+ * PA10_BRAKE_RELEASE_CONFIRM (PA10_ECONFIRM otherwise). OPEN, ENDED →
+ * BRAKE_RELEASE; leave with pa10_end or pa10_reset. No traffic is sent in
+ * this mode.
+ */
+PA10_API int pa10_brake_release(pa10_t *arm, uint32_t confirm);
+
+/* ---- non-blocking service requests (for programs that own their loop) --- */
+
+/**
+ * Start a service request (reset, init, off, end, move_to with `arg` = 7
+ * target angles, monitor) and return at once; each pa10_cycle() then
+ * progresses it. Returns 0, PA10_ESTATE, PA10_EINVAL, PA10_ERANGE, or
+ * PA10_EBUSY when another request is in progress.
+ */
+PA10_API int pa10_request(pa10_t *arm, pa10_op_t op, const double *arg);
+
+/** Progress of the request: 1 in progress, 0 done, or its negative error. */
+PA10_API int pa10_request_status(const pa10_t *arm);
+
+/* ---- readback ----------------------------------------------------------- */
+
+PA10_API pa10_state_t pa10_get_state(const pa10_t *arm);
+/** "closed", "open", "hold", "active", "monitor", "brake-release", "fault", "ended". */
+PA10_API const char *pa10_state_name(pa10_state_t state);
+/** Everything the last cycle read, with its time and number. */
+PA10_API int pa10_get_feedback(const pa10_t *arm, pa10_feedback_t *fb);
+/** The fault that put the arm in FAULT (kind NONE otherwise). */
+PA10_API int pa10_get_fault(const pa10_t *arm, pa10_fault_info_t *info);
+/** "none", "axis alarm", "link lost", ... */
+PA10_API const char *pa10_fault_name(pa10_fault_kind_t kind);
+/** Link statistics. */
+PA10_API int pa10_get_link_stats(const pa10_t *arm, pa10_link_stats_t *st);
+/** Limit checker counters (per axis, per kind). */
+PA10_API int pa10_get_limit_counters(const pa10_t *arm, pa10_limit_counters_t *c);
+/** The options in force (joint table included). */
+PA10_API int pa10_get_options(const pa10_t *arm, pa10_options_t *o);
+/** The errno of the last PA10_EIO, 0 if none. */
+PA10_API int pa10_last_os_error(const pa10_t *arm);
+/** A sentence about the last error with more detail than pa10_strerror (may be ""). */
+PA10_API const char *pa10_error_detail(const pa10_t *arm);
+/** The transport's ops table and state (for drivers/ and tests). */
+PA10_API const pa10_transport_ops_t *pa10_get_transport(const pa10_t *arm, void **state);
+
+/* ---- hooks -------------------------------------------------------------- */
+
+/** Callback after every cycle of a blocking call (NULL to remove). */
+PA10_API int pa10_set_cycle_callback(pa10_t *arm, pa10_cycle_fn fn, void *ctx);
+/** Callback for every frame sent and received (NULL to remove). Called from pa10_cycle. */
+PA10_API int pa10_set_trace(pa10_t *arm, pa10_trace_fn fn, void *ctx);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif
