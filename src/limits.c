@@ -1,0 +1,264 @@
+/*
+ * libpa10 limit checker: one cycle turns a requested velocity vector into
+ * the command actually sent. The stages run in the order documented in
+ * include/pa10/limits.h and docs/limits.md.
+ *
+ * The comments MUTATION-POINT / END MUTATION-POINT mark the code of one
+ * safety mechanism each; tests/it_mutation.sh deletes what lies between
+ * them in a copy of the tree and requires a test to fail. They are comments
+ * only: the product has no switch that turns a mechanism off.
+ */
+#include <pa10/error.h>
+#include <pa10/limits.h>
+
+#include <math.h>
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+/*
+ * The servo's first-order speed lag (time constant `lag`) is allowed for as
+ * LAG_FACTOR time constants. Near a limit the braking stage commands
+ * v = d / T (the linear part of its law); against a first-order lag tau
+ * that approach is critically damped, and so cannot overshoot, only when
+ * T >= 4 tau (characteristic equation tau*s^2 + s + 1/T = 0). See
+ * docs/limits.md.
+ */
+#define LAG_FACTOR 4.0
+
+/* Half an angle count in radians: the measured angle is known to +/- this. */
+#define HALF_ANGLE_COUNT (3.14159265358979323846 / (double)PA10_ANGLE_COUNTS_PER_REV)
+
+static const char *const clamp_names[PA10_CLAMP_KINDS] = {
+    "nonfinite", "speed", "accel", "brake", "range", "count",
+};
+
+const char *pa10_clamp_name(pa10_clamp_t kind)
+{
+    if ((unsigned)kind >= (unsigned)PA10_CLAMP_KINDS)
+        return "?";
+    return clamp_names[kind];
+}
+
+int pa10_limit_params_default(pa10_limit_params_t *p, double period)
+{
+    /* Brake decelerations S1 S2 S3 E1 E2 W1 W2, rad/s²: the weakest the
+     * cabinet model allows for (its worst plausible set). */
+    static const double brake_decel[PA10_AXES] = {5.0, 5.0, 5.0, 10.0, 20.0, 20.0, 20.0};
+    if (p == NULL || !isfinite(period) || !(period > 0.0))
+        return PA10_EINVAL;
+    memset(p, 0, sizeof *p);
+    p->period = period;
+    p->lag = 0.020;
+    p->watchdog = 0.006;
+    p->brake_delay = 0.030;
+    for (unsigned i = 0; i < PA10_AXES; i++)
+        p->brake_decel[i] = brake_decel[i];
+    p->return_fraction = 0.25;
+    return PA10_OK;
+}
+
+/* Parameters the checker can work with: finite, positive where needed. */
+static bool params_ok(const pa10_limit_params_t *p)
+{
+    if (!(isfinite(p->period) && p->period > 0.0))
+        return false;
+    if (!(isfinite(p->lag) && p->lag >= 0.0 && isfinite(p->watchdog) && p->watchdog >= 0.0 &&
+          isfinite(p->brake_delay) && p->brake_delay >= 0.0))
+        return false;
+    if (!(isfinite(p->return_fraction) && p->return_fraction >= 0.0 &&
+          p->return_fraction <= 1.0))
+        return false;
+    for (unsigned i = 0; i < PA10_AXES; i++) {
+        if (!(isfinite(p->brake_decel[i]) && p->brake_decel[i] > 0.0))
+            return false;
+    }
+    return true;
+}
+
+/*
+ * Largest v >= 0 with v²/(2a) + v·T <= D:  v = a·(−T + sqrt(T² + 2D/a)).
+ * Written as 2D / (T + sqrt(T² + 2D/a)), the same value without the
+ * cancellation of −T + sqrt(...) when D is small. D <= 0 gives 0.
+ */
+static double stop_speed(double a, double T, double D)
+{
+    if (!(D > 0.0))
+        return 0.0;
+    return 2.0 * D / (T + sqrt(T * T + 2.0 * D / a));
+}
+
+double pa10_limit_brake_speed(const pa10_joint_t *j, const pa10_limit_params_t *p, unsigned axis,
+                              double d)
+{
+    if (j == NULL || p == NULL || axis >= PA10_AXES || !(d > 0.0) || isinf(d))
+        return 0.0;
+    const double lag = LAG_FACTOR * p->lag;
+    /* The host stops the axis: it keeps the command for this period, the
+     * servo lags, then the host decelerates at the axis maximum. */
+    const double host = stop_speed(j->max_accel, lag + p->period, d);
+    /* The link is lost: the cabinet keeps the last command until its
+     * watchdog trips, the brake engages after its delay, then holds the
+     * axis at the weakest braked deceleration. The servo limit is the bound. */
+    const double margin = j->servo_limit - j->soft_limit;
+    const double link = stop_speed(p->brake_decel[axis],
+                                   lag + p->period + p->watchdog + p->brake_delay, d + margin);
+    return host < link ? host : link;
+}
+
+static void count(pa10_limit_counters_t *cnt, unsigned axis, pa10_clamp_t kind)
+{
+    if (cnt != NULL && cnt->n[axis][kind] < UINT32_MAX)
+        cnt->n[axis][kind]++;
+}
+
+static void zero_out(double cmd[PA10_AXES], int16_t counts[PA10_AXES])
+{
+    for (unsigned i = 0; cmd != NULL && i < PA10_AXES; i++)
+        cmd[i] = 0.0;
+    for (unsigned i = 0; counts != NULL && i < PA10_AXES; i++)
+        counts[i] = 0;
+}
+
+int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
+                     const double prev[PA10_AXES], const double angle[PA10_AXES],
+                     const double setpoint[PA10_AXES], double cmd[PA10_AXES],
+                     int16_t counts[PA10_AXES], pa10_limit_counters_t *cnt)
+{
+    if (t == NULL || p == NULL || prev == NULL || angle == NULL || setpoint == NULL ||
+        cmd == NULL || counts == NULL) {
+        zero_out(cmd, counts);
+        return PA10_EINVAL;
+    }
+    if (!params_ok(p) || pa10_joints_validate(t) != PA10_OK) {
+        zero_out(cmd, counts);
+        return PA10_EINVAL;
+    }
+    for (unsigned i = 0; i < PA10_AXES; i++) {
+        if (!isfinite(angle[i]) || !isfinite(prev[i])) {
+            zero_out(cmd, counts);
+            return PA10_EINVAL;
+        }
+    }
+
+    /* Stage 1: non-finite rejection. One bad axis rejects the whole vector,
+     * which is then taken as zero: the arm decelerates. */
+    int rc = PA10_OK;
+    for (unsigned i = 0; i < PA10_AXES; i++) {
+        if (!isfinite(setpoint[i])) {
+            rc = PA10_ENONFINITE;
+            count(cnt, i, PA10_CLAMP_NONFINITE);
+        }
+    }
+
+    for (unsigned i = 0; i < PA10_AXES; i++) {
+        const pa10_joint_t *j = &t->joint[i];
+        if (!j->used) {
+            /* An unused slot is frozen: always 0, whatever was asked. */
+            cmd[i] = 0.0;
+            counts[i] = 0;
+            continue;
+        }
+        double v = rc == PA10_OK ? setpoint[i] : 0.0;
+
+        /* Stage 2: speed clamp. */
+        if (v > j->max_speed) {
+            v = j->max_speed;
+            count(cnt, i, PA10_CLAMP_SPEED);
+        } else if (v < -j->max_speed) {
+            v = -j->max_speed;
+            count(cnt, i, PA10_CLAMP_SPEED);
+        }
+
+        /* Stage 3: acceleration limit relative to the command sent last cycle. */
+        const double dv = j->max_accel * p->period;
+        if (v > prev[i] + dv) {
+            v = prev[i] + dv;
+            count(cnt, i, PA10_CLAMP_ACCEL);
+        } else if (v < prev[i] - dv) {
+            v = prev[i] - dv;
+            count(cnt, i, PA10_CLAMP_ACCEL);
+        }
+
+        /* The window [lo, hi] the command must end in; stages 4a and 4b
+         * narrow it, stage 5 keeps the rounded count inside it. */
+        double lo = -j->max_speed, hi = j->max_speed;
+
+        /* Stage 4a: a joint at or beyond a software limit may only move
+         * back toward its range, at most at return_fraction * max_speed. */
+        /* MUTATION-POINT: range */
+        {
+            const double back = p->return_fraction * j->max_speed;
+            if (angle[i] >= j->soft_limit) {
+                hi = 0.0;
+                if (-back > lo)
+                    lo = -back;
+            } else if (angle[i] <= -j->soft_limit) {
+                lo = 0.0;
+                if (back < hi)
+                    hi = back;
+            }
+            if (v > hi || v < lo) {
+                v = v > hi ? hi : lo;
+                count(cnt, i, PA10_CLAMP_RANGE);
+            }
+        }
+        /* END MUTATION-POINT */
+
+        /* Stage 4b: braking distance. Toward each software limit the speed
+         * must let the axis stop before it (host stop) and before the servo
+         * limit if the link is lost now; the measured angle is known to half
+         * a count. May decelerate harder than stage 3, never accelerates. */
+        /* MUTATION-POINT: brake */
+        {
+            const double d_pos = j->soft_limit - angle[i] - HALF_ANGLE_COUNT;
+            const double d_neg = j->soft_limit + angle[i] - HALF_ANGLE_COUNT;
+            const double up = pa10_limit_brake_speed(j, p, i, d_pos);
+            const double down = -pa10_limit_brake_speed(j, p, i, d_neg);
+            if (up < hi)
+                hi = up;
+            if (down > lo)
+                lo = down;
+            if (v > hi || v < lo) {
+                v = v > hi ? hi : lo;
+                count(cnt, i, PA10_CLAMP_BRAKE);
+            }
+        }
+        /* END MUTATION-POINT */
+
+        /* Stage 5: speed counts, rounded to nearest, never above the axis
+         * maximum: 2π rad/s is 31415.93 counts and goes out as 31415. */
+        const double per = (double)PA10_SPEED_COUNTS_PER_RAD_S;
+        const long cmax = (long)floor(j->max_speed * per + 1e-9);
+        long c = lround(v * per);
+        /* Rounding must not step further from last cycle's command than
+         * stage 3 allows (a count at most; only where stage 3 bounded v). */
+        const double cp = prev[i] * per;
+        if (v <= prev[i] + dv && (double)c > cp + dv * per + 1e-6)
+            c = (long)floor(cp + dv * per + 1e-6);
+        else if (v >= prev[i] - dv && (double)c < cp - dv * per - 1e-6)
+            c = (long)ceil(cp - dv * per - 1e-6);
+        if (c > cmax) {
+            c = cmax;
+            count(cnt, i, PA10_CLAMP_COUNT);
+        } else if (c < -cmax) {
+            c = -cmax;
+            count(cnt, i, PA10_CLAMP_COUNT);
+        }
+        /* Nor outside the window of stage 4, which contains 0: round toward
+         * zero there instead (already counted by the stage that set it). */
+        if ((double)c / per > hi) {
+            c = (long)floor(hi * per + 1e-9);
+            while (c > 0 && (double)c / per > hi)
+                c--;
+        } else if ((double)c / per < lo) {
+            c = (long)ceil(lo * per - 1e-9);
+            while (c < 0 && (double)c / per < lo)
+                c++;
+        }
+        counts[i] = (int16_t)c;
+        cmd[i] = (double)c / per;
+    }
+    return rc;
+}
