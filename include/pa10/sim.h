@@ -120,6 +120,13 @@ typedef struct pa10_sim_joint {
     int16_t cmd_speed, cmd_torque;
     bool brake_cmd, brake_engaged, servo_on, pinned;
     uint8_t alarm;
+    /* Added for the model: the command in force (the last C applied in
+     * control mode; cmd_* above is the last C received), the speed ramp r,
+     * and "drop the servo once the brake holds" (watchdog trip). */
+    double ramp;
+    uint16_t act_word;
+    int16_t act_speed, act_torque;
+    bool drop_servo;
 } pa10_sim_joint_t;
 
 /** The model. Caller-allocated; fields private. */
