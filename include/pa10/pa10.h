@@ -111,6 +111,8 @@ typedef struct pa10_feedback {
     uint16_t word;                   /**< command word sent this cycle */
 } pa10_feedback_t;
 
+struct pa10;
+
 /** Called after every cycle of a blocking call; return nonzero to stop it (PA10_ECANCELED). */
 typedef int (*pa10_cycle_fn)(struct pa10 *arm, void *ctx);
 

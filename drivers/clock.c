@@ -1,0 +1,36 @@
+/*
+ * libpa10 pacing clock: CLOCK_MONOTONIC with absolute-deadline sleeps.
+ * The overrun policy itself (send at once, realign to the grid, count it)
+ * is the core's (src/arm.c), so it is the same on every clock.
+ */
+#include <errno.h>
+#include <time.h>
+
+#include "internal.h"
+
+static uint64_t mono_now(void *ctx)
+{
+    (void)ctx;
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (uint64_t)ts.tv_sec * 1000000000u + (uint64_t)ts.tv_nsec;
+}
+
+static int mono_sleep_until(void *ctx, uint64_t t)
+{
+    (void)ctx;
+    struct timespec ts = {.tv_sec = (time_t)(t / 1000000000u),
+                          .tv_nsec = (long)(t % 1000000000u)};
+    int rc;
+    do
+        rc = clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL);
+    while (rc == EINTR);
+    return rc == 0 ? PA10_OK : PA10_EIO;
+}
+
+void pa10_host_clock(pa10_clock_t *clk)
+{
+    clk->now = mono_now;
+    clk->sleep_until = mono_sleep_until;
+    clk->ctx = NULL;
+}

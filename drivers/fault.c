@@ -1,0 +1,353 @@
+/* libpa10 `fault:` wrapper: the project's one fault injector (see <pa10/fault.h>). */
+#include <stdalign.h>
+#include <string.h>
+
+#include <pa10/fault.h>
+
+#include "internal.h"
+
+#define HELD_MAX 8
+
+typedef struct held {
+    uint64_t due;
+    int len;
+    uint8_t buf[PA10_LEN_MAX];
+} held_t;
+
+typedef struct fault {
+    const pa10_transport_ops_t *inner;
+    void *inner_st;
+    pa10_clock_t clock;
+    double p_drop, p_txdrop, p_delay, p_dup, p_reorder, p_corrupt, p_trunc, p_badcmd, p_seq;
+    uint64_t delay_ns;
+    uint64_t rng;
+    pa10_fault_stats_t stats;
+    held_t held[HELD_MAX];
+    unsigned nheld;
+    int reorder_slot; /* index of a reply held for reordering, -1 none */
+    alignas(16) unsigned char inner_storage[];
+} fault_t;
+
+/* xorshift64*: small, seedable, the same sequence everywhere. */
+static double rnd(fault_t *f)
+{
+    f->rng ^= f->rng >> 12;
+    f->rng ^= f->rng << 25;
+    f->rng ^= f->rng >> 27;
+    return (double)((f->rng * 0x2545F4914F6CDD1DULL) >> 11) * (1.0 / 9007199254740992.0);
+}
+
+static bool chance(fault_t *f, double p)
+{
+    return p > 0.0 && rnd(f) < p;
+}
+
+static int hold_frame(fault_t *f, const uint8_t *buf, int len, uint64_t due)
+{
+    if (f->nheld >= HELD_MAX)
+        return -1;
+    held_t *h = &f->held[f->nheld];
+    h->due = due;
+    h->len = len;
+    memcpy(h->buf, buf, (size_t)len);
+    return (int)f->nheld++;
+}
+
+static void unhold(fault_t *f, unsigned i)
+{
+    memmove(&f->held[i], &f->held[i + 1], (f->nheld - i - 1) * sizeof f->held[0]);
+    f->nheld--;
+    if (f->reorder_slot == (int)i)
+        f->reorder_slot = -1;
+    else if (f->reorder_slot > (int)i)
+        f->reorder_slot--;
+}
+
+static int earliest(const fault_t *f)
+{
+    int best = -1;
+    for (unsigned i = 0; i < f->nheld; i++)
+        if ((int)i != f->reorder_slot && (best < 0 || f->held[i].due < f->held[best].due))
+            best = (int)i;
+    return best;
+}
+
+static int deliver(fault_t *f, unsigned i, uint8_t *buf, size_t cap)
+{
+    int n = f->held[i].len;
+    if ((size_t)n > cap) {
+        unhold(f, i);
+        return PA10_ENOSPC;
+    }
+    memcpy(buf, f->held[i].buf, (size_t)n);
+    unhold(f, i);
+    return n;
+}
+
+static int fault_send(void *st, const uint8_t *buf, size_t len)
+{
+    fault_t *f = st;
+    f->stats.commands++;
+    if (f->stats.cut_after && f->stats.commands > f->stats.cut_after)
+        f->stats.cut = 1;
+    if (f->stats.cut)
+        return PA10_OK; /* swallowed: the cable is cut */
+    if (chance(f, f->p_txdrop)) {
+        f->stats.tx_dropped++;
+        return PA10_OK;
+    }
+    return f->inner->send(f->inner_st, buf, len);
+}
+
+/* Apply the reply-side faults to a frame just received; returns its new length or 0 if consumed. */
+static int mangle(fault_t *f, uint8_t *buf, int n, size_t cap)
+{
+    uint64_t t = f->clock.now(f->clock.ctx);
+    if (chance(f, f->p_drop)) {
+        f->stats.dropped++;
+        return 0;
+    }
+    if (n >= 1 && chance(f, f->p_seq)) {
+        buf[0] = (uint8_t)((buf[0] + 64) & PA10_SEQ_MAX);
+        f->stats.seq_replaced++;
+    }
+    if (n >= 2 && chance(f, f->p_badcmd)) {
+        buf[1] = (uint8_t)(buf[1] == 'X' ? 'Y' : 'X');
+        f->stats.bad_cmd++;
+    }
+    if (n > 2 && chance(f, f->p_corrupt)) {
+        unsigned bit = (unsigned)(rnd(f) * (double)((n - 2) * 8));
+        buf[2 + bit / 8] ^= (uint8_t)(1u << (bit % 8));
+        f->stats.corrupted++;
+    }
+    if (n > 1 && chance(f, f->p_trunc)) {
+        n--;
+        f->stats.truncated++;
+    }
+    if (chance(f, f->p_dup) && hold_frame(f, buf, n, t) >= 0)
+        f->stats.duplicated++;
+    if (f->delay_ns && chance(f, f->p_delay) && hold_frame(f, buf, n, t + f->delay_ns) >= 0) {
+        f->stats.delayed++;
+        return 0;
+    }
+    if (f->reorder_slot < 0 && chance(f, f->p_reorder)) {
+        int slot = hold_frame(f, buf, n, UINT64_MAX);
+        if (slot >= 0) {
+            f->reorder_slot = slot;
+            f->stats.reordered++;
+            return 0;
+        }
+    }
+    (void)cap;
+    return n;
+}
+
+static int fault_recv(void *st, uint8_t *buf, size_t cap, uint64_t deadline)
+{
+    fault_t *f = st;
+    for (;;) {
+        uint64_t t = f->clock.now(f->clock.ctx);
+        int e = earliest(f);
+        if (e >= 0 && f->held[e].due <= t)
+            return deliver(f, (unsigned)e, buf, cap);
+        uint64_t until = deadline;
+        if (e >= 0 && f->held[e].due < until)
+            until = f->held[e].due;
+        int n = f->inner->recv(f->inner_st, buf, cap, until);
+        if (n == PA10_ETIMEDOUT) {
+            if (e >= 0 && f->held[e].due <= deadline) {
+                f->clock.sleep_until(f->clock.ctx, f->held[e].due);
+                continue;
+            }
+            return PA10_ETIMEDOUT;
+        }
+        if (n <= 0)
+            return n;
+        f->stats.replies++;
+        if (f->stats.cut)
+            continue; /* nothing passes a cut cable */
+        n = mangle(f, buf, n, cap);
+        if (n == 0)
+            continue;
+        if (f->reorder_slot >= 0) {
+            /* the held frame goes out right after this one */
+            f->held[f->reorder_slot].due = 0;
+            f->reorder_slot = -1;
+        }
+        return n;
+    }
+}
+
+static void fault_close(void *st)
+{
+    fault_t *f = st;
+    f->inner->close(f->inner_st);
+    f->nheld = 0;
+    f->reorder_slot = -1;
+}
+
+static int fault_reopen(void *st)
+{
+    fault_t *f = st;
+    return f->inner->reopen ? f->inner->reopen(f->inner_st) : PA10_ENOTSUP;
+}
+
+static int fault_poll_fd(const void *st)
+{
+    const fault_t *f = st;
+    return f->inner->poll_fd ? f->inner->poll_fd(f->inner_st) : -1;
+}
+
+static int fault_props(const void *st, pa10_link_props_t *p)
+{
+    const fault_t *f = st;
+    if (f->inner->props)
+        return f->inner->props(f->inner_st, p);
+    memset(p, 0, sizeof *p);
+    return PA10_OK;
+}
+
+static int fault_clock(void *st, pa10_clock_t *clk)
+{
+    fault_t *f = st;
+    *clk = f->clock;
+    return PA10_OK;
+}
+
+static int fault_os_error(const void *st)
+{
+    const fault_t *f = st;
+    return f->inner->os_error ? f->inner->os_error(f->inner_st) : 0;
+}
+
+static const pa10_transport_ops_t fault_ops = {
+    .name = "fault",
+    .send = fault_send,
+    .recv = fault_recv,
+    .close = fault_close,
+    .poll_fd = fault_poll_fd,
+    .props = fault_props,
+    .clock = fault_clock,
+    .os_error = fault_os_error,
+    .reopen = fault_reopen,
+};
+
+int pa10_fault_open(pa10_t *arm, void *storage, size_t size, const char *rest,
+                    const pa10_transport_ops_t **ops)
+{
+    if (size < sizeof(fault_t) + 64)
+        return PA10_ENOSPC;
+    fault_t *f = storage;
+    memset(f, 0, sizeof *f);
+    f->rng = 1;
+    f->reorder_slot = -1;
+
+    const char *hash = strrchr(rest, '#');
+    size_t inner_len = hash ? (size_t)(hash - rest) : strlen(rest);
+    char inner[sizeof arm->uri];
+    if (inner_len == 0 || inner_len >= sizeof inner) {
+        pa10_uri_error(arm, "missing or too long inner URI (fault:URI#options)", NULL, "fault");
+        return PA10_EURI;
+    }
+    memcpy(inner, rest, inner_len);
+    inner[inner_len] = '\0';
+
+    bool delayp_set = false;
+    if (hash) {
+        const char *cur = hash + 1;
+        pa10_uri_opt_t o;
+        int r;
+        while ((r = pa10_uri_next_opt(&cur, NULL, &o)) == 1) {
+            static const struct {
+                const char *key;
+                size_t off;
+            } probs[] = {
+                {"drop", offsetof(fault_t, p_drop)},       {"txdrop", offsetof(fault_t, p_txdrop)},
+                {"delayp", offsetof(fault_t, p_delay)},    {"dup", offsetof(fault_t, p_dup)},
+                {"reorder", offsetof(fault_t, p_reorder)}, {"corrupt", offsetof(fault_t, p_corrupt)},
+                {"truncate", offsetof(fault_t, p_trunc)},  {"badcmd", offsetof(fault_t, p_badcmd)},
+                {"seq", offsetof(fault_t, p_seq)},
+            };
+            int e = PA10_EURI;
+            bool known = false;
+            for (size_t k = 0; k < sizeof probs / sizeof probs[0]; k++) {
+                if (pa10_uri_key_is(&o, probs[k].key)) {
+                    known = true;
+                    e = pa10_uri_double(&o, 0.0, 1.0, (double *)(void *)((char *)f + probs[k].off));
+                    if (k == 2)
+                        delayp_set = true;
+                }
+            }
+            unsigned long u;
+            double d;
+            if (known) {
+                /* handled */
+            } else if (pa10_uri_key_is(&o, "delay")) {
+                known = true;
+                e = pa10_uri_duration(&o, 0.0, 10.0, &d);
+                f->delay_ns = (uint64_t)(d * 1e9 + 0.5);
+            } else if (pa10_uri_key_is(&o, "cut")) {
+                known = true;
+                e = pa10_uri_uint(&o, 1, 0xFFFFFFFFul, &u);
+                f->stats.cut_after = u;
+            } else if (pa10_uri_key_is(&o, "seed")) {
+                known = true;
+                e = pa10_uri_uint(&o, 0, 0xFFFFFFFFul, &u);
+                f->rng = (uint64_t)u * 0x9E3779B97F4A7C15ULL + 1;
+            }
+            if (!known) {
+                pa10_uri_error(arm, "unknown option", &o, "fault");
+                return PA10_EURI;
+            }
+            if (e) {
+                pa10_uri_error(arm, e == PA10_ERANGE ? "value out of range" : "bad value", &o,
+                               "fault");
+                return e;
+            }
+        }
+        if (r < 0) {
+            pa10_uri_error(arm, "malformed option list (want key=value&...)", NULL, "fault");
+            return PA10_EURI;
+        }
+    }
+    if (f->delay_ns && !delayp_set)
+        f->p_delay = 1.0;
+
+    int rc = pa10_transport_open_uri(arm, f->inner_storage, size - sizeof(fault_t), inner,
+                                     &f->inner);
+    if (rc)
+        return rc;
+    f->inner_st = f->inner_storage;
+    if (!f->inner->clock || f->inner->clock(f->inner_st, &f->clock) != PA10_OK)
+        pa10_host_clock(&f->clock);
+    *ops = &fault_ops;
+    return PA10_OK;
+}
+
+const pa10_transport_ops_t *pa10_fault_inner(const pa10_transport_ops_t *ops, void *st,
+                                             void **inner_st)
+{
+    if (ops != &fault_ops)
+        return NULL;
+    fault_t *f = st;
+    *inner_st = f->inner_st;
+    return f->inner;
+}
+
+int pa10_fault_get_stats(pa10_t *arm, pa10_fault_stats_t *out)
+{
+    if (!arm || !out)
+        return PA10_EINVAL;
+    void *st;
+    const pa10_transport_ops_t *ops = pa10_get_transport(arm, &st);
+    while (ops) {
+        if (ops == &fault_ops) {
+            *out = ((fault_t *)st)->stats;
+            return PA10_OK;
+        }
+        void *in;
+        ops = pa10_fault_inner(ops, st, &in);
+        st = in;
+    }
+    return PA10_ENOTSUP;
+}

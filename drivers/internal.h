@@ -1,0 +1,55 @@
+/*
+ * Internal to drivers/: URI option parsing and the hooks drivers share.
+ * Grammar (docs/transports.md): scheme:path?key=value&key=value, and for a
+ * wrapper scheme:INNER#key=value&key=value.
+ */
+#ifndef PA10_DRIVERS_INTERNAL_H
+#define PA10_DRIVERS_INTERNAL_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <pa10/pa10.h>
+#include <pa10/sim.h>
+
+/** One key=value option; strings point into the URI, not terminated. */
+typedef struct pa10_uri_opt {
+    const char *key;
+    size_t klen;
+    const char *val;
+    size_t vlen;
+} pa10_uri_opt_t;
+
+/** Take the next option from *cursor ("k=v&k=v", stops at '\0' or `end`). Returns 1, 0 at end, PA10_EURI. */
+int pa10_uri_next_opt(const char **cursor, const char *end, pa10_uri_opt_t *o);
+/** True when the option's key is `key`. */
+bool pa10_uri_key_is(const pa10_uri_opt_t *o, const char *key);
+/** Parse a finite number in [lo, hi]. */
+int pa10_uri_double(const pa10_uri_opt_t *o, double lo, double hi, double *out);
+/** Parse a duration with unit ns, us, ms or s (bare number: seconds) into seconds, in [lo, hi]. */
+int pa10_uri_duration(const pa10_uri_opt_t *o, double lo, double hi, double *out);
+/** Parse an unsigned integer (decimal or 0x hex) in [lo, hi]. */
+int pa10_uri_uint(const pa10_uri_opt_t *o, unsigned long lo, unsigned long hi, unsigned long *out);
+/** Parse a boolean: 1/0, true/false, yes/no, on/off. */
+int pa10_uri_bool(const pa10_uri_opt_t *o, bool *out);
+/** Write "unknown option 'key' for scheme" (or another message) into the handle's detail. */
+void pa10_uri_error(pa10_t *arm, const char *what, const pa10_uri_opt_t *o, const char *scheme);
+
+/** The host's CLOCK_MONOTONIC clock (drivers/clock.c). */
+void pa10_host_clock(pa10_clock_t *clk);
+
+/**
+ * Open a transport by URI into `storage` (used by pa10_open and by
+ * wrappers for their inner transport). Returns 0 and the ops table.
+ */
+int pa10_transport_open_uri(pa10_t *arm, void *storage, size_t size, const char *uri,
+                            const pa10_transport_ops_t **ops);
+
+/** Wrappers: the transport a wrapper wraps (NULL if `ops` is not a wrapper). */
+const pa10_transport_ops_t *pa10_fault_inner(const pa10_transport_ops_t *ops, void *st,
+                                             void **inner_st);
+/** The model of a sim: transport state, or NULL if `ops` is not sim's. */
+pa10_sim_t *pa10_sim_link_model_of(const pa10_transport_ops_t *ops, void *st);
+
+#endif

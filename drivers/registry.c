@@ -1,0 +1,107 @@
+/*
+ * libpa10 URI registry and pa10_open: the one place that knows every
+ * driver. docs/transports.md has the grammar:
+ *   scheme:path?key=value&key=value       a transport
+ *   wrapper:URI#key=value&key=value       a wrapper around another URI
+ */
+#include <stdio.h>
+#include <string.h>
+
+#include <pa10/fault.h>
+#include <pa10/sim_link.h>
+
+#include "internal.h"
+
+typedef int (*driver_open_fn)(pa10_t *arm, void *storage, size_t size, const char *rest,
+                              const pa10_transport_ops_t **ops);
+
+static const struct driver {
+    const char *scheme;
+    driver_open_fn open;
+} drivers[] = {
+    {"sim", pa10_sim_link_open},
+    {"fault", pa10_fault_open},
+};
+
+int pa10_transport_open_uri(pa10_t *arm, void *storage, size_t size, const char *uri,
+                            const pa10_transport_ops_t **ops)
+{
+    const char *colon = strchr(uri, ':');
+    if (!colon || colon == uri) {
+        snprintf(arm->detail, sizeof arm->detail,
+                 "'%.60s' is not a URI (want scheme:..., e.g. sim: or udp://HOST:PORT)", uri);
+        return PA10_EURI;
+    }
+    size_t n = (size_t)(colon - uri);
+    for (size_t i = 0; i < sizeof drivers / sizeof drivers[0]; i++)
+        if (strlen(drivers[i].scheme) == n && !memcmp(drivers[i].scheme, uri, n))
+            return drivers[i].open(arm, storage, size, colon + 1, ops);
+    snprintf(arm->detail, sizeof arm->detail, "unknown transport scheme '%.*s:' (known: %s)",
+             (int)(n > 40 ? 40 : n), uri, "sim: fault: udp: serial:");
+    return PA10_EURI;
+}
+
+/* Re-open a transport without its own reopen: open the URI anew. */
+static int reopen_uri(pa10_t *arm)
+{
+    size_t size;
+    void *st = pa10_transport_storage(arm, &size);
+    const pa10_transport_ops_t *ops;
+    int rc = pa10_transport_open_uri(arm, st, size, arm->uri, &ops);
+    if (rc == PA10_OK)
+        arm->ops = ops;
+    return rc;
+}
+
+int pa10_open_opts(pa10_t *arm, const char *uri, const pa10_options_t *opts)
+{
+    if (!arm || !uri)
+        return PA10_EINVAL;
+    memset(arm, 0, offsetof(pa10_t, transport));
+    if (opts)
+        arm->opt = *opts;
+    else
+        pa10_options_default(&arm->opt);
+    size_t len = strlen(uri);
+    if (len >= sizeof arm->uri) {
+        snprintf(arm->detail, sizeof arm->detail, "URI longer than %zu bytes",
+                 sizeof arm->uri - 1);
+        return PA10_EURI;
+    }
+    memcpy(arm->uri, uri, len + 1);
+
+    size_t size;
+    void *st = pa10_transport_storage(arm, &size);
+    const pa10_transport_ops_t *ops;
+    int rc = pa10_transport_open_uri(arm, st, size, uri, &ops);
+    if (rc)
+        return rc;
+    pa10_clock_t clk;
+    if (!ops->clock || ops->clock(st, &clk) != PA10_OK)
+        pa10_host_clock(&clk);
+    arm->reopen = reopen_uri;
+    rc = pa10_attach(arm, ops, st, &clk, &arm->opt);
+    if (rc)
+        ops->close(st);
+    return rc;
+}
+
+int pa10_open(pa10_t *arm, const char *uri)
+{
+    return pa10_open_opts(arm, uri, NULL);
+}
+
+pa10_sim_t *pa10_sim_link_model(pa10_t *arm)
+{
+    void *st;
+    const pa10_transport_ops_t *ops = pa10_get_transport(arm, &st);
+    while (ops) {
+        pa10_sim_t *m = pa10_sim_link_model_of(ops, st);
+        if (m)
+            return m;
+        void *in;
+        ops = pa10_fault_inner(ops, st, &in);
+        st = in;
+    }
+    return NULL;
+}

@@ -1,0 +1,249 @@
+/* libpa10 `sim:` transport: the cabinet model in-process (docs/transports.md). */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <pa10/sim_link.h>
+
+#include "internal.h"
+
+typedef struct sim_link {
+    pa10_sim_t model;
+    bool realtime;
+    bool open;
+    uint64_t vtime;   /* virtual clock, ns */
+    uint64_t rt_base; /* realtime: host time of model time 0 */
+    pa10_clock_t host;
+    int pending;      /* length of the reply waiting to be received, 0 = none */
+    uint8_t reply[PA10_LEN_MAX];
+} sim_link_t;
+
+/* Bring the model's time up to the link's clock. */
+static void catch_up(sim_link_t *s)
+{
+    if (!s->realtime)
+        return;
+    double t = (double)(s->host.now(s->host.ctx) - s->rt_base) * 1e-9;
+    pa10_sim_state_t st;
+    pa10_sim_get_state(&s->model, &st);
+    if (t > st.time)
+        pa10_sim_advance(&s->model, t - st.time);
+}
+
+static uint64_t vclock_now(void *ctx)
+{
+    return ((sim_link_t *)ctx)->vtime;
+}
+
+static int vclock_sleep_until(void *ctx, uint64_t t)
+{
+    sim_link_t *s = ctx;
+    if (t > s->vtime) {
+        pa10_sim_advance(&s->model, (double)(t - s->vtime) * 1e-9);
+        s->vtime = t;
+    }
+    return PA10_OK;
+}
+
+static int sim_send(void *st, const uint8_t *buf, size_t len)
+{
+    sim_link_t *s = st;
+    if (!s->open)
+        return PA10_ECLOSED;
+    catch_up(s);
+    int r = pa10_sim_handle(&s->model, buf, len, s->reply, sizeof s->reply);
+    s->pending = r > 0 ? r : 0; /* a payload the cabinet rejects gets no reply */
+    return PA10_OK;
+}
+
+static int sim_recv(void *st, uint8_t *buf, size_t cap, uint64_t deadline)
+{
+    sim_link_t *s = st;
+    (void)deadline; /* the model replies at once, or never */
+    if (!s->open)
+        return PA10_ECLOSED;
+    if (!s->pending)
+        return PA10_ETIMEDOUT;
+    int n = s->pending;
+    s->pending = 0;
+    if ((size_t)n > cap)
+        return PA10_ENOSPC;
+    memcpy(buf, s->reply, (size_t)n);
+    return n;
+}
+
+static void sim_close(void *st)
+{
+    sim_link_t *s = st;
+    s->open = false; /* the simulated arm stays as it is, for a later reopen */
+    s->pending = 0;
+}
+
+static int sim_reopen(void *st)
+{
+    sim_link_t *s = st;
+    s->open = true;
+    s->pending = 0;
+    return PA10_OK;
+}
+
+static int sim_clock(void *st, pa10_clock_t *clk)
+{
+    sim_link_t *s = st;
+    if (s->realtime) {
+        *clk = s->host;
+    } else {
+        clk->now = vclock_now;
+        clk->sleep_until = vclock_sleep_until;
+        clk->ctx = s;
+    }
+    return PA10_OK;
+}
+
+static int sim_props(const void *st, pa10_link_props_t *p)
+{
+    const sim_link_t *s = st;
+    memset(p, 0, sizeof *p);
+    p->bits_per_cycle = (PA10_LEN_C + PA10_LEN_C_REPLY_EXT) * 8;
+    p->virtual_time = !s->realtime;
+    return PA10_OK;
+}
+
+static const pa10_transport_ops_t sim_ops = {
+    .name = "sim",
+    .send = sim_send,
+    .recv = sim_recv,
+    .close = sim_close,
+    .props = sim_props,
+    .clock = sim_clock,
+    .reopen = sim_reopen,
+};
+
+static int parse_angles(const pa10_uri_opt_t *o, double out[PA10_AXES])
+{
+    char buf[256];
+    if (o->vlen == 0 || o->vlen >= sizeof buf)
+        return PA10_EURI;
+    memcpy(buf, o->val, o->vlen);
+    buf[o->vlen] = '\0';
+    const char *p = buf;
+    for (int i = 0; i < PA10_AXES; i++) {
+        char *e;
+        double v = strtod(p, &e);
+        if (e == p || !isfinite(v))
+            return PA10_EURI;
+        out[i] = v * (3.14159265358979323846 / 180.0);
+        p = e;
+        if (i < PA10_AXES - 1) {
+            if (*p != ',')
+                return PA10_EURI;
+            p++;
+        }
+    }
+    return *p ? PA10_EURI : PA10_OK;
+}
+
+int pa10_sim_link_open(pa10_t *arm, void *storage, size_t size, const char *rest,
+                       const pa10_transport_ops_t **ops)
+{
+    if (size < sizeof(sim_link_t))
+        return PA10_ENOSPC;
+    sim_link_t *s = storage;
+    memset(s, 0, sizeof *s);
+    pa10_host_clock(&s->host);
+
+    if (*rest && *rest != '?') {
+        pa10_uri_error(arm, "unexpected path (sim: takes only ?options)", NULL, "sim");
+        return PA10_EURI;
+    }
+    if (*rest == '?')
+        rest++;
+
+    pa10_sim_params_t p;
+    pa10_variant_t variant = arm->opt.joints.variant ? arm->opt.joints.variant : PA10_VARIANT_7C;
+    bool worst = false, has_wd = false, has_lag = false, has_ext = false, has_base = false;
+    bool ext = false;
+    double wd = 0, lag = 0;
+    unsigned long base = 1;
+    pa10_sim_start_t start;
+    memset(&start, 0, sizeof start);
+
+    pa10_uri_opt_t o;
+    int r;
+    const char *cur = rest;
+    while ((r = pa10_uri_next_opt(&cur, NULL, &o)) == 1) {
+        int e = PA10_OK;
+        bool b;
+        if (pa10_uri_key_is(&o, "realtime")) {
+            e = pa10_uri_bool(&o, &b);
+            s->realtime = b;
+        } else if (pa10_uri_key_is(&o, "params")) {
+            if (o.vlen == 5 && !memcmp(o.val, "worst", 5))
+                worst = true;
+            else if (o.vlen == 7 && !memcmp(o.val, "default", 7))
+                worst = false;
+            else
+                e = PA10_EURI;
+        } else if (pa10_uri_key_is(&o, "variant")) {
+            if (o.vlen == 2 && !memcmp(o.val, "7c", 2))
+                variant = PA10_VARIANT_7C;
+            else if (o.vlen == 2 && !memcmp(o.val, "6c", 2))
+                variant = PA10_VARIANT_6C;
+            else
+                e = PA10_EURI;
+        } else if (pa10_uri_key_is(&o, "watchdog")) {
+            e = pa10_uri_duration(&o, 0.001, 10.0, &wd);
+            has_wd = true;
+        } else if (pa10_uri_key_is(&o, "lag")) {
+            e = pa10_uri_duration(&o, 0.0, 1.0, &lag);
+            has_lag = true;
+        } else if (pa10_uri_key_is(&o, "angles")) {
+            e = parse_angles(&o, start.angle);
+        } else if (pa10_uri_key_is(&o, "extended")) {
+            e = pa10_uri_bool(&o, &ext);
+            has_ext = true;
+        } else if (pa10_uri_key_is(&o, "axis_base")) {
+            e = pa10_uri_uint(&o, 0, 1, &base);
+            has_base = true;
+        } else {
+            pa10_uri_error(arm, "unknown option", &o, "sim");
+            return PA10_EURI;
+        }
+        if (e) {
+            pa10_uri_error(arm, e == PA10_ERANGE ? "value out of range" : "bad value", &o, "sim");
+            return e;
+        }
+    }
+    if (r < 0) {
+        pa10_uri_error(arm, "malformed option list (want key=value&...)", NULL, "sim");
+        return PA10_EURI;
+    }
+
+    if (worst)
+        pa10_sim_params_worst(&p, variant);
+    else
+        pa10_sim_params_default(&p, variant);
+    if (has_wd)
+        p.watchdog = wd;
+    if (has_lag)
+        for (int i = 0; i < PA10_AXES; i++)
+            p.lag[i] = lag;
+    if (has_ext)
+        p.extended_reply = ext;
+    if (has_base)
+        p.axis_base = (unsigned)base;
+    r = pa10_sim_init(&s->model, &p, &start);
+    if (r) {
+        pa10_uri_error(arm, "start state not possible", NULL, "sim");
+        return r;
+    }
+    s->rt_base = s->host.now(s->host.ctx);
+    s->open = true;
+    *ops = &sim_ops;
+    return PA10_OK;
+}
+
+pa10_sim_t *pa10_sim_link_model_of(const pa10_transport_ops_t *ops, void *st)
+{
+    return ops == &sim_ops ? &((sim_link_t *)st)->model : NULL;
+}

@@ -1,0 +1,138 @@
+/* libpa10: URI option parsing shared by the drivers. */
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "internal.h"
+
+int pa10_uri_next_opt(const char **cursor, const char *end, pa10_uri_opt_t *o)
+{
+    const char *p = *cursor;
+    if (!p || p == end || *p == '\0')
+        return 0;
+    const char *stop = p;
+    while (stop != end && *stop && *stop != '&')
+        stop++;
+    const char *eq = memchr(p, '=', (size_t)(stop - p));
+    if (!eq || eq == p)
+        return PA10_EURI;
+    o->key = p;
+    o->klen = (size_t)(eq - p);
+    o->val = eq + 1;
+    o->vlen = (size_t)(stop - eq - 1);
+    *cursor = (stop != end && *stop == '&') ? stop + 1 : stop;
+    return 1;
+}
+
+bool pa10_uri_key_is(const pa10_uri_opt_t *o, const char *key)
+{
+    return strlen(key) == o->klen && memcmp(o->key, key, o->klen) == 0;
+}
+
+static int copy_val(const pa10_uri_opt_t *o, char *buf, size_t cap)
+{
+    if (o->vlen == 0 || o->vlen >= cap)
+        return PA10_EURI;
+    memcpy(buf, o->val, o->vlen);
+    buf[o->vlen] = '\0';
+    return PA10_OK;
+}
+
+static int parse_num(const char *s, double *out, const char **rest)
+{
+    char *e;
+    errno = 0;
+    double v = strtod(s, &e);
+    if (e == s || errno == ERANGE || !isfinite(v))
+        return PA10_EURI;
+    *out = v;
+    *rest = e;
+    return PA10_OK;
+}
+
+int pa10_uri_double(const pa10_uri_opt_t *o, double lo, double hi, double *out)
+{
+    char buf[64];
+    const char *rest;
+    double v;
+    if (copy_val(o, buf, sizeof buf) || parse_num(buf, &v, &rest) || *rest)
+        return PA10_EURI;
+    if (v < lo || v > hi)
+        return PA10_ERANGE;
+    *out = v;
+    return PA10_OK;
+}
+
+int pa10_uri_duration(const pa10_uri_opt_t *o, double lo, double hi, double *out)
+{
+    char buf[64];
+    const char *rest;
+    double v;
+    if (copy_val(o, buf, sizeof buf) || parse_num(buf, &v, &rest))
+        return PA10_EURI;
+    double scale;
+    if (!strcmp(rest, "") || !strcmp(rest, "s"))
+        scale = 1.0;
+    else if (!strcmp(rest, "ms"))
+        scale = 1e-3;
+    else if (!strcmp(rest, "us"))
+        scale = 1e-6;
+    else if (!strcmp(rest, "ns"))
+        scale = 1e-9;
+    else
+        return PA10_EURI;
+    v *= scale;
+    if (v < lo || v > hi)
+        return PA10_ERANGE;
+    *out = v;
+    return PA10_OK;
+}
+
+int pa10_uri_uint(const pa10_uri_opt_t *o, unsigned long lo, unsigned long hi, unsigned long *out)
+{
+    char buf[32];
+    if (copy_val(o, buf, sizeof buf) || buf[0] == '-' || buf[0] == '+')
+        return PA10_EURI;
+    char *e;
+    errno = 0;
+    unsigned long v = strtoul(buf, &e, 0);
+    if (*e || errno == ERANGE)
+        return PA10_EURI;
+    if (v < lo || v > hi)
+        return PA10_ERANGE;
+    *out = v;
+    return PA10_OK;
+}
+
+int pa10_uri_bool(const pa10_uri_opt_t *o, bool *out)
+{
+    static const char *const yes[] = {"1", "true", "yes", "on"};
+    static const char *const no[] = {"0", "false", "no", "off"};
+    char buf[8];
+    if (copy_val(o, buf, sizeof buf))
+        return PA10_EURI;
+    for (size_t i = 0; i < 4; i++) {
+        if (!strcmp(buf, yes[i])) {
+            *out = true;
+            return PA10_OK;
+        }
+        if (!strcmp(buf, no[i])) {
+            *out = false;
+            return PA10_OK;
+        }
+    }
+    return PA10_EURI;
+}
+
+void pa10_uri_error(pa10_t *arm, const char *what, const pa10_uri_opt_t *o, const char *scheme)
+{
+    char *d = arm->detail;
+    size_t cap = sizeof arm->detail;
+    if (o)
+        snprintf(d, cap, "%s '%.*s' for %s:", what, (int)o->klen, o->key, scheme);
+    else
+        snprintf(d, cap, "%s for %s:", what, scheme);
+}

@@ -1,0 +1,1344 @@
+/*
+ * libpa10 arm: the host state machine, the service calls, the per-cycle
+ * exchange and its supervision. Free of drivers: it talks to a transport
+ * only through its ops table and keeps time only through a pa10_clock_t.
+ * docs/api.md and docs/architecture.md describe the contract implemented
+ * here.
+ */
+#include <pa10/pa10.h>
+
+#include <math.h>
+#include <stddef.h>
+#include <string.h>
+
+#define ARM_MAGIC 0x50413130u /* "PA10" */
+
+/* Phases of a service request; a request is a short script of them. */
+enum phase {
+    PH_DECEL = 1,     /* velocity 0 until every command count is 0, then hold */
+    PH_BRAKE_DWELL,   /* 0x0003 (servo on, brake on, speed 0) for brake_dwell */
+    PH_SERVO_OFF,     /* servo-off word for servo_off_dwell */
+    PH_END_CMD,       /* E */
+    PH_REOPEN,        /* reopen a closed link */
+    PH_ALARM_CLEAR,   /* one A per used axis */
+    PH_START,         /* S */
+    PH_SERVO_ON,      /* 0x0003 for servo_on_dwell, reading the angles */
+    PH_MOVE_HERE,     /* capture the hold target: HOLD */
+    PH_TRAJ,          /* synchronised trajectory to req.target */
+    PH_WAIT_HOLD,     /* until the hold target is captured */
+    PH_CLOSE,         /* close the link: ENDED */
+    PH_MONITOR,       /* enter MONITOR */
+    PH_BRAKE_FREE     /* T: BRAKE_RELEASE */
+};
+
+#define SCRIPT_MAX 16
+
+/* The request's script lives in req.q0..: keep it in a private side array. */
+typedef struct script {
+    uint8_t ph[SCRIPT_MAX];
+    unsigned n;
+} script_t;
+
+/* pa10_request_t has no script field in the public layout; it is kept in
+ * the handle's reserved bytes (private by convention, same ABI). */
+typedef struct arm_private {
+    script_t script;
+    double hold_timer;     /* s of zero command while waiting to capture hold */
+    double phase_t0;       /* s, start of the current phase (clock) */
+    bool phase_started;
+    pa10_op_t last_op;
+} arm_private_t;
+
+_Static_assert(sizeof(arm_private_t) <= sizeof(((pa10_t *)0)->reserved),
+               "private state must fit the reserved bytes");
+
+static arm_private_t *priv(pa10_t *a)
+{
+    return (arm_private_t *)(void *)a->reserved;
+}
+
+static bool valid(const pa10_t *a)
+{
+    return a && a->magic == ARM_MAGIC;
+}
+
+/* ---- options -------------------------------------------------------------- */
+
+int pa10_options_default(pa10_options_t *o)
+{
+    if (!o)
+        return PA10_EINVAL;
+    memset(o, 0, sizeof *o);
+    o->rate = 1000.0;
+    o->force_rate = false;
+    o->pacing = true;
+    o->reply_deadline = 0.8;
+    o->missed_replies = 2;
+    o->setpoint_timeout = 0.1;
+    o->init_speed = 0.25;
+    o->brake_dwell = 0.1;
+    o->servo_on_dwell = 0.1;
+    o->servo_off_dwell = 0.1;
+    o->hold_gain = 10.0;
+    o->hold_speed = 0.05;
+    o->servo_off_word = PA10_WORD_SERVO_OFF;
+    o->trailer_word = 0x0000;
+    o->axis_base = 1;
+    o->node_host = PA10_NODE_HOST;
+    o->node_servo = PA10_NODE_SERVO;
+    o->bit_rate = 10e6;
+    pa10_joints_default(&o->joints, PA10_VARIANT_7C);
+    pa10_limit_params_default(&o->limits, 1.0 / o->rate);
+    for (int i = 0; i < PA10_AXES; i++)
+        o->sign[i] = 1;
+    return PA10_OK;
+}
+
+static bool finite_in(double v, double lo, double hi)
+{
+    return isfinite(v) && v >= lo && v <= hi;
+}
+
+static int check_options(const pa10_options_t *o)
+{
+    if (!isfinite(o->rate) || o->rate <= 0.0)
+        return PA10_ERATE;
+    if (!finite_in(o->reply_deadline, 0.01, 1.0) || o->missed_replies < 1 ||
+        o->missed_replies > 1000)
+        return PA10_ERANGE;
+    if (!finite_in(o->setpoint_timeout, 1.0 / o->rate, 3600.0))
+        return PA10_ERANGE;
+    if (!finite_in(o->init_speed, 1e-6, 1.0) || !finite_in(o->hold_speed, 1e-6, 1.0) ||
+        !finite_in(o->hold_gain, 1e-6, 1e4))
+        return PA10_ERANGE;
+    if (!finite_in(o->brake_dwell, 0.0, 60.0) || !finite_in(o->servo_on_dwell, 0.0, 60.0) ||
+        !finite_in(o->servo_off_dwell, 0.0, 60.0))
+        return PA10_ERANGE;
+    if ((o->servo_off_word & PA10_CW_SERVO) || !(o->servo_off_word & PA10_CW_BRAKE))
+        return PA10_ERANGE; /* a servo-off word must switch the servo off and brake */
+    if (o->axis_base > 1 || !finite_in(o->bit_rate, 1.0, 1e10))
+        return PA10_ERANGE;
+    int rc = pa10_joints_validate(&o->joints);
+    if (rc)
+        return rc;
+    for (int i = 0; i < PA10_AXES; i++) {
+        if (o->sign[i] != 1 && o->sign[i] != -1)
+            return PA10_ERANGE;
+        if (!finite_in(o->offset[i], -6.283185307179586, 6.283185307179586))
+            return PA10_ERANGE;
+        /* the standby posture is in the user's frame; check it in the cabinet's */
+        double c = o->sign[i] * o->standby[i] + o->offset[i];
+        if (!isfinite(o->standby[i]) || fabs(c) > o->joints.joint[i].soft_limit)
+            return PA10_ERANGE;
+    }
+    return PA10_OK;
+}
+
+/* ---- small helpers ------------------------------------------------------- */
+
+static uint64_t now(const pa10_t *a)
+{
+    return a->clock.now(a->clock.ctx);
+}
+
+static double secs(uint64_t ns)
+{
+    return (double)ns * 1e-9;
+}
+
+static uint64_t to_ns(double s)
+{
+    return s <= 0.0 ? 0 : (uint64_t)(s * 1e9 + 0.5);
+}
+
+static bool used(const pa10_t *a, int i)
+{
+    return a->opt.joints.joint[i].used;
+}
+
+static void set_detail(pa10_t *a, const char *s)
+{
+    size_t n = strlen(s);
+    if (n >= sizeof a->detail)
+        n = sizeof a->detail - 1;
+    memcpy(a->detail, s, n);
+    a->detail[n] = '\0';
+}
+
+static void window_push(pa10_t *a, bool ok)
+{
+    unsigned pos = a->window_pos;
+    uint64_t bit = (uint64_t)1 << (pos % 64);
+    if (ok)
+        a->window[pos / 64] |= bit;
+    else
+        a->window[pos / 64] &= ~bit;
+    a->window_pos = (pos + 1) % 100;
+    if (a->window_len < 100)
+        a->window_len++;
+    unsigned good = 0;
+    for (unsigned i = 0; i < a->window_len; i++)
+        good += (unsigned)((a->window[i / 64] >> (i % 64)) & 1u);
+    a->link.success_rate = (double)good / (double)a->window_len;
+}
+
+/* ---- entering FAULT -------------------------------------------------------- */
+
+static int send_short(pa10_t *a, char cmd, int tries);
+
+static void enter_fault(pa10_t *a, pa10_fault_kind_t kind, int axis, unsigned code)
+{
+    a->fault.kind = kind;
+    a->fault.axis = axis;
+    a->fault.code = code;
+    a->fault.cycle = a->fb.cycle;
+    a->state = PA10_STATE_FAULT;
+    a->sp_valid = false;
+    a->holding = false;
+    memset(a->cmd, 0, sizeof a->cmd);
+    if (a->req.op != PA10_OP_NONE && a->req.op != PA10_OP_END) {
+        a->req.result = PA10_EFAULT;
+        a->req.op = PA10_OP_NONE;
+    }
+    /* Stop the cabinet now: E brakes and leaves control mode. On a lost
+     * link the cabinet's own watchdog does it. */
+    if (a->control_mode && kind != PA10_FAULT_LINK_LOST && kind != PA10_FAULT_IO)
+        (void)send_short(a, PA10_CMD_END, 1);
+    a->control_mode = false;
+}
+
+/* ---- one exchange ----------------------------------------------------------- */
+
+static bool recently_missed(const pa10_t *a, uint8_t seq)
+{
+    unsigned n = a->missed_count < 4 ? a->missed_count : 4;
+    for (unsigned i = 0; i < n; i++)
+        if (a->missed_seq[i] == seq)
+            return true;
+    return false;
+}
+
+static void io_error(pa10_t *a, int rc)
+{
+    a->os_error = a->ops->os_error ? a->ops->os_error(a->tstate) : 0;
+    if (rc == PA10_ECLOSED)
+        set_detail(a, "the peer closed the link");
+    else
+        set_detail(a, "transport I/O error");
+}
+
+/*
+ * Send one payload and wait for its reply until the reply deadline.
+ * Returns 0 (reply decoded into *rep for 'C'), PA10_ETIMEDOUT (missing),
+ * PA10_ELINK (missing, and too many in a row), PA10_EIO/PA10_ECLOSED.
+ */
+static int exchange(pa10_t *a, const uint8_t *out, size_t n, pa10_reply_c_t *rep)
+{
+    const char cmd = (char)out[1];
+    const uint8_t seq = out[0];
+    uint64_t t_send = now(a);
+
+    if (a->trace_fn)
+        a->trace_fn(a->trace_ctx, '>', t_send, out, n);
+    int rc = a->ops->send(a->tstate, out, n);
+    a->seq = (uint8_t)((a->seq + 1) & PA10_SEQ_MAX);
+    a->link.exchanges++;
+    if (cmd == PA10_CMD_CONTROL)
+        a->link.cycles++;
+    if (rc < 0) {
+        io_error(a, rc);
+        return rc;
+    }
+
+    uint64_t deadline = t_send + (uint64_t)((double)a->period_ns * a->opt.reply_deadline);
+    for (;;) {
+        uint8_t buf[PA10_LEN_MAX + 3];
+        int r = a->ops->recv(a->tstate, buf, sizeof buf, deadline);
+        if (r == PA10_ETIMEDOUT)
+            break;
+        if (r == PA10_EPROTO || r == PA10_ENOSPC) {
+            a->link.malformed++;
+            continue;
+        }
+        if (r < 0) {
+            io_error(a, r);
+            return r;
+        }
+        uint64_t t_recv = now(a);
+        size_t len = (size_t)r;
+        if (a->trace_fn)
+            a->trace_fn(a->trace_ctx, '<', t_recv, buf, len);
+        if (len >= 1 && buf[0] != seq) {
+            if (recently_missed(a, buf[0]))
+                a->link.late++;
+            else
+                a->link.out_of_seq++;
+            continue;
+        }
+        int d = cmd == PA10_CMD_CONTROL ? pa10_decode_c_reply(buf, len, seq, rep)
+                                        : pa10_decode_short_reply(buf, len, seq, cmd);
+        if (d < 0) {
+            a->link.malformed++;
+            continue;
+        }
+        a->link.replies++;
+        a->link.consecutive_missing = 0;
+        uint64_t rtt = t_recv - t_send;
+        a->link.last_rtt_ns = rtt;
+        if (rtt > a->link.worst_rtt_ns)
+            a->link.worst_rtt_ns = rtt;
+        window_push(a, true);
+        return PA10_OK;
+    }
+    a->link.lost++;
+    a->link.consecutive_missing++;
+    a->missed_seq[a->missed_count % 4] = seq;
+    a->missed_count++;
+    window_push(a, false);
+    if (a->link.consecutive_missing >= a->opt.missed_replies)
+        return PA10_ELINK;
+    return PA10_ETIMEDOUT;
+}
+
+/* A short command (S, E, T, A-less) with up to `tries` attempts. */
+static int send_short(pa10_t *a, char cmd, int tries)
+{
+    int rc = PA10_ETIMEDOUT;
+    for (int t = 0; t < tries; t++) {
+        uint8_t out[PA10_LEN_SHORT];
+        pa10_encode_short(out, sizeof out, a->seq, cmd);
+        rc = exchange(a, out, sizeof out, NULL);
+        if (rc != PA10_ETIMEDOUT)
+            break;
+    }
+    return rc;
+}
+
+/* ---- supervision ----------------------------------------------------------- */
+
+static bool supervise(pa10_t *a, const pa10_reply_c_t *r, bool servo_expected)
+{
+    for (int i = 0; i < PA10_AXES; i++) {
+        if (!used(a, i))
+            continue;
+        uint16_t w = r->axis[i].status;
+        unsigned code = PA10_ALARM_CODE(w);
+        if (code) {
+            enter_fault(a, PA10_FAULT_AXIS_ALARM, i, code);
+            return false;
+        }
+        if (w & (PA10_AX_LIMIT_POS | PA10_AX_LIMIT_NEG)) {
+            enter_fault(a, PA10_FAULT_AXIS_LIMIT, i, w & 3u);
+            return false;
+        }
+        if (w & PA10_AX_UNCONTROLLABLE) {
+            enter_fault(a, PA10_FAULT_AXIS_UNCONTROLLABLE, i, 0);
+            return false;
+        }
+        if (servo_expected && (w & PA10_AX_SERVO_OFF)) {
+            enter_fault(a, PA10_FAULT_AXIS_SERVO_OFF, i, 0);
+            return false;
+        }
+    }
+    /* Switch polarity as docs/protocol.md states (one place: these masks). */
+    uint16_t c = r->cpu_status;
+    static const struct {
+        uint16_t mask;
+        bool when_set;
+        pa10_fault_kind_t kind;
+    } cpu_faults[] = {
+        {PA10_CPU_ESTOP_OPEN, true, PA10_FAULT_ESTOP},
+        {PA10_CPU_UNCONTROLLABLE, true, PA10_FAULT_CPU_UNCONTROLLABLE},
+        {PA10_CPU_LIMIT_OPEN, true, PA10_FAULT_LIMIT_SWITCH},
+        {PA10_CPU_TEACH_CLOSED, true, PA10_FAULT_TEACH_SWITCH},
+    };
+    if (PA10_ALARM_CODE(c)) {
+        enter_fault(a, PA10_FAULT_CPU_ALARM, -1, PA10_ALARM_CODE(c));
+        return false;
+    }
+    for (size_t k = 0; k < sizeof cpu_faults / sizeof cpu_faults[0]; k++) {
+        if (((c & cpu_faults[k].mask) != 0) == cpu_faults[k].when_set) {
+            enter_fault(a, cpu_faults[k].kind, -1, 0);
+            return false;
+        }
+    }
+    if ((a->opt.trailer_word & PA10_CW_DEADMAN) && !(c & PA10_CPU_DEADMAN_CLOSED)) {
+        enter_fault(a, PA10_FAULT_DEADMAN, -1, 0);
+        return false;
+    }
+    return true;
+}
+
+static void store_feedback(pa10_t *a, const pa10_reply_c_t *r)
+{
+    for (int i = 0; i < PA10_AXES; i++) {
+        a->fb.angle[i] = pa10_counts_to_angle(r->axis[i].angle);
+        a->fb.speed[i] = pa10_counts_to_speed(r->axis[i].speed);
+        a->fb.torque[i] = pa10_counts_to_torque(r->axis[i].torque,
+                                                a->opt.joints.joint[i].rated_torque);
+        a->fb.status[i] = r->axis[i].status;
+    }
+    a->fb.cpu_status = r->cpu_status;
+    a->fb.valid = true;
+}
+
+/*
+ * One C exchange: every used axis gets `word` and the limit-checked speed
+ * of `want` (rad/s, cabinet frame). Returns 0, PA10_ETIMEDOUT (reply
+ * missing, command still counted as sent), or an error after entering FAULT.
+ */
+static int control_exchange(pa10_t *a, uint16_t word, const double want[PA10_AXES],
+                            bool servo_expected)
+{
+    double cmd[PA10_AXES];
+    int16_t counts[PA10_AXES];
+    static const double zero[PA10_AXES];
+    const bool moving = (word & PA10_CW_SERVO) && !(word & PA10_CW_BRAKE);
+    int lrc = pa10_limit_check(&a->opt.joints, &a->opt.limits, a->cmd, a->fb.angle,
+                               moving ? want : zero, cmd, counts, &a->clamps);
+    if (lrc == PA10_EINVAL) {
+        memset(cmd, 0, sizeof cmd);
+        memset(counts, 0, sizeof counts);
+    }
+    if (!moving) {
+        /* servo held by brake or off: the speed command is 0 */
+        memset(cmd, 0, sizeof cmd);
+        memset(counts, 0, sizeof counts);
+    }
+
+    pa10_cmd_c_t c;
+    memset(&c, 0, sizeof c);
+    c.seq = a->seq;
+    c.trailer = a->opt.trailer_word;
+    for (int i = 0; i < PA10_AXES; i++) {
+        if (!used(a, i))
+            continue; /* unused slot stays all zero */
+        c.axis[i].word = word;
+        c.axis[i].speed = counts[i];
+    }
+    uint8_t out[PA10_LEN_C];
+    pa10_encode_c(out, sizeof out, &c);
+    memcpy(a->cmd, cmd, sizeof cmd);
+    memcpy(a->fb.command, cmd, sizeof cmd);
+    a->fb.word = word;
+
+    pa10_reply_c_t rep;
+    int rc = exchange(a, out, sizeof out, &rep);
+    if (rc == PA10_OK) {
+        store_feedback(a, &rep);
+        if (!supervise(a, &rep, servo_expected))
+            return PA10_EFAULT;
+        return PA10_OK;
+    }
+    if (rc == PA10_ELINK) {
+        set_detail(a, "no reply from the servo driver: link lost");
+        enter_fault(a, PA10_FAULT_LINK_LOST, -1, 0);
+        return PA10_EFAULT;
+    }
+    if (rc == PA10_ETIMEDOUT)
+        return rc;
+    enter_fault(a, PA10_FAULT_IO, -1, 0);
+    return PA10_EFAULT;
+}
+
+/* ---- motion sources ------------------------------------------------------ */
+
+static bool all_zero(const double *v)
+{
+    for (int i = 0; i < PA10_AXES; i++)
+        if (v[i] != 0.0)
+            return false;
+    return true;
+}
+
+static void capture_hold(pa10_t *a)
+{
+    memcpy(a->hold, a->fb.angle, sizeof a->hold);
+    a->holding = true;
+}
+
+/* Position hold: a P loop toward the hold target at a limited speed. */
+static void hold_speed(const pa10_t *a, double want[PA10_AXES])
+{
+    for (int i = 0; i < PA10_AXES; i++) {
+        double vmax = a->opt.hold_speed * a->opt.joints.joint[i].max_speed;
+        double v = a->opt.hold_gain * (a->hold[i] - a->fb.angle[i]);
+        want[i] = v > vmax ? vmax : v < -vmax ? -vmax : v;
+    }
+}
+
+/* Decelerate to zero, then capture the hold target once the arm has stopped. */
+static void decel_or_hold(pa10_t *a, double want[PA10_AXES])
+{
+    if (a->holding) {
+        hold_speed(a, want);
+        return;
+    }
+    memset(want, 0, sizeof(double) * PA10_AXES);
+    if (!all_zero(a->cmd)) {
+        priv(a)->hold_timer = 0.0;
+        return;
+    }
+    bool still = true;
+    for (int i = 0; i < PA10_AXES; i++)
+        if (fabs(a->fb.speed[i]) > 0.0005)
+            still = false;
+    priv(a)->hold_timer += 1.0 / a->opt.rate;
+    if (still || priv(a)->hold_timer >= 0.05)
+        capture_hold(a);
+}
+
+static bool setpoint_fresh(pa10_t *a)
+{
+    if (!a->sp_valid)
+        return false;
+    if (now(a) - a->sp_time > to_ns(a->opt.setpoint_timeout)) {
+        a->sp_valid = false; /* stale: never applied again */
+        return false;
+    }
+    return true;
+}
+
+static int run_motion(pa10_t *a)
+{
+    double want[PA10_AXES];
+    if (a->state == PA10_STATE_ACTIVE && a->flag == 0 && setpoint_fresh(a)) {
+        a->holding = false;
+        memcpy(want, a->setpoint, sizeof want);
+    } else {
+        decel_or_hold(a, want);
+    }
+    return control_exchange(a, PA10_WORD_VELOCITY, want, true);
+}
+
+/* ---- trajectories ---------------------------------------------------------- */
+
+/* Plan a synchronised trapezoid from the measured angles to req.target. */
+static void traj_plan(pa10_t *a)
+{
+    pa10_request_t *r = &a->req;
+    double sdot = INFINITY, sddot = INFINITY;
+    for (int i = 0; i < PA10_AXES; i++) {
+        r->q0[i] = a->fb.angle[i];
+        r->dq[i] = used(a, i) ? r->target[i] - r->q0[i] : 0.0;
+        double d = fabs(r->dq[i]);
+        if (d < 1e-9)
+            continue;
+        const pa10_joint_t *j = &a->opt.joints.joint[i];
+        double v = a->opt.init_speed * j->max_speed / d;
+        double acc = j->max_accel / d;
+        if (v < sdot)
+            sdot = v;
+        if (acc < sddot)
+            sddot = acc;
+    }
+    if (!isfinite(sdot)) {
+        r->duration = 0.0;
+        r->sdot = r->sddot = 0.0;
+        return;
+    }
+    if (sdot * sdot / sddot > 1.0)
+        sdot = sqrt(sddot); /* triangle: the peak is reached at s = 1/2 */
+    r->sdot = sdot;
+    r->sddot = sddot;
+    r->duration = 1.0 / sdot + sdot / sddot;
+}
+
+/* Normalised progress s(t) and its rate. */
+static void traj_eval(const pa10_request_t *r, double t, double *s, double *sv)
+{
+    double ta = r->sdot / r->sddot, T = r->duration;
+    if (t <= 0.0) {
+        *s = 0.0;
+        *sv = 0.0;
+    } else if (t < ta) {
+        *s = 0.5 * r->sddot * t * t;
+        *sv = r->sddot * t;
+    } else if (t < T - ta) {
+        *s = 0.5 * r->sddot * ta * ta + r->sdot * (t - ta);
+        *sv = r->sdot;
+    } else if (t < T) {
+        double u = T - t;
+        *s = 1.0 - 0.5 * r->sddot * u * u;
+        *sv = r->sddot * u;
+    } else {
+        *s = 1.0;
+        *sv = 0.0;
+    }
+}
+
+/* One cycle of trajectory following; returns true when the target is reached. */
+static bool traj_step(pa10_t *a, double want[PA10_AXES])
+{
+    pa10_request_t *r = &a->req;
+    double t = secs(now(a) - r->t0) + 1.0 / a->opt.rate;
+    if (t >= r->duration) {
+        memcpy(a->hold, r->target, sizeof a->hold);
+        a->holding = true;
+        hold_speed(a, want);
+        return true;
+    }
+    double s, sv;
+    traj_eval(r, t, &s, &sv);
+    for (int i = 0; i < PA10_AXES; i++) {
+        double ref = r->q0[i] + r->dq[i] * s;
+        double vmax = a->opt.init_speed * a->opt.joints.joint[i].max_speed;
+        double v = r->dq[i] * sv + a->opt.hold_gain * (ref - a->fb.angle[i]);
+        want[i] = v > vmax ? vmax : v < -vmax ? -vmax : v;
+    }
+    return false;
+}
+
+/* ---- requests ---------------------------------------------------------- */
+
+static void script_add(script_t *s, enum phase p)
+{
+    if (s->n < SCRIPT_MAX)
+        s->ph[s->n++] = (uint8_t)p;
+}
+
+static bool in_control_state(pa10_state_t s)
+{
+    return s == PA10_STATE_HOLD || s == PA10_STATE_ACTIVE || s == PA10_STATE_MONITOR;
+}
+
+static void script_reset(pa10_t *a, script_t *s)
+{
+    if (a->control_mode && a->state != PA10_STATE_MONITOR) {
+        script_add(s, PH_DECEL);
+        script_add(s, PH_BRAKE_DWELL);
+        script_add(s, PH_END_CMD);
+    } else if (a->control_mode || a->state == PA10_STATE_FAULT ||
+               a->state == PA10_STATE_BRAKE_RELEASE) {
+        script_add(s, PH_END_CMD); /* make sure the cabinet is in stop mode */
+    }
+    if (a->state == PA10_STATE_ENDED)
+        script_add(s, PH_REOPEN);
+    script_add(s, PH_ALARM_CLEAR);
+    script_add(s, PH_START);
+    script_add(s, PH_SERVO_ON);
+    script_add(s, PH_MOVE_HERE);
+}
+
+static int start_request(pa10_t *a, pa10_op_t op, const double *arg)
+{
+    if (!valid(a) || (op == PA10_OP_MOVE_TO && !arg))
+        return PA10_EINVAL;
+    pa10_state_t st = a->state;
+    if (st == PA10_STATE_CLOSED)
+        return PA10_ESTATE;
+    if (a->req.op != PA10_OP_NONE && op != PA10_OP_END && op != PA10_OP_RESET &&
+        op != PA10_OP_INIT)
+        return PA10_EBUSY;
+
+    script_t s = {{0}, 0};
+    double target[PA10_AXES];
+    switch (op) {
+    case PA10_OP_RESET:
+        script_reset(a, &s);
+        break;
+    case PA10_OP_INIT:
+        script_reset(a, &s);
+        script_add(&s, PH_TRAJ);
+        for (int i = 0; i < PA10_AXES; i++)
+            target[i] = a->opt.sign[i] * a->opt.standby[i] + a->opt.offset[i];
+        break;
+    case PA10_OP_MOVE_TO:
+        if (st != PA10_STATE_HOLD)
+            return PA10_ESTATE;
+        for (int i = 0; i < PA10_AXES; i++) {
+            if (!isfinite(arg[i]))
+                return PA10_ENONFINITE;
+            target[i] = a->opt.sign[i] * arg[i] + a->opt.offset[i];
+            if (!used(a, i))
+                target[i] = a->fb.angle[i];
+            if (fabs(target[i]) > a->opt.joints.joint[i].soft_limit)
+                return PA10_ERANGE;
+        }
+        script_add(&s, PH_TRAJ);
+        break;
+    case PA10_OP_OFF:
+        if (st != PA10_STATE_HOLD && st != PA10_STATE_ACTIVE)
+            return PA10_ESTATE;
+        script_add(&s, PH_WAIT_HOLD);
+        break;
+    case PA10_OP_END:
+        if (st == PA10_STATE_ENDED) {
+            a->req.op = PA10_OP_NONE;
+            a->req.result = PA10_OK;
+            return PA10_OK;
+        }
+        if (a->control_mode && st != PA10_STATE_MONITOR) {
+            script_add(&s, PH_DECEL);
+            script_add(&s, PH_BRAKE_DWELL);
+        }
+        if (a->control_mode)
+            script_add(&s, PH_SERVO_OFF);
+        if (a->control_mode || st == PA10_STATE_BRAKE_RELEASE || st == PA10_STATE_FAULT)
+            script_add(&s, PH_END_CMD);
+        script_add(&s, PH_CLOSE);
+        break;
+    case PA10_OP_MONITOR:
+        if (st != PA10_STATE_OPEN && st != PA10_STATE_HOLD && st != PA10_STATE_ENDED &&
+            st != PA10_STATE_FAULT)
+            return PA10_ESTATE;
+        if (st == PA10_STATE_HOLD) {
+            script_add(&s, PH_DECEL);
+            script_add(&s, PH_BRAKE_DWELL);
+        } else {
+            if (st == PA10_STATE_ENDED)
+                script_add(&s, PH_REOPEN);
+            script_add(&s, PH_START);
+        }
+        script_add(&s, PH_MONITOR);
+        break;
+    default:
+        return PA10_EINVAL;
+    }
+
+    if (!in_control_state(st) || st == PA10_STATE_MONITOR)
+        a->next_deadline = 0; /* restart the cycle grid after an idle state */
+    memset(&a->req, 0, sizeof a->req);
+    a->req.op = op;
+    a->req.result = 1;
+    if (op == PA10_OP_INIT || op == PA10_OP_MOVE_TO)
+        memcpy(a->req.target, target, sizeof target);
+    priv(a)->script = s;
+    priv(a)->phase_started = false;
+    priv(a)->last_op = op;
+    return PA10_OK;
+}
+
+static void finish(pa10_t *a, int result)
+{
+    a->req.result = result;
+    a->req.op = PA10_OP_NONE;
+}
+
+static void next_phase(pa10_t *a)
+{
+    a->req.phase++;
+    a->req.step = 0;
+    a->req.tries = 0;
+    priv(a)->phase_started = false;
+    priv(a)->hold_timer = 0.0;
+}
+
+/* A dwell of `dwell` seconds sending `word` with zero speed. */
+static int dwell(pa10_t *a, uint16_t word, double d, bool servo_expected, bool *done)
+{
+    if (!priv(a)->phase_started) {
+        priv(a)->phase_started = true;
+        a->req.t0 = now(a);
+    }
+    static const double zero[PA10_AXES];
+    int rc = control_exchange(a, word, zero, servo_expected);
+    *done = secs(now(a) - a->req.t0) + 0.5 / a->opt.rate >= d;
+    return rc;
+}
+
+static int short_phase(pa10_t *a, char cmd, bool *done)
+{
+    int rc = send_short(a, cmd, 1);
+    *done = false;
+    if (rc == PA10_OK) {
+        *done = true;
+        return PA10_OK;
+    }
+    if (rc == PA10_ETIMEDOUT)
+        return PA10_OK; /* retried next cycle */
+    if (rc == PA10_ELINK) {
+        set_detail(a, "no reply from the servo driver: link lost");
+        enter_fault(a, PA10_FAULT_LINK_LOST, -1, 0);
+        return PA10_EFAULT;
+    }
+    enter_fault(a, PA10_FAULT_IO, -1, 0);
+    return PA10_EFAULT;
+}
+
+static int do_reopen(pa10_t *a)
+{
+    int rc = a->ops->reopen ? a->ops->reopen(a->tstate) : a->reopen ? a->reopen(a) : PA10_ENOTSUP;
+    if (rc == PA10_OK) {
+        a->state = PA10_STATE_OPEN;
+        a->link.consecutive_missing = 0;
+    }
+    return rc;
+}
+
+/*
+ * Run the current request for one cycle: execute phases until one of them
+ * exchanged a frame this cycle (at most one exchange per cycle, except
+ * entering FAULT).
+ */
+static int request_step(pa10_t *a)
+{
+    pa10_request_t *r = &a->req;
+    script_t *s = &priv(a)->script;
+    for (;;) {
+        if ((unsigned)r->phase >= s->n) {
+            finish(a, PA10_OK);
+            return PA10_OK;
+        }
+        bool done = false;
+        int rc = PA10_OK;
+        double want[PA10_AXES];
+        switch ((enum phase)s->ph[r->phase]) {
+        case PH_DECEL:
+            memset(want, 0, sizeof want);
+            a->holding = false;
+            rc = control_exchange(a, PA10_WORD_VELOCITY, want, true);
+            done = all_zero(a->cmd);
+            break;
+        case PH_BRAKE_DWELL:
+            rc = dwell(a, PA10_WORD_HOLD, a->opt.brake_dwell, true, &done);
+            break;
+        case PH_SERVO_OFF:
+            rc = dwell(a, a->opt.servo_off_word, a->opt.servo_off_dwell, false, &done);
+            break;
+        case PH_END_CMD:
+            rc = short_phase(a, PA10_CMD_END, &done);
+            if (done)
+                a->control_mode = false;
+            break;
+        case PH_REOPEN:
+            rc = do_reopen(a);
+            if (rc) {
+                finish(a, rc);
+                return rc;
+            }
+            next_phase(a);
+            continue;
+        case PH_ALARM_CLEAR: {
+            while (r->step < PA10_AXES && !used(a, (int)r->step))
+                r->step++;
+            if (r->step >= PA10_AXES) {
+                next_phase(a);
+                continue;
+            }
+            uint8_t out[PA10_LEN_A];
+            pa10_encode_a(out, sizeof out, a->seq, (uint16_t)(r->step + a->opt.axis_base));
+            int e = exchange(a, out, sizeof out, NULL);
+            if (e == PA10_OK) {
+                r->step++;
+            } else if (e == PA10_ELINK) {
+                set_detail(a, "no reply to alarm clear: link lost");
+                enter_fault(a, PA10_FAULT_LINK_LOST, -1, 0);
+                rc = PA10_EFAULT;
+            } else if (e != PA10_ETIMEDOUT) {
+                enter_fault(a, PA10_FAULT_IO, -1, 0);
+                rc = PA10_EFAULT;
+            }
+            break;
+        }
+        case PH_START:
+            rc = short_phase(a, PA10_CMD_START, &done);
+            if (done) {
+                a->control_mode = true;
+                memset(a->cmd, 0, sizeof a->cmd);
+            }
+            break;
+        case PH_SERVO_ON:
+            rc = dwell(a, PA10_WORD_HOLD, a->opt.servo_on_dwell, false, &done);
+            break;
+        case PH_MOVE_HERE:
+            capture_hold(a);
+            a->sp_valid = false;
+            a->state = PA10_STATE_HOLD;
+            memset(&a->fault, 0, sizeof a->fault);
+            a->fault.axis = -1;
+            next_phase(a);
+            continue;
+        case PH_TRAJ:
+            if (!priv(a)->phase_started) {
+                priv(a)->phase_started = true;
+                r->t0 = now(a);
+                traj_plan(a);
+            }
+            done = traj_step(a, want);
+            rc = control_exchange(a, PA10_WORD_VELOCITY, want, true);
+            break;
+        case PH_WAIT_HOLD:
+            a->state = PA10_STATE_HOLD;
+            a->sp_valid = false;
+            decel_or_hold(a, want);
+            rc = control_exchange(a, PA10_WORD_VELOCITY, want, true);
+            done = a->holding;
+            break;
+        case PH_CLOSE:
+            a->ops->close(a->tstate);
+            a->control_mode = false;
+            a->state = PA10_STATE_ENDED;
+            a->sp_valid = false;
+            a->holding = false;
+            next_phase(a);
+            continue;
+        case PH_MONITOR:
+            a->state = PA10_STATE_MONITOR;
+            a->sp_valid = false;
+            a->holding = false;
+            next_phase(a);
+            continue;
+        case PH_BRAKE_FREE:
+            rc = short_phase(a, PA10_CMD_BRAKE_FREE, &done);
+            if (done)
+                a->state = PA10_STATE_BRAKE_RELEASE;
+            break;
+        }
+        if (rc == PA10_EFAULT && r->op == PA10_OP_END) {
+            /* end goes on to E (if the link is alive) and close */
+            while ((unsigned)r->phase < s->n && s->ph[r->phase] != PH_CLOSE)
+                r->phase++;
+            if (a->fault.kind == PA10_FAULT_LINK_LOST || a->fault.kind == PA10_FAULT_IO)
+                r->result = PA10_ELINK;
+            return rc;
+        }
+        if (rc == PA10_EFAULT)
+            return rc; /* enter_fault finished the request */
+        if (done)
+            next_phase(a);
+        return rc;
+    }
+}
+
+/* ---- the cycle ------------------------------------------------------------- */
+
+static void pace(pa10_t *a)
+{
+    uint64_t t = now(a);
+    if (a->opt.pacing) {
+        if (a->next_deadline == 0)
+            a->next_deadline = t;
+        if (t <= a->next_deadline) {
+            a->clock.sleep_until(a->clock.ctx, a->next_deadline);
+            t = now(a);
+            a->next_deadline += a->period_ns;
+        } else {
+            /* overrun: go at once, then realign to the grid (no catch-up burst) */
+            a->link.overruns++;
+            uint64_t late = t - a->next_deadline;
+            a->next_deadline += (late / a->period_ns + 1) * a->period_ns;
+        }
+    }
+    if (a->last_start) {
+        uint64_t d = t - a->last_start;
+        a->link.last_cycle_ns = d;
+        if (d > a->link.worst_cycle_ns)
+            a->link.worst_cycle_ns = d;
+    }
+    a->last_start = t;
+    a->fb.time_ns = t;
+    a->fb.cycle++;
+}
+
+int pa10_cycle(pa10_t *a)
+{
+    if (!valid(a))
+        return PA10_EINVAL;
+    if (a->state == PA10_STATE_CLOSED)
+        return PA10_ESTATE;
+    pace(a);
+    pa10_state_t before = a->state;
+    int rc;
+    if (a->req.op != PA10_OP_NONE) {
+        rc = request_step(a);
+    } else {
+        switch (a->state) {
+        case PA10_STATE_HOLD:
+        case PA10_STATE_ACTIVE:
+            rc = run_motion(a);
+            break;
+        case PA10_STATE_MONITOR: {
+            static const double zero[PA10_AXES];
+            rc = control_exchange(a, a->opt.servo_off_word, zero, false);
+            break;
+        }
+        default:
+            rc = PA10_OK;
+            break;
+        }
+    }
+    if (rc == PA10_ETIMEDOUT)
+        rc = PA10_OK; /* one missing reply is counted, not an error */
+    if (rc == PA10_EFAULT && before == PA10_STATE_FAULT)
+        rc = PA10_OK;
+    return rc;
+}
+
+/* ---- blocking calls ------------------------------------------------------ */
+
+static int run_request(pa10_t *a)
+{
+    for (;;) {
+        int st = pa10_request_status(a);
+        if (st != 1)
+            return st;
+        int rc = pa10_cycle(a);
+        if (rc == PA10_EINVAL || rc == PA10_ESTATE)
+            return rc;
+        if (a->req.op != PA10_OP_NONE && a->cycle_fn && a->cycle_fn(a, a->cycle_ctx)) {
+            /* cancelled: stop safely where we are */
+            a->req.op = PA10_OP_NONE;
+            a->req.result = PA10_ECANCELED;
+            if (a->control_mode && a->state != PA10_STATE_MONITOR) {
+                a->state = PA10_STATE_HOLD;
+                a->holding = false;
+                a->sp_valid = false;
+            }
+            return PA10_ECANCELED;
+        }
+    }
+}
+
+static int blocking(pa10_t *a, pa10_op_t op, const double *arg)
+{
+    int rc = start_request(a, op, arg);
+    if (rc)
+        return rc;
+    return run_request(a);
+}
+
+int pa10_request(pa10_t *a, pa10_op_t op, const double *arg)
+{
+    return start_request(a, op, arg);
+}
+
+int pa10_request_status(const pa10_t *a)
+{
+    if (!valid(a))
+        return PA10_EINVAL;
+    return a->req.op != PA10_OP_NONE ? 1 : a->req.result;
+}
+
+int pa10_reset(pa10_t *a)
+{
+    return blocking(a, PA10_OP_RESET, NULL);
+}
+
+int pa10_init(pa10_t *a)
+{
+    return blocking(a, PA10_OP_INIT, NULL);
+}
+
+int pa10_off(pa10_t *a)
+{
+    return blocking(a, PA10_OP_OFF, NULL);
+}
+
+int pa10_end(pa10_t *a)
+{
+    return blocking(a, PA10_OP_END, NULL);
+}
+
+int pa10_move_to(pa10_t *a, const double th[PA10_AXES])
+{
+    return blocking(a, PA10_OP_MOVE_TO, th);
+}
+
+int pa10_monitor(pa10_t *a)
+{
+    return blocking(a, PA10_OP_MONITOR, NULL);
+}
+
+int pa10_brake_release(pa10_t *a, uint32_t confirm)
+{
+    if (!valid(a))
+        return PA10_EINVAL;
+    if (a->state != PA10_STATE_OPEN && a->state != PA10_STATE_ENDED)
+        return PA10_ESTATE;
+    if (a->req.op != PA10_OP_NONE)
+        return PA10_EBUSY;
+    if (confirm != PA10_BRAKE_RELEASE_CONFIRM) {
+        set_detail(a, "brake release needs PA10_BRAKE_RELEASE_CONFIRM: the arm can fall");
+        return PA10_ECONFIRM;
+    }
+    script_t s = {{0}, 0};
+    if (a->state == PA10_STATE_ENDED)
+        script_add(&s, PH_REOPEN);
+    script_add(&s, PH_BRAKE_FREE);
+    memset(&a->req, 0, sizeof a->req);
+    a->req.op = PA10_OP_RESET; /* any op: the script decides */
+    a->req.result = 1;
+    priv(a)->script = s;
+    priv(a)->phase_started = false;
+    a->next_deadline = 0;
+    return run_request(a);
+}
+
+/* ---- immediate calls ---------------------------------------------------- */
+
+static int motion_state(const pa10_t *a)
+{
+    if (!valid(a))
+        return PA10_EINVAL;
+    if (a->state != PA10_STATE_HOLD && a->state != PA10_STATE_ACTIVE)
+        return PA10_ESTATE;
+    if (a->req.op != PA10_OP_NONE)
+        return PA10_EBUSY;
+    return PA10_OK;
+}
+
+int pa10_move_here(pa10_t *a)
+{
+    int rc = motion_state(a);
+    if (rc)
+        return rc;
+    capture_hold(a);
+    a->sp_valid = false;
+    return PA10_OK;
+}
+
+int pa10_on(pa10_t *a)
+{
+    int rc = motion_state(a);
+    if (rc)
+        return rc;
+    a->sp_valid = false; /* setpoints written before on are dropped */
+    a->state = PA10_STATE_ACTIVE;
+    return PA10_OK;
+}
+
+int pa10_set_flg(pa10_t *a, int flg)
+{
+    if (!valid(a))
+        return PA10_EINVAL;
+    if (flg != 0 && flg != 1 && flg != 2)
+        return PA10_EINVAL;
+    a->flag = flg == 1;
+    a->sp_valid = false; /* never apply a setpoint written before the change */
+    return PA10_OK;
+}
+
+int pa10_get_flg(const pa10_t *a)
+{
+    return valid(a) ? a->flag : 0;
+}
+
+int pa10_set_velocity(pa10_t *a, const double vel[PA10_AXES])
+{
+    if (!valid(a) || !vel)
+        return PA10_EINVAL;
+    bool bad = false;
+    for (int i = 0; i < PA10_AXES; i++) {
+        if (!isfinite(vel[i])) {
+            a->clamps.n[i][PA10_CLAMP_NONFINITE]++;
+            bad = true;
+        }
+    }
+    if (bad) {
+        a->sp_valid = false; /* vector dropped; the arm decelerates and holds */
+        return PA10_ENONFINITE;
+    }
+    if (a->state != PA10_STATE_ACTIVE || a->flag || a->req.op != PA10_OP_NONE)
+        return PA10_OK; /* accepted and dropped, never applied later */
+    for (int i = 0; i < PA10_AXES; i++)
+        a->setpoint[i] = a->opt.sign[i] * vel[i];
+    a->sp_valid = true;
+    a->sp_time = now(a);
+    return PA10_OK;
+}
+
+/* ---- readback ---------------------------------------------------------- */
+
+int pa10_get_angles(const pa10_t *a, double th[PA10_AXES])
+{
+    if (!valid(a) || !th)
+        return PA10_EINVAL;
+    for (int i = 0; i < PA10_AXES; i++)
+        th[i] = a->opt.sign[i] * (a->fb.angle[i] - a->opt.offset[i]);
+    return PA10_OK;
+}
+
+int pa10_get_feedback(const pa10_t *a, pa10_feedback_t *fb)
+{
+    if (!valid(a) || !fb)
+        return PA10_EINVAL;
+    *fb = a->fb;
+    for (int i = 0; i < PA10_AXES; i++) {
+        double s = a->opt.sign[i];
+        fb->angle[i] = s * (a->fb.angle[i] - a->opt.offset[i]);
+        fb->speed[i] = s * a->fb.speed[i];
+        fb->torque[i] = s * a->fb.torque[i];
+        fb->command[i] = s * a->fb.command[i];
+    }
+    return PA10_OK;
+}
+
+pa10_state_t pa10_get_state(const pa10_t *a)
+{
+    return valid(a) ? a->state : PA10_STATE_CLOSED;
+}
+
+const char *pa10_state_name(pa10_state_t s)
+{
+    static const char *const names[] = {"closed", "open",  "hold",  "active",
+                                        "monitor", "brake-release", "fault", "ended"};
+    return (unsigned)s < sizeof names / sizeof names[0] ? names[s] : "?";
+}
+
+int pa10_get_fault(const pa10_t *a, pa10_fault_info_t *info)
+{
+    if (!valid(a) || !info)
+        return PA10_EINVAL;
+    *info = a->fault;
+    return PA10_OK;
+}
+
+const char *pa10_fault_name(pa10_fault_kind_t k)
+{
+    static const char *const names[] = {
+        "none",          "axis alarm",       "axis limit",        "axis uncontrollable",
+        "axis servo off", "comm-CPU alarm",  "emergency stop",    "comm-CPU uncontrollable",
+        "limit switch",  "teaching switch",  "dead-man released", "link lost",
+        "transport I/O error"};
+    return (unsigned)k < sizeof names / sizeof names[0] ? names[k] : "?";
+}
+
+int pa10_get_link_stats(const pa10_t *a, pa10_link_stats_t *st)
+{
+    if (!valid(a) || !st)
+        return PA10_EINVAL;
+    *st = a->link;
+    return PA10_OK;
+}
+
+int pa10_get_limit_counters(const pa10_t *a, pa10_limit_counters_t *c)
+{
+    if (!valid(a) || !c)
+        return PA10_EINVAL;
+    *c = a->clamps;
+    return PA10_OK;
+}
+
+int pa10_get_options(const pa10_t *a, pa10_options_t *o)
+{
+    if (!valid(a) || !o)
+        return PA10_EINVAL;
+    *o = a->opt;
+    return PA10_OK;
+}
+
+int pa10_last_os_error(const pa10_t *a)
+{
+    return valid(a) ? a->os_error : 0;
+}
+
+const char *pa10_error_detail(const pa10_t *a)
+{
+    return a ? a->detail : "";
+}
+
+const pa10_transport_ops_t *pa10_get_transport(const pa10_t *a, void **state)
+{
+    if (!valid(a))
+        return NULL;
+    if (state)
+        *state = a->tstate;
+    return a->ops;
+}
+
+int pa10_set_cycle_callback(pa10_t *a, pa10_cycle_fn fn, void *ctx)
+{
+    if (!valid(a))
+        return PA10_EINVAL;
+    a->cycle_fn = fn;
+    a->cycle_ctx = ctx;
+    return PA10_OK;
+}
+
+int pa10_set_trace(pa10_t *a, pa10_trace_fn fn, void *ctx)
+{
+    if (!valid(a))
+        return PA10_EINVAL;
+    a->trace_fn = fn;
+    a->trace_ctx = ctx;
+    return PA10_OK;
+}
+
+/* ---- attach / close ------------------------------------------------------ */
+
+void *pa10_transport_storage(pa10_t *a, size_t *size)
+{
+    if (!a)
+        return NULL;
+    if (size)
+        *size = sizeof a->transport.bytes;
+    return a->transport.bytes;
+}
+
+int pa10_attach(pa10_t *a, const pa10_transport_ops_t *ops, void *state,
+                const pa10_clock_t *clock, const pa10_options_t *opts)
+{
+    if (!a || !ops || !ops->send || !ops->recv || !ops->close)
+        return PA10_EINVAL;
+    pa10_options_t o;
+    if (opts)
+        o = *opts;
+    else
+        pa10_options_default(&o);
+    int rc = check_options(&o);
+    if (rc) {
+        set_detail(a, "invalid option value");
+        return rc;
+    }
+    pa10_clock_t clk;
+    if (clock)
+        clk = *clock;
+    else if (!ops->clock || ops->clock(state, &clk) != PA10_OK)
+        return PA10_EINVAL;
+    if (!clk.now || !clk.sleep_until)
+        return PA10_EINVAL;
+
+    pa10_link_props_t props;
+    memset(&props, 0, sizeof props);
+    if (ops->props)
+        ops->props(state, &props);
+    if (!o.force_rate) {
+        if (o.rate < PA10_RATE_MIN) {
+            set_detail(a, "cycle rate below the minimum of 500 Hz (force it to override)");
+            return PA10_ERATE;
+        }
+        if (props.max_rate > 0.0 && o.rate > props.max_rate) {
+            set_detail(a, "cycle rate beyond this link's bit budget (force it to override)");
+            return PA10_ERATE;
+        }
+    }
+
+    char detail[sizeof a->detail];
+    memcpy(detail, a->detail, sizeof detail);
+    int (*reopen)(pa10_t *) = a->reopen;
+    char uri[sizeof a->uri];
+    memcpy(uri, a->uri, sizeof uri);
+    memset(a, 0, offsetof(pa10_t, transport));
+    memcpy(a->detail, detail, sizeof detail);
+    memcpy(a->uri, uri, sizeof uri);
+    a->reopen = reopen;
+
+    a->magic = ARM_MAGIC;
+    a->opt = o;
+    a->opt.limits.period = 1.0 / o.rate;
+    a->ops = ops;
+    a->tstate = state;
+    a->clock = clk;
+    a->period_ns = to_ns(1.0 / o.rate);
+    if (a->period_ns == 0)
+        a->period_ns = 1;
+    a->state = PA10_STATE_OPEN;
+    a->flag = 0;
+    a->fault.axis = -1;
+    a->req.result = PA10_OK;
+    return PA10_OK;
+}
+
+int pa10_close(pa10_t *a)
+{
+    if (!a)
+        return PA10_EINVAL;
+    if (a->magic == ARM_MAGIC && a->state != PA10_STATE_CLOSED && a->state != PA10_STATE_ENDED &&
+        a->ops)
+        a->ops->close(a->tstate);
+    if (a->magic == ARM_MAGIC)
+        a->state = PA10_STATE_CLOSED;
+    a->req.op = PA10_OP_NONE;
+    return PA10_OK;
+}
