@@ -151,6 +151,7 @@ int pa10_sim_link_open(pa10_t *arm, void *storage, size_t size, const char *rest
     sim_link_t *s = storage;
     memset(s, 0, sizeof *s);
     pa10_host_clock(&s->host);
+    s->realtime = arm->opt.realtime;
 
     if (*rest && *rest != '?') {
         pa10_uri_error(arm, "unexpected path (sim: takes only ?options)", NULL, "sim");

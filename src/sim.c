@@ -580,6 +580,9 @@ static void apply_a(pa10_sim_t *s, uint16_t number)
 
 static int reply_c(const pa10_sim_t *s, uint8_t seq, uint8_t *reply, size_t cap)
 {
+    size_t need = s->p.extended_reply ? PA10_LEN_C_REPLY_EXT : PA10_LEN_C_REPLY;
+    if (cap < need)
+        return PA10_ENOSPC;
     pa10_reply_c_t r;
     memset(&r, 0, sizeof r);
     r.seq = seq;

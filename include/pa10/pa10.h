@@ -125,6 +125,7 @@ typedef struct pa10_options {
     double rate;                 /**< Hz, cycle rate (1000); PA10_RATE_MIN..transport maximum */
     bool force_rate;             /**< allow a rate beyond the transport's budget */
     bool pacing;                 /**< pa10_cycle waits for the cycle's deadline (true) */
+    bool realtime;               /**< simulated transports run in real time by default (false) */
     double reply_deadline;       /**< fraction of the period to wait for a reply (0.8) */
     unsigned missed_replies;     /**< consecutive missing replies that mean link lost (2) */
     double setpoint_timeout;     /**< s, setpoint watchdog (0.1) */

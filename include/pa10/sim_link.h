@@ -2,8 +2,9 @@
  * libpa10 `sim:` transport: the simulated cabinet (<pa10/sim.h>) in-process.
  *
  * URI: sim:[?key=value&...]
- *   realtime=0|1     pace on the host's monotonic clock (default 0: virtual
- *                    time, one period per cycle, no sleeping)
+ *   realtime=0|1     pace on the host's monotonic clock (default: the
+ *                    handle's `realtime` option, false: virtual time, one
+ *                    period per cycle, no sleeping)
  *   params=default|worst   the model's parameter set (pa10_sim_params_*)
  *   variant=7c|6c    arm variant of the model (default: the handle's table)
  *   watchdog=DUR     the model's watchdog (e.g. 6ms)
