@@ -206,6 +206,8 @@ PA10_API int pa10_decode_short_reply(const uint8_t *buf, size_t len, uint8_t exp
  * 46 for C. Errors: PA10_EINVAL (NULL), PA10_ESHORT (len < 2 or shorter
  * than its command needs), PA10_ECMD (unknown character), PA10_ELONG
  * (longer than its command allows), PA10_ELENGTH (odd data length).
+ * Checked in this order: EINVAL, ESHORT (len < 2), ECMD, ELENGTH (any odd
+ * len), then ESHORT/ELONG against the command's exact length.
  * Sequence numbers above PA10_SEQ_MAX are accepted and reported as sent.
  */
 PA10_API int pa10_decode_cmd(const uint8_t *buf, size_t len, pa10_cmd_t *out);
@@ -233,7 +235,8 @@ PA10_API int pa10_page_encode(uint8_t *page, size_t cap, uint8_t sid, uint8_t di
 
 /**
  * Find the payload in a page. `len` must be PA10_PAGE_SIZE (PA10_ESHORT /
- * PA10_ELONG otherwise); COUNT must lie in 3..255 (PA10_ECOUNT). On success
+ * PA10_ELONG otherwise); COUNT must lie in 3..255 (PA10_ECOUNT); any NULL
+ * pointer is PA10_EINVAL. On success
  * *payload points into `page` and *n = 256 - COUNT.
  */
 PA10_API int pa10_page_decode(const uint8_t *page, size_t len, uint8_t *sid, uint8_t *did,
@@ -272,7 +275,8 @@ PA10_API const char *pa10_alarm_name(pa10_word_kind_t kind, unsigned code);
  * Names of the flag bits set in a status word (alarm code field excluded),
  * in bit order, e.g. "positive limit", "servo power off". Writes up to `cap`
  * pointers to static strings and returns how many bits with a name are set
- * (which may exceed cap). Unnamed bits are skipped.
+ * (which may exceed cap). Unnamed bits are skipped. `names` may be NULL
+ * when cap is 0 (count only).
  */
 PA10_API size_t pa10_status_names(pa10_word_kind_t kind, uint16_t word, const char **names,
                                   size_t cap);
