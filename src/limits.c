@@ -145,24 +145,29 @@ int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
     /* Stage 1: non-finite rejection. One bad axis rejects the whole vector,
      * which is then taken as zero: the arm decelerates. */
     int rc = PA10_OK;
+    /* MUTATION-POINT: nonfinite */
     for (unsigned i = 0; i < PA10_AXES; i++) {
         if (!isfinite(setpoint[i])) {
             rc = PA10_ENONFINITE;
             count(cnt, i, PA10_CLAMP_NONFINITE);
         }
     }
+    /* END MUTATION-POINT */
 
     for (unsigned i = 0; i < PA10_AXES; i++) {
         const pa10_joint_t *j = &t->joint[i];
+        /* MUTATION-POINT: unused-slot */
         if (!j->used) {
             /* An unused slot is frozen: always 0, whatever was asked. */
             cmd[i] = 0.0;
             counts[i] = 0;
             continue;
         }
+        /* END MUTATION-POINT */
         double v = rc == PA10_OK ? setpoint[i] : 0.0;
 
         /* Stage 2: speed clamp. */
+        /* MUTATION-POINT: speed */
         if (v > j->max_speed) {
             v = j->max_speed;
             count(cnt, i, PA10_CLAMP_SPEED);
@@ -170,9 +175,11 @@ int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
             v = -j->max_speed;
             count(cnt, i, PA10_CLAMP_SPEED);
         }
+        /* END MUTATION-POINT */
 
         /* Stage 3: acceleration limit relative to the command sent last cycle. */
         const double dv = j->max_accel * p->period;
+        /* MUTATION-POINT: accel */
         if (v > prev[i] + dv) {
             v = prev[i] + dv;
             count(cnt, i, PA10_CLAMP_ACCEL);
@@ -180,6 +187,7 @@ int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
             v = prev[i] - dv;
             count(cnt, i, PA10_CLAMP_ACCEL);
         }
+        /* END MUTATION-POINT */
 
         /* The window [lo, hi] the command must end in; stages 4a and 4b
          * narrow it, stage 5 keeps the rounded count inside it. */
@@ -234,11 +242,14 @@ int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
         long c = lround(v * per);
         /* Rounding must not step further from last cycle's command than
          * stage 3 allows (a count at most; only where stage 3 bounded v). */
+        /* MUTATION-POINT: accel-rounding */
         const double cp = prev[i] * per;
         if (v <= prev[i] + dv && (double)c > cp + dv * per + 1e-6)
             c = (long)floor(cp + dv * per + 1e-6);
         else if (v >= prev[i] - dv && (double)c < cp - dv * per - 1e-6)
             c = (long)ceil(cp - dv * per - 1e-6);
+        /* END MUTATION-POINT */
+        /* MUTATION-POINT: count-max */
         if (c > cmax) {
             c = cmax;
             count(cnt, i, PA10_CLAMP_COUNT);
@@ -246,8 +257,10 @@ int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
             c = -cmax;
             count(cnt, i, PA10_CLAMP_COUNT);
         }
+        /* END MUTATION-POINT */
         /* Nor outside the window of stage 4, which contains 0: round toward
          * zero there instead (already counted by the stage that set it). */
+        /* MUTATION-POINT: count-window */
         if ((double)c / per > hi) {
             c = (long)floor(hi * per + 1e-9);
             while (c > 0 && (double)c / per > hi)
@@ -257,6 +270,7 @@ int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
             while (c < 0 && (double)c / per < lo)
                 c++;
         }
+        /* END MUTATION-POINT */
         counts[i] = (int16_t)c;
         cmd[i] = (double)c / per;
     }

@@ -69,11 +69,14 @@ PA10_API int pa10_limit_params_default(pa10_limit_params_t *p, double period);
 /**
  * The largest speed (rad/s, >= 0) toward a software limit that leaves the
  * axis able to stop before it: the smaller of
- *   host stop:  v*(lag + period) + v²/(2*max_accel)            <= d
- *   link lost:  v*(lag + period + watchdog + brake_delay)
- *               + v²/(2*brake_decel)                             <= d + (servo - soft)
- * where d >= 0 is the distance left to the software limit. Returns 0 for
- * d <= 0. Exposed for tests and documentation.
+ *   host stop:  v*(4*lag + period) + v²/(2*max_accel)          <= d
+ *   link lost:  v*(4*lag + period + watchdog + brake_delay)
+ *               + v²/(2*brake_decel[axis])                       <= d + (servo - soft)
+ * where d >= 0 is the distance left to the software limit. The servo's
+ * first-order lag is allowed for as four time constants: the braking law's
+ * final approach (v = d/T) is then critically damped against it and cannot
+ * overshoot (docs/limits.md). Returns 0 for d <= 0, a non-finite d, NULL
+ * or axis >= PA10_AXES. Pure; exposed for tests and documentation.
  */
 PA10_API double pa10_limit_brake_speed(const pa10_joint_t *j, const pa10_limit_params_t *p,
                                        unsigned axis, double d);
@@ -87,9 +90,14 @@ PA10_API double pa10_limit_brake_speed(const pa10_joint_t *j, const pa10_limit_p
  *   cmd       [7] out: the command in rad/s, exactly counts/5000
  *   counts    [7] out: the speed counts to send
  *   cnt       counters to increment (may be NULL)
+ * The braking stage uses angle[i] less half an angle count (the measured
+ * angle is known to that much).
  * Returns 0, PA10_ENONFINITE (the whole setpoint rejected and treated as
  * zero; cmd/counts are still valid and decelerate), or PA10_EINVAL for NULL
- * arguments or a non-finite measured angle (then cmd/counts are zero).
+ * arguments, a non-finite measured angle or previous command, parameters
+ * out of range (anything non-finite, period or a brake deceleration <= 0,
+ * a negative time, return_fraction outside 0..1), or a table
+ * pa10_joints_validate() refuses (then cmd/counts, if not NULL, are zero).
  */
 PA10_API int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
                               const double prev[PA10_AXES], const double angle[PA10_AXES],
