@@ -25,6 +25,7 @@ enum phase {
     PH_SERVO_ON,      /* 0x0003 for servo_on_dwell, reading the angles */
     PH_MOVE_HERE,     /* capture the hold target: HOLD */
     PH_TRAJ,          /* synchronised trajectory to req.target */
+    PH_SETTLE,        /* hold until within SETTLE_TOL of the target, or SETTLE_MAX s */
     PH_WAIT_HOLD,     /* until the hold target is captured */
     PH_CLOSE,         /* close the link: ENDED */
     PH_MONITOR,       /* enter MONITOR */
@@ -32,6 +33,9 @@ enum phase {
 };
 
 #define SCRIPT_MAX 16
+#define TRAJ_ACCEL_FRACTION 0.8
+#define SETTLE_TOL 0.0005 /* rad */
+#define SETTLE_MAX 0.25   /* s */
 
 /* The request's script lives in req.q0..: keep it in a private side array. */
 typedef struct script {
@@ -457,6 +461,14 @@ static void capture_hold(pa10_t *a)
     a->holding = true;
 }
 
+static bool near_hold(const pa10_t *a, double tol)
+{
+    for (int i = 0; i < PA10_AXES; i++)
+        if (fabs(a->hold[i] - a->fb.angle[i]) > tol)
+            return false;
+    return true;
+}
+
 /* Position hold: a P loop toward the hold target at a limited speed. */
 static void hold_speed(const pa10_t *a, double want[PA10_AXES])
 {
@@ -526,7 +538,9 @@ static void traj_plan(pa10_t *a)
             continue;
         const pa10_joint_t *j = &a->opt.joints.joint[i];
         double v = a->opt.init_speed * j->max_speed / d;
-        double acc = j->max_accel / d;
+        /* plan with headroom below the table's acceleration, so that the
+         * position correction never saturates the acceleration limit */
+        double acc = TRAJ_ACCEL_FRACTION * j->max_accel / d;
         if (v < sdot)
             sdot = v;
         if (acc < sddot)
@@ -640,6 +654,7 @@ static int start_request(pa10_t *a, pa10_op_t op, const double *arg)
     case PA10_OP_INIT:
         script_reset(a, &s);
         script_add(&s, PH_TRAJ);
+        script_add(&s, PH_SETTLE);
         for (int i = 0; i < PA10_AXES; i++)
             target[i] = a->opt.sign[i] * a->opt.standby[i] + a->opt.offset[i];
         break;
@@ -656,6 +671,7 @@ static int start_request(pa10_t *a, pa10_op_t op, const double *arg)
                 return PA10_ERANGE;
         }
         script_add(&s, PH_TRAJ);
+        script_add(&s, PH_SETTLE);
         break;
     case PA10_OP_OFF:
         if (st != PA10_STATE_HOLD && st != PA10_STATE_ACTIVE)
@@ -858,6 +874,16 @@ static int request_step(pa10_t *a)
             done = traj_step(a, want);
             rc = control_exchange(a, PA10_WORD_VELOCITY, want, true);
             break;
+        case PH_SETTLE: {
+            if (!priv(a)->phase_started) {
+                priv(a)->phase_started = true;
+                r->t0 = now(a);
+            }
+            hold_speed(a, want);
+            rc = control_exchange(a, PA10_WORD_VELOCITY, want, true);
+            done = near_hold(a, SETTLE_TOL) || secs(now(a) - r->t0) >= SETTLE_MAX;
+            break;
+        }
         case PH_WAIT_HOLD:
             a->state = PA10_STATE_HOLD;
             a->sp_valid = false;
