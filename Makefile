@@ -211,6 +211,9 @@ cross:
 	done
 
 demo: all
+	@echo "== examples/set_flg.c: the set_flg sequence through the C API on sim:"
+	$(Q)$(O)/examples/set_flg
+	@echo "== examples/demo.sh: the same job with pa10ctl on sim:"
 	$(Q)O=$(O) sh examples/demo.sh
 
 # ---- install -------------------------------------------------------------
