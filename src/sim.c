@@ -280,12 +280,11 @@ static void watchdog_trip(pa10_sim_t *s)
     enter_stop(s, false);
 }
 
-/* Clear the comm-CPU alarm if its cause is gone; a switch still in its
- * alarm state keeps (or re-latches) its own alarm. */
+/* Clear the comm-CPU alarm if its cause is gone: a switch still in its
+ * alarm state keeps (or re-latches) its own alarm, in table order. A
+ * communication time-out always clears. */
 static void clear_cpu_alarm(pa10_sim_t *s)
 {
-    if (s->cpu_alarm == 0 || switch_code_cause(s, s->cpu_alarm))
-        return;
     s->cpu_alarm = 0;
     for (unsigned k = 0; k < SIM_SWITCHES; k++) {
         if (switch_cause(s, k)) {
