@@ -162,7 +162,7 @@ int pa10_sim_link_open(pa10_t *arm, void *storage, size_t size, const char *rest
 
     pa10_sim_params_t p;
     pa10_variant_t variant = arm->opt.joints.variant ? arm->opt.joints.variant : PA10_VARIANT_7C;
-    bool worst = false, has_wd = false, has_lag = false, has_ext = false, has_base = false;
+    bool worst = false, has_params = false, has_wd = false, has_lag = false, has_ext = false, has_base = false;
     bool ext = false;
     double wd = 0, lag = 0;
     unsigned long base = 1;
@@ -179,6 +179,7 @@ int pa10_sim_link_open(pa10_t *arm, void *storage, size_t size, const char *rest
             e = pa10_uri_bool(&o, &b);
             s->realtime = b;
         } else if (pa10_uri_key_is(&o, "params")) {
+            has_params = true;
             if (o.vlen == 5 && !memcmp(o.val, "worst", 5))
                 worst = true;
             else if (o.vlen == 7 && !memcmp(o.val, "default", 7))
@@ -220,8 +221,10 @@ int pa10_sim_link_open(pa10_t *arm, void *storage, size_t size, const char *rest
         return PA10_EURI;
     }
 
-    if (worst)
+    if (has_params && worst)
         pa10_sim_params_worst(&p, variant);
+    else if (!has_params && arm->opt.sim_params_set)
+        p = arm->opt.sim_params;
     else
         pa10_sim_params_default(&p, variant);
     if (has_wd)

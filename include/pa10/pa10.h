@@ -35,6 +35,7 @@
 #include <pa10/joints.h>
 #include <pa10/limits.h>
 #include <pa10/proto.h>
+#include <pa10/sim.h>
 #include <pa10/transport.h>
 #include <pa10/version.h>
 
@@ -146,6 +147,8 @@ typedef struct pa10_options {
     pa10_limit_params_t limits;  /**< limit checker's assumptions (period set from rate) */
     double offset[PA10_AXES];    /**< rad, user frame = sign * (cabinet angle - offset) */
     int8_t sign[PA10_AXES];      /**< +1 or -1 per axis (docs/api.md "Frames") */
+    bool sim_params_set;         /**< a simulated cabinet (sim:) starts from `sim_params` */
+    pa10_sim_params_t sim_params; /**< the simulator's parameters (<pa10/sim.h>) */
 } pa10_options_t;
 
 /** The lowest cycle rate accepted (Hz): one late cycle stays well inside the cabinet's watchdog. */
