@@ -128,8 +128,10 @@ int pa10_joints_validate(const pa10_joint_table_t *t)
             return PA10_ERANGE;
         if (!(j->soft_limit < j->servo_limit && j->servo_limit < j->mech_limit))
             return PA10_ERANGE;
+        /* MUTATION-POINT: validate-speed */
         if (!within(j->max_speed, b.max_speed) || !within(j->max_accel, b.max_accel))
             return PA10_ERANGE;
+        /* END MUTATION-POINT */
         if (!(isfinite(j->rated_torque) && j->rated_torque > 0.0))
             return PA10_ERANGE;
     }
