@@ -51,8 +51,8 @@ BASE_CFLAGS := -std=c11 $(WARN) -fPIC -fvisibility=hidden -MMD -MP
 # Drivers and tools may use POSIX/Linux interfaces; the core (src/) may not.
 OS_CPPFLAGS := -D_GNU_SOURCE
 
-LIB_LIBS := -lm
-TEST_LIBS := -lcmocka -lm
+LIB_LIBS := -linih -lm
+TEST_LIBS := -lcmocka $(LIB_LIBS)
 
 CORE_SRC := $(sort $(wildcard src/*.c))
 DRV_SRC := $(sort $(wildcard drivers/*.c))
@@ -150,7 +150,7 @@ fuzz:
 	  CFLAGS="-O1 -g -fsanitize=fuzzer-no-link,address,undefined" lib
 	$(Q)for f in $(FUZZ_SRC); do n=$$(basename $$f .c); \
 	  clang -O1 -g -fsanitize=fuzzer,address,undefined $(BASE_CPPFLAGS) $$f $(O)-fuzz/libpa10.a -lm \
-	    -o $(O)-fuzz/$$n || exit 1; echo "  built $(O)-fuzz/$$n"; done
+	    -linih -o $(O)-fuzz/$$n || exit 1; echo "  built $(O)-fuzz/$$n"; done
 
 $(O)/examples/%: examples/%.c $(STATIC_LIB)
 	$(call msg,CC,$@)
@@ -227,8 +227,9 @@ includedir=$(INCLUDEDIR)
 Name: libpa10
 Description: Driver library for the Mitsubishi PA10 arm
 Version: $(VERSION)
+Requires.private: inih
 Libs: -L$${libdir} -lpa10
-Libs.private: $(LIB_LIBS)
+Libs.private: -lm
 Cflags: -I$${includedir}
 endef
 export PC_FILE

@@ -1,0 +1,637 @@
+/*
+ * libpa10 configuration files: INI, parsed by inih, every key in one table
+ * (docs/configuration.md lists them). See <pa10/config.h>.
+ */
+#include <errno.h>
+#include <ini.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+#include <pa10/config.h>
+
+enum type {
+    T_STRING,  /* text up to PA10_CONFIG_PATH_MAX - 1 */
+    T_NUMBER,  /* finite double in [min, max] */
+    T_INTEGER, /* whole number in [min, max] (decimal or 0x hex) */
+    T_BOOL,    /* 0/1, true/false, yes/no, on/off */
+    T_VARIANT, /* 7c or 6c */
+    T_PARAMS,  /* default or worst */
+    T_VECTOR,  /* seven comma-separated numbers, each in [min, max] */
+    T_SERVO_OFF, /* a command word with the brake bit and without the servo bit */
+    T_AXIS_SPEED, /* > 0 and at most the built-in table's speed of the axis */
+    T_AXIS_ACCEL, /* > 0 and at most the built-in table's acceleration of the axis */
+    T_SIGN     /* 1 or -1 */
+};
+
+typedef struct key {
+    const char *section;
+    const char *name;
+    enum type type;
+    double min, max;
+    size_t off;
+    int axis;
+    const char *unit;
+} cfg_key_t;
+
+#define V(field) offsetof(pa10_config_values_t, field)
+#define AXIS(sec, i)                                                                  \
+    {sec, "max_speed", T_AXIS_SPEED, 0, 0, V(max_speed[i]), i, "rad/s"},             \
+    {sec, "max_accel", T_AXIS_ACCEL, 0, 0, V(max_accel[i]), i, "rad/s^2"},           \
+    {sec, "offset", T_NUMBER, -3.141592653589793, 3.141592653589793, V(offset[i]), i, "rad"}, \
+    {sec, "sign", T_SIGN, -1, 1, V(sign[i]), i, ""}
+
+static const cfg_key_t keys[] = {
+    {"arm", "device", T_STRING, 0, 0, V(device), -1, "URI"},
+    {"arm", "rate", T_NUMBER, 1, 20000, V(rate), -1, "Hz"},
+    {"arm", "variant", T_VARIANT, 0, 0, V(variant), -1, ""},
+    {"arm", "standby", T_VECTOR, -4.72, 4.72, V(standby), -1, "rad"},
+    {"arm", "init_speed", T_NUMBER, 0.01, 1, V(init_speed), -1, "fraction"},
+    {"arm", "setpoint_timeout", T_NUMBER, 0.002, 60, V(setpoint_timeout), -1, "s"},
+    {"arm", "reply_deadline", T_NUMBER, 0.05, 1, V(reply_deadline), -1, "fraction"},
+    {"arm", "missed_replies", T_INTEGER, 1, 100, V(missed_replies), -1, "replies"},
+    {"arm", "brake_dwell", T_NUMBER, 0, 10, V(brake_dwell), -1, "s"},
+    {"arm", "servo_on_dwell", T_NUMBER, 0, 10, V(servo_on_dwell), -1, "s"},
+    {"arm", "servo_off_dwell", T_NUMBER, 0, 10, V(servo_off_dwell), -1, "s"},
+    {"arm", "hold_gain", T_NUMBER, 0.1, 100, V(hold_gain), -1, "1/s"},
+    {"arm", "hold_speed", T_NUMBER, 0.001, 1, V(hold_speed), -1, "fraction"},
+    {"arm", "speed_scale", T_NUMBER, 0.001, 1, V(speed_scale), -1, "fraction"},
+    {"arm", "servo_off_word", T_SERVO_OFF, 0, 0xFFFF, V(servo_off_word), -1, "word"},
+    {"arm", "trailer_word", T_INTEGER, 0, 0xFFFF, V(trailer_word), -1, "word"},
+    {"arm", "axis_base", T_INTEGER, 0, 1, V(axis_base), -1, ""},
+    AXIS("S1", 0), AXIS("S2", 1), AXIS("S3", 2), AXIS("E1", 3),
+    AXIS("E2", 4), AXIS("W1", 5), AXIS("W2", 6),
+    {"sim", "params", T_PARAMS, 0, 0, V(sim_params), -1, ""},
+    {"sim", "watchdog", T_NUMBER, 0.001, 10, V(sim_watchdog), -1, "s"},
+    {"sim", "lag", T_NUMBER, 0, 1, V(sim_lag), -1, "s"},
+    {"sim", "brake_engage_delay", T_NUMBER, 0, 1, V(sim_brake_engage_delay), -1, "s"},
+    {"sim", "brake_release_delay", T_NUMBER, 0, 1, V(sim_brake_release_delay), -1, "s"},
+    {"sim", "extended_reply", T_BOOL, 0, 1, V(sim_extended_reply), -1, ""},
+    {"sim", "axis_base", T_INTEGER, 0, 1, V(sim_axis_base), -1, ""},
+    {"session", "runtime_dir", T_STRING, 0, 0, V(runtime_dir), -1, "path"},
+    {"session", "trace", T_STRING, 0, 0, V(trace), -1, "path"},
+};
+
+#define NKEYS (sizeof keys / sizeof keys[0])
+_Static_assert(NKEYS <= PA10_CONFIG_KEYS, "the origin table must hold every key");
+
+static void msg(char *err, size_t cap, const char *fmt, ...)
+{
+    if (!err || !cap)
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err, cap, fmt, ap);
+    va_end(ap);
+}
+
+static double *num(pa10_config_values_t *v, const cfg_key_t *k)
+{
+    return (double *)(void *)((char *)v + k->off);
+}
+
+static char *str(pa10_config_values_t *v, const cfg_key_t *k)
+{
+    return (char *)v + k->off;
+}
+
+static const void *field(const pa10_config_values_t *v, const cfg_key_t *k)
+{
+    return (const char *)v + k->off;
+}
+
+unsigned pa10_config_key_count(void)
+{
+    return (unsigned)NKEYS;
+}
+
+int pa10_config_init(pa10_config_t *c)
+{
+    if (!c)
+        return PA10_EINVAL;
+    memset(c, 0, sizeof *c);
+    pa10_options_t o;
+    pa10_options_default(&o);
+    pa10_sim_params_t sp;
+    pa10_sim_params_default(&sp, PA10_VARIANT_7C);
+    pa10_config_values_t *v = &c->v;
+    strcpy(v->device, "sim:");
+    v->rate = o.rate;
+    v->variant = 7;
+    v->init_speed = o.init_speed;
+    v->setpoint_timeout = o.setpoint_timeout;
+    v->reply_deadline = o.reply_deadline;
+    v->missed_replies = o.missed_replies;
+    v->brake_dwell = o.brake_dwell;
+    v->servo_on_dwell = o.servo_on_dwell;
+    v->servo_off_dwell = o.servo_off_dwell;
+    v->hold_gain = o.hold_gain;
+    v->hold_speed = o.hold_speed;
+    v->speed_scale = 1.0;
+    v->servo_off_word = o.servo_off_word;
+    v->trailer_word = o.trailer_word;
+    v->axis_base = o.axis_base;
+    for (int i = 0; i < PA10_AXES; i++) {
+        v->max_speed[i] = o.joints.joint[i].max_speed;
+        v->max_accel[i] = o.joints.joint[i].max_accel;
+        v->sign[i] = 1;
+    }
+    v->sim_watchdog = sp.watchdog;
+    v->sim_lag = sp.lag[0];
+    v->sim_brake_engage_delay = sp.brake_engage_delay;
+    v->sim_brake_release_delay = sp.brake_release_delay;
+    v->sim_axis_base = sp.axis_base;
+    return PA10_OK;
+}
+
+static const cfg_key_t *find_key(const char *section, const char *name, unsigned *index)
+{
+    for (unsigned i = 0; i < NKEYS; i++) {
+        if (!strcasecmp(keys[i].section, section) && !strcmp(keys[i].name, name)) {
+            *index = i;
+            return &keys[i];
+        }
+    }
+    return NULL;
+}
+
+static bool known_section(const char *section)
+{
+    for (unsigned i = 0; i < NKEYS; i++)
+        if (!strcasecmp(keys[i].section, section))
+            return true;
+    return false;
+}
+
+/* Parse one number strictly; false if it is not a finite number. */
+static bool parse_number(const char *s, double *out, const char **end)
+{
+    char *e;
+    errno = 0;
+    double d = strtod(s, &e);
+    if (e == s || errno == ERANGE || !isfinite(d))
+        return false;
+    *out = d;
+    *end = e;
+    return true;
+}
+
+static bool parse_whole(const char *s, double *out)
+{
+    if (!*s || *s == '+')
+        return false;
+    char *e;
+    errno = 0;
+    long l = strtol(s, &e, 0);
+    if (*e || errno == ERANGE)
+        return false;
+    *out = (double)l;
+    return true;
+}
+
+/* Parse `value` for key k into v; on error write what is wrong (no location) into why. */
+static bool parse_value(const cfg_key_t *k, const char *value, pa10_config_values_t *v, char *why,
+                        size_t cap)
+{
+    pa10_joint_table_t builtin;
+    pa10_joints_default(&builtin, PA10_VARIANT_7C);
+    double d;
+    const char *end;
+    switch (k->type) {
+    case T_STRING:
+        if (!*value || strlen(value) >= PA10_CONFIG_PATH_MAX) {
+            msg(why, cap, "must be 1 to %d characters", PA10_CONFIG_PATH_MAX - 1);
+            return false;
+        }
+        strcpy(str(v, k), value);
+        return true;
+    case T_VARIANT:
+        if (!strcasecmp(value, "7c") || !strcasecmp(value, "6c")) {
+            *(int *)(void *)((char *)v + k->off) = value[0] - '0';
+            return true;
+        }
+        msg(why, cap, "must be 7c or 6c");
+        return false;
+    case T_PARAMS:
+        if (!strcmp(value, "default") || !strcmp(value, "worst")) {
+            *(int *)(void *)((char *)v + k->off) = value[0] == 'w';
+            return true;
+        }
+        msg(why, cap, "must be default or worst");
+        return false;
+    case T_BOOL: {
+        static const char *const yes[] = {"1", "true", "yes", "on"};
+        static const char *const no[] = {"0", "false", "no", "off"};
+        for (int i = 0; i < 4; i++) {
+            if (!strcasecmp(value, yes[i]) || !strcasecmp(value, no[i])) {
+                *num(v, k) = !strcasecmp(value, yes[i]);
+                return true;
+            }
+        }
+        msg(why, cap, "must be a boolean (1/0, true/false, yes/no, on/off)");
+        return false;
+    }
+    case T_VECTOR: {
+        double vec[PA10_AXES];
+        const char *p = value;
+        for (int i = 0; i < PA10_AXES; i++) {
+            while (*p == ' ' || *p == '\t')
+                p++;
+            if (!parse_number(p, &vec[i], &end)) {
+                msg(why, cap, "must be seven comma-separated numbers");
+                return false;
+            }
+            if (vec[i] < k->min || vec[i] > k->max) {
+                msg(why, cap, "value %d (%g) out of range [%g, %g] %s", i + 1, vec[i], k->min,
+                    k->max, k->unit);
+                return false;
+            }
+            p = end;
+            while (*p == ' ' || *p == '\t')
+                p++;
+            if (i < PA10_AXES - 1 && *p++ != ',') {
+                msg(why, cap, "must be seven comma-separated numbers");
+                return false;
+            }
+        }
+        if (*p) {
+            msg(why, cap, "must be seven comma-separated numbers");
+            return false;
+        }
+        memcpy(num(v, k), vec, sizeof vec);
+        return true;
+    }
+    case T_INTEGER:
+    case T_SERVO_OFF:
+    case T_SIGN:
+        if (!parse_whole(value, &d)) {
+            msg(why, cap, "must be a whole number");
+            return false;
+        }
+        if (k->type == T_SIGN && d != 1 && d != -1) {
+            msg(why, cap, "must be 1 or -1");
+            return false;
+        }
+        if (d < k->min || d > k->max) {
+            msg(why, cap, "out of range [%g, %g]", k->min, k->max);
+            return false;
+        }
+        if (k->type == T_SERVO_OFF &&
+            (((unsigned)d & PA10_CW_SERVO) || !((unsigned)d & PA10_CW_BRAKE))) {
+            msg(why, cap, "must set the brake bit (0x0001) and clear the servo bit (0x0002)");
+            return false;
+        }
+        *num(v, k) = d;
+        return true;
+    case T_NUMBER:
+    case T_AXIS_SPEED:
+    case T_AXIS_ACCEL:
+        if (!parse_number(value, &d, &end) || *end) {
+            msg(why, cap, "must be a number");
+            return false;
+        }
+        if (k->type == T_NUMBER && (d < k->min || d > k->max)) {
+            msg(why, cap, "%g out of range [%g, %g] %s", d, k->min, k->max, k->unit);
+            return false;
+        }
+        if (k->type != T_NUMBER) {
+            const pa10_joint_t *j = &builtin.joint[k->axis];
+            double top = k->type == T_AXIS_SPEED ? j->max_speed : j->max_accel;
+            if (!(d > 0.0)) {
+                msg(why, cap, "must be above 0");
+                return false;
+            }
+            if (d > top) {
+                msg(why, cap, "%g is above the built-in %s of %s (%g %s): a configuration may only lower it",
+                    d, k->type == T_AXIS_SPEED ? "maximum speed" : "maximum acceleration",
+                    j->name, top, k->unit);
+                return false;
+            }
+        }
+        *num(v, k) = d;
+        return true;
+    }
+    return false;
+}
+
+/* ---- files ---------------------------------------------------------------- */
+
+typedef struct load {
+    pa10_config_t *c;
+    const char *path;
+    unsigned char file;
+    FILE *f;
+    unsigned line;
+    bool too_long;
+    bool seen[NKEYS];
+    char *err;
+    size_t cap;
+    bool failed;
+} load_t;
+
+/* inih reader: fgets that counts lines, so handler errors can name the line. */
+static char *reader(char *s, int n, void *stream)
+{
+    load_t *l = stream;
+    char *r = fgets(s, n, l->f);
+    if (r) {
+        l->line++;
+        size_t len = strlen(r);
+        if (len == (size_t)n - 1 && r[len - 1] != '\n' && !feof(l->f))
+            l->too_long = true;
+    }
+    return r;
+}
+
+static int handler(void *user, const char *section, const char *name, const char *value)
+{
+    load_t *l = user;
+    if (l->failed)
+        return 0;
+    if (l->too_long) {
+        msg(l->err, l->cap, "%s:%u: line longer than %d characters", l->path, l->line,
+            INI_MAX_LINE - 2);
+        l->failed = true;
+        return 0;
+    }
+    unsigned i;
+    const cfg_key_t *k = find_key(section, name, &i);
+    if (!k) {
+        if (!*section)
+            msg(l->err, l->cap, "%s:%u: key '%s' outside any section (start with [arm])",
+                l->path, l->line, name);
+        else if (!known_section(section))
+            msg(l->err, l->cap, "%s:%u: unknown section [%s]", l->path, l->line, section);
+        else
+            msg(l->err, l->cap, "%s:%u: unknown key '%s' in section [%s]", l->path, l->line,
+                name, section);
+        l->failed = true;
+        return 0;
+    }
+    if (l->seen[i]) {
+        msg(l->err, l->cap, "%s:%u: duplicate key '%s' in section [%s]", l->path, l->line, name,
+            section);
+        l->failed = true;
+        return 0;
+    }
+    l->seen[i] = true;
+    char why[160];
+    if (!parse_value(k, value, &l->c->v, why, sizeof why)) {
+        msg(l->err, l->cap, "%s:%u: %s.%s: %s", l->path, l->line, k->section, k->name, why);
+        l->failed = true;
+        return 0;
+    }
+    l->c->set[i] = true;
+    l->c->origin[i].source = PA10_CONFIG_FILE;
+    l->c->origin[i].file = l->file;
+    l->c->origin[i].line = l->line;
+    return 1;
+}
+
+int pa10_config_load(pa10_config_t *c, const char *path, char *err, size_t cap)
+{
+    if (!c || !path)
+        return PA10_EINVAL;
+    if (c->nfiles >= PA10_CONFIG_FILES_MAX || strlen(path) >= PA10_CONFIG_PATH_MAX) {
+        msg(err, cap, "%s: too many configuration files or path too long", path);
+        return PA10_ECONFIG;
+    }
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        msg(err, cap, "%s: %s", path, strerror(errno));
+        return PA10_EIO;
+    }
+    /* Work on a copy: a failed load leaves the configuration as it was. */
+    pa10_config_t tmp = *c;
+    load_t l;
+    memset(&l, 0, sizeof l);
+    l.c = &tmp;
+    l.path = path;
+    l.file = (unsigned char)tmp.nfiles;
+    l.f = f;
+    l.err = err;
+    l.cap = cap;
+    strcpy(tmp.files[tmp.nfiles++], path);
+    int rc = ini_parse_stream(reader, &l, handler, &l);
+    fclose(f);
+    if (rc != 0 || l.failed || l.too_long) {
+        if (!l.failed) {
+            if (l.too_long)
+                msg(err, cap, "%s:%u: line longer than %d characters", path, l.line,
+                    INI_MAX_LINE - 2);
+            else if (rc > 0)
+                msg(err, cap, "%s:%d: syntax error (want [section] or key = value)", path, rc);
+            else
+                msg(err, cap, "%s: cannot be parsed", path);
+        }
+        return PA10_ECONFIG;
+    }
+    *c = tmp;
+    return PA10_OK;
+}
+
+static bool exists(const char *path)
+{
+    FILE *f = fopen(path, "r");
+    if (f)
+        fclose(f);
+    return f != NULL;
+}
+
+int pa10_config_load_default(pa10_config_t *c, char *err, size_t cap)
+{
+    if (!c)
+        return PA10_EINVAL;
+    const char *system = getenv("PA10_CONFIG_SYSTEM");
+    if (!system)
+        system = PA10_CONFIG_SYSTEM;
+    if (exists(system)) {
+        int rc = pa10_config_load(c, system, err, cap);
+        if (rc)
+            return rc;
+    }
+    char user[PA10_CONFIG_PATH_MAX];
+    const char *xdg = getenv("XDG_CONFIG_HOME");
+    const char *home = getenv("HOME");
+    int n = -1;
+    if (xdg && *xdg)
+        n = snprintf(user, sizeof user, "%s/pa10/pa10.conf", xdg);
+    else if (home && *home)
+        n = snprintf(user, sizeof user, "%s/.config/pa10/pa10.conf", home);
+    if (n > 0 && (size_t)n < sizeof user && exists(user))
+        return pa10_config_load(c, user, err, cap);
+    return PA10_OK;
+}
+
+int pa10_config_set(pa10_config_t *c, const char *key, const char *value,
+                    pa10_config_source_t source, char *err, size_t cap)
+{
+    if (!c || !key || !value)
+        return PA10_EINVAL;
+    const char *dot = strchr(key, '.');
+    char section[16];
+    if (!dot || (size_t)(dot - key) >= sizeof section) {
+        msg(err, cap, "'%s': want section.key, e.g. arm.rate", key);
+        return PA10_ECONFIG;
+    }
+    memcpy(section, key, (size_t)(dot - key));
+    section[dot - key] = '\0';
+    unsigned i;
+    const cfg_key_t *k = find_key(section, dot + 1, &i);
+    if (!k) {
+        msg(err, cap, "unknown setting '%s'", key);
+        return PA10_ECONFIG;
+    }
+    pa10_config_values_t v = c->v;
+    char why[160];
+    if (!parse_value(k, value, &v, why, sizeof why)) {
+        msg(err, cap, "%s.%s: %s", k->section, k->name, why);
+        return PA10_ECONFIG;
+    }
+    c->v = v;
+    c->set[i] = true;
+    c->origin[i].source = source;
+    c->origin[i].file = 0;
+    c->origin[i].line = 0;
+    return PA10_OK;
+}
+
+/* ---- resolving into options ------------------------------------------------ */
+
+static void where(const pa10_config_t *c, unsigned i, char *buf, size_t cap)
+{
+    const pa10_config_origin_t *o = &c->origin[i];
+    if (!c->set[i] || o->source == PA10_CONFIG_DEFAULT)
+        snprintf(buf, cap, "default");
+    else if (o->source == PA10_CONFIG_COMMAND_LINE)
+        snprintf(buf, cap, "command line");
+    else
+        snprintf(buf, cap, "%s:%u", c->files[o->file], o->line);
+}
+
+static unsigned index_of(const char *section, const char *name)
+{
+    unsigned i = 0;
+    find_key(section, name, &i);
+    return i;
+}
+
+int pa10_config_options(const pa10_config_t *c, pa10_options_t *o, char *err, size_t cap)
+{
+    if (!c || !o)
+        return PA10_EINVAL;
+    const pa10_config_values_t *v = &c->v;
+    pa10_options_default(o);
+    pa10_variant_t variant = v->variant == 6 ? PA10_VARIANT_6C : PA10_VARIANT_7C;
+    pa10_joints_default(&o->joints, variant);
+    for (unsigned i = 0; i < PA10_AXES; i++) {
+        int rc = pa10_joints_lower(&o->joints, i, v->max_speed[i], v->max_accel[i]);
+        if (rc) {
+            char at[PA10_CONFIG_PATH_MAX + 16];
+            where(c, index_of(o->joints.joint[i].name, "max_speed"), at, sizeof at);
+            msg(err, cap, "%s: %s speed or acceleration not allowed", at,
+                o->joints.joint[i].name);
+            return PA10_ECONFIG;
+        }
+        o->offset[i] = v->offset[i];
+        o->sign[i] = (int8_t)v->sign[i];
+        o->standby[i] = v->standby[i];
+    }
+    if (v->speed_scale < 1.0)
+        pa10_joints_scale(&o->joints, v->speed_scale);
+    o->rate = v->rate;
+    o->init_speed = v->init_speed;
+    o->setpoint_timeout = v->setpoint_timeout;
+    o->reply_deadline = v->reply_deadline;
+    o->missed_replies = (unsigned)v->missed_replies;
+    o->brake_dwell = v->brake_dwell;
+    o->servo_on_dwell = v->servo_on_dwell;
+    o->servo_off_dwell = v->servo_off_dwell;
+    o->hold_gain = v->hold_gain;
+    o->hold_speed = v->hold_speed;
+    o->servo_off_word = (uint16_t)v->servo_off_word;
+    o->trailer_word = (uint16_t)v->trailer_word;
+    o->axis_base = (unsigned)v->axis_base;
+    pa10_limit_params_default(&o->limits, 1.0 / o->rate);
+
+    /* The standby posture, in the user's frame, must lie inside the
+     * software limits, which stay in the cabinet's frame. */
+    for (int i = 0; i < PA10_AXES; i++) {
+        double cab = o->sign[i] * o->standby[i] + o->offset[i];
+        if (fabs(cab) > o->joints.joint[i].soft_limit) {
+            char at[PA10_CONFIG_PATH_MAX + 16];
+            where(c, index_of("arm", "standby"), at, sizeof at);
+            msg(err, cap, "%s: standby posture of %s (%g rad in the cabinet's frame) is beyond its software limit of %g rad",
+                at, o->joints.joint[i].name, cab, o->joints.joint[i].soft_limit);
+            return PA10_ECONFIG;
+        }
+    }
+
+    pa10_sim_params_t *sp = &o->sim_params;
+    if (v->sim_params)
+        pa10_sim_params_worst(sp, variant);
+    else
+        pa10_sim_params_default(sp, variant);
+    if (c->set[index_of("sim", "watchdog")])
+        sp->watchdog = v->sim_watchdog;
+    if (c->set[index_of("sim", "lag")])
+        for (int i = 0; i < PA10_AXES; i++)
+            sp->lag[i] = v->sim_lag;
+    if (c->set[index_of("sim", "brake_engage_delay")])
+        sp->brake_engage_delay = v->sim_brake_engage_delay;
+    if (c->set[index_of("sim", "brake_release_delay")])
+        sp->brake_release_delay = v->sim_brake_release_delay;
+    if (c->set[index_of("sim", "extended_reply")])
+        sp->extended_reply = v->sim_extended_reply != 0.0;
+    if (c->set[index_of("sim", "axis_base")])
+        sp->axis_base = (unsigned)v->sim_axis_base;
+    o->sim_params_set = true;
+    return PA10_OK;
+}
+
+int pa10_config_describe(const pa10_config_t *c, unsigned i, char *name, size_t ncap,
+                         char *value, size_t vcap, char *origin, size_t ocap)
+{
+    if (!c || i >= NKEYS || !name || !value || !origin)
+        return PA10_EINVAL;
+    const cfg_key_t *k = &keys[i];
+    snprintf(name, ncap, "%s.%s", k->section, k->name);
+    const void *f = field(&c->v, k);
+    const double d = (k->type == T_STRING || k->type == T_VARIANT || k->type == T_PARAMS)
+                         ? 0.0
+                         : *(const double *)f;
+    switch (k->type) {
+    case T_STRING:
+        snprintf(value, vcap, "%s", (const char *)f);
+        break;
+    case T_VARIANT:
+        snprintf(value, vcap, "%dc", *(const int *)f);
+        break;
+    case T_PARAMS:
+        snprintf(value, vcap, "%s", *(const int *)f ? "worst" : "default");
+        break;
+    case T_BOOL:
+        snprintf(value, vcap, "%s", d != 0.0 ? "true" : "false");
+        break;
+    case T_SERVO_OFF:
+        snprintf(value, vcap, "0x%04x", (unsigned)d);
+        break;
+    case T_VECTOR: {
+        const double *vec = f;
+        snprintf(value, vcap, "%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g", vec[0], vec[1], vec[2],
+                 vec[3], vec[4], vec[5], vec[6]);
+        break;
+    }
+    default:
+        if (!strcmp(k->name, "trailer_word"))
+            snprintf(value, vcap, "0x%04x", (unsigned)d);
+        else
+            snprintf(value, vcap, "%.10g", d);
+        break;
+    }
+    where(c, i, origin, ocap);
+    return PA10_OK;
+}
