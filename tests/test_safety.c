@@ -9,8 +9,9 @@
  * it, decode the reply's angles, advance the model 1 ms. The promise of
  * docs/limits.md is asserted on every cycle:
  *   - while the link works, neither the commanded angle (measured angle +
- *     command * period) nor the model's true angle crosses a software limit,
- *     and the model never sets a limit bit nor raises any alarm;
+ *     command * period) nor the measured angle nor the model's true angle
+ *     crosses a software limit, and the model never sets a limit bit nor
+ *     raises any alarm;
  *   - when the link is lost, the watchdog trips and every joint stops
  *     before its servo limit;
  *   - a joint started beyond its software limit only moves back toward its
@@ -201,6 +202,10 @@ static void rig_cycle(rig_t *r, const double sp[PA10_AXES], bool in_range)
             FAIL_AT(r, i, "commanded angle crossed the software limit (rad)", commanded);
     }
     exchange(r, PA10_WORD_VELOCITY, counts, true);
+    for (unsigned i = 0; in_range && i < PA10_AXES; i++) {
+        if (fabs(r->meas[i]) > r->t.joint[i].soft_limit)
+            FAIL_AT(r, i, "measured angle crossed the software limit (rad)", r->meas[i]);
+    }
     memcpy(r->prev, r->cmd, sizeof r->prev);
     assert_int_equal(pa10_sim_advance(&r->sim, PERIOD), 0);
     total_cycles++;
@@ -566,5 +571,6 @@ int main(void)
     printf("safety: %llu simulated cycles at 1 kHz, %lu link-loss trials; closest approach "
            "%.1f urad to a software limit, %.2f mrad to a servo limit after link loss\n",
            total_cycles, link_trials, closest_soft * 1e6, closest_servo * 1e3);
+    fflush(stdout);
     return rc;
 }
