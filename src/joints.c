@@ -11,8 +11,8 @@
 #include <string.h>
 
 /* Degrees to radians exactly as documented: deg * pi / 180. */
-#define PA10_PI_ 3.14159265358979323846
-#define DEG(d) ((double)(d) * PA10_PI_ / 180.0)
+#define JOINTS_PI 3.14159265358979323846
+#define DEG(d) ((double)(d) * JOINTS_PI / 180.0)
 #define TWO_PI 6.283185307179586
 
 /*

@@ -14,6 +14,8 @@
 # "mutation: N passed, M failed"; exits 1 if any mutant survived or the
 # check could not be carried out.
 set -u
+# Build the copies independently of any make that runs this script.
+unset MAKEFLAGS MFLAGS MAKELEVEL MAKEOVERRIDES
 
 root=$(cd "$(dirname "$0")/../.." && pwd)
 table="$root/tests/mutation/mutants.txt"
