@@ -8,7 +8,9 @@
 #include <string.h>
 
 #include <pa10/fault.h>
+#include <pa10/serial.h>
 #include <pa10/sim_link.h>
+#include <pa10/udp.h>
 
 #include "internal.h"
 
@@ -21,6 +23,8 @@ static const struct driver {
 } drivers[] = {
     {"sim", pa10_sim_link_open},
     {"fault", pa10_fault_open},
+    {"udp", pa10_udp_open},
+    {"serial", pa10_serial_open},
 };
 
 int pa10_transport_open_uri(pa10_t *arm, void *storage, size_t size, const char *uri,
