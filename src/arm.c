@@ -782,6 +782,39 @@ static int do_reopen(pa10_t *a)
     return rc;
 }
 
+/* Phases that exchange nothing: capture the hold target, close, enter MONITOR. */
+static bool is_quick(enum phase p)
+{
+    return p == PH_MOVE_HERE || p == PH_CLOSE || p == PH_MONITOR;
+}
+
+static void quick_phase(pa10_t *a, enum phase p)
+{
+    switch (p) {
+    case PH_MOVE_HERE:
+        capture_hold(a);
+        a->sp_valid = false;
+        a->state = PA10_STATE_HOLD;
+        memset(&a->fault, 0, sizeof a->fault);
+        a->fault.axis = -1;
+        break;
+    case PH_CLOSE:
+        a->ops->close(a->tstate);
+        a->control_mode = false;
+        a->state = PA10_STATE_ENDED;
+        a->sp_valid = false;
+        a->holding = false;
+        break;
+    case PH_MONITOR:
+        a->state = PA10_STATE_MONITOR;
+        a->sp_valid = false;
+        a->holding = false;
+        break;
+    default:
+        break;
+    }
+}
+
 /*
  * Run the current request for one cycle: execute phases until one of them
  * exchanged a frame this cycle (at most one exchange per cycle, except
@@ -858,11 +891,9 @@ static int request_step(pa10_t *a)
             rc = dwell(a, PA10_WORD_HOLD, a->opt.servo_on_dwell, false, &done);
             break;
         case PH_MOVE_HERE:
-            capture_hold(a);
-            a->sp_valid = false;
-            a->state = PA10_STATE_HOLD;
-            memset(&a->fault, 0, sizeof a->fault);
-            a->fault.axis = -1;
+        case PH_CLOSE:
+        case PH_MONITOR:
+            quick_phase(a, (enum phase)s->ph[r->phase]);
             next_phase(a);
             continue;
         case PH_TRAJ:
@@ -891,20 +922,6 @@ static int request_step(pa10_t *a)
             rc = control_exchange(a, PA10_WORD_VELOCITY, want, true);
             done = a->holding;
             break;
-        case PH_CLOSE:
-            a->ops->close(a->tstate);
-            a->control_mode = false;
-            a->state = PA10_STATE_ENDED;
-            a->sp_valid = false;
-            a->holding = false;
-            next_phase(a);
-            continue;
-        case PH_MONITOR:
-            a->state = PA10_STATE_MONITOR;
-            a->sp_valid = false;
-            a->holding = false;
-            next_phase(a);
-            continue;
         case PH_BRAKE_FREE:
             rc = short_phase(a, PA10_CMD_BRAKE_FREE, &done);
             if (done)
@@ -921,8 +938,19 @@ static int request_step(pa10_t *a)
         }
         if (rc == PA10_EFAULT)
             return rc; /* enter_fault finished the request */
-        if (done)
+        if (done) {
+            /* Phases without traffic that follow run in this same cycle, so
+             * that a request ends in the cycle of its last exchange: the
+             * next cycle then sends the C the cabinet expects every cycle
+             * (no cycle without a frame in control mode). */
             next_phase(a);
+            while ((unsigned)r->phase < s->n && is_quick((enum phase)s->ph[r->phase])) {
+                quick_phase(a, (enum phase)s->ph[r->phase]);
+                next_phase(a);
+            }
+            if ((unsigned)r->phase >= s->n)
+                finish(a, PA10_OK);
+        }
         return rc;
     }
 }
