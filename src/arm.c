@@ -712,7 +712,7 @@ static int start_request(pa10_t *a, pa10_op_t op, const double *arg)
         return PA10_EINVAL;
     }
 
-    if (!in_control_state(st) || st == PA10_STATE_MONITOR)
+    if (!in_control_state(st))
         a->next_deadline = 0; /* restart the cycle grid after an idle state */
     memset(&a->req, 0, sizeof a->req);
     a->req.op = op;
