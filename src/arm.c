@@ -1030,7 +1030,10 @@ static int run_request(pa10_t *a)
         int rc = pa10_cycle(a);
         if (rc == PA10_EINVAL || rc == PA10_ESTATE)
             return rc;
-        if (a->req.op != PA10_OP_NONE && a->cycle_fn && a->cycle_fn(a, a->cycle_ctx)) {
+        /* called after every cycle, the last one included; only a request
+         * still in progress can be cancelled */
+        bool stop = a->cycle_fn && a->cycle_fn(a, a->cycle_ctx);
+        if (stop && a->req.op != PA10_OP_NONE) {
             /* cancelled: stop safely where we are */
             a->req.op = PA10_OP_NONE;
             a->req.result = PA10_ECANCELED;
