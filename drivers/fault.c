@@ -232,29 +232,15 @@ static const pa10_transport_ops_t fault_ops = {
     .reopen = fault_reopen,
 };
 
-int pa10_fault_open(pa10_t *arm, void *storage, size_t size, const char *rest,
-                    const pa10_transport_ops_t **ops)
+/* Fresh wrapper state with the options after '#' (NULL: none). */
+static int fault_init(pa10_t *arm, fault_t *f, const char *opts)
 {
-    if (size < sizeof(fault_t) + 64)
-        return PA10_ENOSPC;
-    fault_t *f = storage;
     memset(f, 0, sizeof *f);
     f->rng = 1;
     f->reorder_slot = -1;
-
-    const char *hash = strrchr(rest, '#');
-    size_t inner_len = hash ? (size_t)(hash - rest) : strlen(rest);
-    char inner[sizeof arm->uri];
-    if (inner_len == 0 || inner_len >= sizeof inner) {
-        pa10_uri_error(arm, "missing or too long inner URI (fault:URI#options)", NULL, "fault");
-        return PA10_EURI;
-    }
-    memcpy(inner, rest, inner_len);
-    inner[inner_len] = '\0';
-
     bool delayp_set = false;
-    if (hash) {
-        const char *cur = hash + 1;
+    if (opts) {
+        const char *cur = opts;
         pa10_uri_opt_t o;
         int r;
         while ((r = pa10_uri_next_opt(&cur, NULL, &o)) == 1) {
@@ -313,12 +299,55 @@ int pa10_fault_open(pa10_t *arm, void *storage, size_t size, const char *rest,
     if (f->delay_ns && !delayp_set)
         f->p_delay = 1.0;
 
-    int rc = pa10_transport_open_uri(arm, f->inner_storage, size - sizeof(fault_t), inner,
-                                     &f->inner);
+    return PA10_OK;
+}
+
+int pa10_fault_open(pa10_t *arm, void *storage, size_t size, const char *rest,
+                    const pa10_transport_ops_t **ops)
+{
+    if (size < sizeof(fault_t) + 64)
+        return PA10_ENOSPC;
+    fault_t *f = storage;
+
+    const char *hash = strrchr(rest, '#');
+    size_t inner_len = hash ? (size_t)(hash - rest) : strlen(rest);
+    char inner[sizeof arm->uri];
+    if (inner_len == 0 || inner_len >= sizeof inner) {
+        pa10_uri_error(arm, "missing or too long inner URI (fault:URI#options)", NULL, "fault");
+        return PA10_EURI;
+    }
+    memcpy(inner, rest, inner_len);
+    inner[inner_len] = '\0';
+    int rc = fault_init(arm, f, hash ? hash + 1 : NULL);
+    if (rc)
+        return rc;
+
+    rc = pa10_transport_open_uri(arm, f->inner_storage, size - sizeof(fault_t), inner,
+                                 &f->inner);
     if (rc)
         return rc;
     f->inner_st = f->inner_storage;
     if (!f->inner->clock || f->inner->clock(f->inner_st, &f->clock) != PA10_OK)
+        pa10_host_clock(&f->clock);
+    *ops = &fault_ops;
+    return PA10_OK;
+}
+
+int pa10_fault_wrap(pa10_t *arm, void *storage, size_t size, const char *opts,
+                    const pa10_transport_ops_t *inner, void *inner_st,
+                    const pa10_transport_ops_t **ops)
+{
+    if (!arm || !storage || !inner || !inner->send || !inner->recv || !inner->close || !ops)
+        return PA10_EINVAL;
+    if (size < sizeof(fault_t))
+        return PA10_ENOSPC;
+    fault_t *f = storage;
+    int rc = fault_init(arm, f, opts && *opts ? opts : NULL);
+    if (rc)
+        return rc;
+    f->inner = inner;
+    f->inner_st = inner_st;
+    if (!inner->clock || inner->clock(inner_st, &f->clock) != PA10_OK)
         pa10_host_clock(&f->clock);
     *ops = &fault_ops;
     return PA10_OK;

@@ -54,6 +54,23 @@ PA10_API int pa10_fault_open(pa10_t *arm, void *storage, size_t size, const char
                              const pa10_transport_ops_t **ops);
 
 /**
+ * Wrap a transport the caller opened itself (its ops table and state)
+ * instead of one named by URI: the same injector for a link that has no URI,
+ * such as the device side of pa10-sim, which wraps its own in-process link to
+ * the model so that faults hit its replies. `opts` is what follows '#' in a
+ * fault: URI ("drop=0.1&seed=3"; NULL or "" for none). The wrapper's state
+ * goes into `storage` (PA10_ENOSPC when too small; a few KB suffice); the
+ * inner state stays where the caller put it and must outlive the wrapper,
+ * whose close closes it. Delays run on the inner transport's clock (the host
+ * monotonic clock if it has none). Returns 0 and sets *ops; PA10_EINVAL
+ * (NULL, or an inner table without send/recv/close), PA10_EURI/PA10_ERANGE
+ * (options, with a detail in `arm`). Does not block.
+ */
+PA10_API int pa10_fault_wrap(pa10_t *arm, void *storage, size_t size, const char *opts,
+                             const pa10_transport_ops_t *inner, void *inner_st,
+                             const pa10_transport_ops_t **ops);
+
+/**
  * What the first fault wrapper in the arm's transport injected so far.
  * Returns 0, PA10_EINVAL, or PA10_ENOTSUP when there is no fault wrapper.
  */
