@@ -320,32 +320,24 @@ static int send_short(pa10_t *a, char cmd, int tries)
 
 /* ---- supervision ----------------------------------------------------------- */
 
+/*
+ * The reply's status words; the first fault found puts the arm in FAULT.
+ * They are checked from cause to consequence, so that a fault is reported
+ * by the name of what happened rather than by what followed from it: an
+ * emergency stop or an axis alarm also switches every servo off, and the
+ * comm CPU latches an alarm code for its switches. In order:
+ *   1. the comm-CPU switches and "uncontrollable", then the dead-man switch
+ *      when monitored (with the comm-CPU alarm code, if any, as the code);
+ *   2. an axis alarm code (the first axis that has one);
+ *   3. a comm-CPU alarm code;
+ *   4. an axis limit bit or "uncontrollable";
+ *   5. servo power off where the servo should be on.
+ */
 static bool supervise(pa10_t *a, const pa10_reply_c_t *r, bool servo_expected)
 {
-    for (int i = 0; i < PA10_AXES; i++) {
-        if (!used(a, i))
-            continue;
-        uint16_t w = r->axis[i].status;
-        unsigned code = PA10_ALARM_CODE(w);
-        if (code) {
-            enter_fault(a, PA10_FAULT_AXIS_ALARM, i, code);
-            return false;
-        }
-        if (w & (PA10_AX_LIMIT_POS | PA10_AX_LIMIT_NEG)) {
-            enter_fault(a, PA10_FAULT_AXIS_LIMIT, i, w & 3u);
-            return false;
-        }
-        if (w & PA10_AX_UNCONTROLLABLE) {
-            enter_fault(a, PA10_FAULT_AXIS_UNCONTROLLABLE, i, 0);
-            return false;
-        }
-        if (servo_expected && (w & PA10_AX_SERVO_OFF)) {
-            enter_fault(a, PA10_FAULT_AXIS_SERVO_OFF, i, 0);
-            return false;
-        }
-    }
     /* Switch polarity as docs/protocol.md states (one place: these masks). */
     uint16_t c = r->cpu_status;
+    unsigned cpu_code = PA10_ALARM_CODE(c);
     static const struct {
         uint16_t mask;
         bool when_set;
@@ -356,19 +348,45 @@ static bool supervise(pa10_t *a, const pa10_reply_c_t *r, bool servo_expected)
         {PA10_CPU_LIMIT_OPEN, true, PA10_FAULT_LIMIT_SWITCH},
         {PA10_CPU_TEACH_CLOSED, true, PA10_FAULT_TEACH_SWITCH},
     };
-    if (PA10_ALARM_CODE(c)) {
-        enter_fault(a, PA10_FAULT_CPU_ALARM, -1, PA10_ALARM_CODE(c));
-        return false;
-    }
     for (size_t k = 0; k < sizeof cpu_faults / sizeof cpu_faults[0]; k++) {
         if (((c & cpu_faults[k].mask) != 0) == cpu_faults[k].when_set) {
-            enter_fault(a, cpu_faults[k].kind, -1, 0);
+            enter_fault(a, cpu_faults[k].kind, -1, cpu_code);
             return false;
         }
     }
     if ((a->opt.trailer_word & PA10_CW_DEADMAN) && !(c & PA10_CPU_DEADMAN_CLOSED)) {
-        enter_fault(a, PA10_FAULT_DEADMAN, -1, 0);
+        enter_fault(a, PA10_FAULT_DEADMAN, -1, cpu_code);
         return false;
+    }
+    for (int i = 0; i < PA10_AXES; i++) {
+        unsigned code = PA10_ALARM_CODE(r->axis[i].status);
+        if (used(a, i) && code) {
+            enter_fault(a, PA10_FAULT_AXIS_ALARM, i, code);
+            return false;
+        }
+    }
+    if (cpu_code) {
+        enter_fault(a, PA10_FAULT_CPU_ALARM, -1, cpu_code);
+        return false;
+    }
+    for (int i = 0; i < PA10_AXES; i++) {
+        uint16_t w = r->axis[i].status;
+        if (!used(a, i))
+            continue;
+        if (w & (PA10_AX_LIMIT_POS | PA10_AX_LIMIT_NEG)) {
+            enter_fault(a, PA10_FAULT_AXIS_LIMIT, i, w & 3u);
+            return false;
+        }
+        if (w & PA10_AX_UNCONTROLLABLE) {
+            enter_fault(a, PA10_FAULT_AXIS_UNCONTROLLABLE, i, 0);
+            return false;
+        }
+    }
+    for (int i = 0; servo_expected && i < PA10_AXES; i++) {
+        if (used(a, i) && (r->axis[i].status & PA10_AX_SERVO_OFF)) {
+            enter_fault(a, PA10_FAULT_AXIS_SERVO_OFF, i, 0);
+            return false;
+        }
     }
     return true;
 }
