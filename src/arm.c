@@ -844,7 +844,7 @@ static int request_step(pa10_t *a)
     script_t *s = &priv(a)->script;
     for (;;) {
         if ((unsigned)r->phase >= s->n) {
-            finish(a, PA10_OK);
+            finish(a, r->result < 0 ? r->result : PA10_OK); /* e.g. end's ELINK */
             return PA10_OK;
         }
         bool done = false;
@@ -967,7 +967,7 @@ static int request_step(pa10_t *a)
                 next_phase(a);
             }
             if ((unsigned)r->phase >= s->n)
-                finish(a, PA10_OK);
+                finish(a, r->result < 0 ? r->result : PA10_OK);
         }
         return rc;
     }
