@@ -2,6 +2,7 @@
  * libpa10 configuration files: INI, parsed by inih, every key in one table
  * (docs/configuration.md lists them). See <pa10/config.h>.
  */
+#include <ctype.h>
 #include <errno.h>
 #include <ini.h>
 #include <math.h>
@@ -179,13 +180,25 @@ static bool parse_number(const char *s, double *out, const char **end)
     return true;
 }
 
-static bool parse_whole(const char *s, double *out)
+/* A whole number in decimal (a leading zero is not octal); `hex` also takes 0x. */
+static bool parse_whole(const char *s, bool hex, double *out)
 {
     if (!*s || *s == '+')
         return false;
+    const char *digits = *s == '-' ? s + 1 : s;
+    int base = 10;
+    if (digits[0] == '0' && (digits[1] == 'x' || digits[1] == 'X')) {
+        if (!hex)
+            return false;
+        base = 16;
+        digits += 2;
+    }
+    /* strtol would skip spaces and a second sign, and take "0x" as 0. */
+    if (!(base == 16 ? isxdigit((unsigned char)*digits) : isdigit((unsigned char)*digits)))
+        return false;
     char *e;
     errno = 0;
-    long l = strtol(s, &e, 0);
+    long l = strtol(s, &e, base);
     if (*e || errno == ERANGE)
         return false;
     *out = (double)l;
@@ -267,7 +280,8 @@ static bool parse_value(const cfg_key_t *k, const char *value, pa10_config_value
     case T_INTEGER:
     case T_SERVO_OFF:
     case T_SIGN:
-        if (!parse_whole(value, &d)) {
+        if (!parse_whole(value, k->type == T_SERVO_OFF || !strcmp(k->name, "trailer_word"),
+                         &d)) {
             msg(why, cap, "must be a whole number");
             return false;
         }
