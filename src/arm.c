@@ -213,8 +213,18 @@ static void enter_fault(pa10_t *a, pa10_fault_kind_t kind, int axis, unsigned co
 
 /* ---- one exchange ----------------------------------------------------------- */
 
-static bool recently_missed(const pa10_t *a, uint8_t seq)
+/*
+ * A reply with another number than the one just sent is late when it
+ * answers one of the last four exchanges and that exchange went without
+ * its reply; anything else is out of sequence. (Only the last four misses
+ * are remembered, and a number comes round again every 128 exchanges: an
+ * old miss must not make a stray number look late.)
+ */
+static bool recently_missed(const pa10_t *a, uint8_t seq, uint8_t cur)
 {
+    unsigned back = (cur + 128u - seq) & PA10_SEQ_MAX;
+    if (back == 0 || back > 4)
+        return false;
     unsigned n = a->missed_count < 4 ? a->missed_count : 4;
     for (unsigned i = 0; i < n; i++)
         if (a->missed_seq[i] == seq)
@@ -273,7 +283,7 @@ static int exchange(pa10_t *a, const uint8_t *out, size_t n, pa10_reply_c_t *rep
         if (a->trace_fn)
             a->trace_fn(a->trace_ctx, '<', t_recv, buf, len);
         if (len >= 1 && buf[0] != seq) {
-            if (recently_missed(a, buf[0]))
+            if (recently_missed(a, buf[0], seq))
                 a->link.late++;
             else
                 a->link.out_of_seq++;
