@@ -392,6 +392,19 @@ static int handler(void *user, const char *section, const char *name, const char
         return 0;
     }
     l->seen[i] = true;
+    /* inih strips comments after ';'; a '#' after a space or tab starts one
+     * too (docs/configuration.md). A '#' inside a word stays (fault:sim:#drop=...). */
+    char text[INI_MAX_LINE];
+    snprintf(text, sizeof text, "%s", value);
+    for (char *p = text; *p; p++) {
+        if (*p == '#' && p > text && (p[-1] == ' ' || p[-1] == '\t')) {
+            *p = '\0';
+            break;
+        }
+    }
+    for (size_t n = strlen(text); n > 0 && (text[n - 1] == ' ' || text[n - 1] == '\t'); n--)
+        text[n - 1] = '\0';
+    value = text;
     char why[160];
     if (!parse_value(k, value, &l->c->v, why, sizeof why)) {
         msg(l->err, l->cap, "%s:%u: %s.%s: %s", l->path, l->line, k->section, k->name, why);
