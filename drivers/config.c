@@ -339,14 +339,33 @@ typedef struct load {
     unsigned char file;
     FILE *f;
     unsigned line;
-    bool too_long;
     bool seen[NKEYS];
     char *err;
     size_t cap;
     bool failed;
+    unsigned fail_line; /* line of the first error found by the reader or handler */
 } load_t;
 
-/* inih reader: fgets that counts lines, so handler errors can name the line. */
+/* Record the first error of a load as "FILE:LINE: what" (later ones are dropped). */
+static void fail(load_t *l, unsigned line, const char *fmt, ...)
+{
+    if (l->failed)
+        return;
+    l->failed = true;
+    l->fail_line = line;
+    char what[400];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(what, sizeof what, fmt, ap);
+    va_end(ap);
+    msg(l->err, l->cap, "%s:%u: %s", l->path, line, what);
+}
+
+/*
+ * inih reader: fgets that counts lines, so handler errors can name the
+ * line. A line that does not fit inih's buffer is an error on that line
+ * (inih would read the rest of it as further lines).
+ */
 static char *reader(char *s, int n, void *stream)
 {
     load_t *l = stream;
@@ -355,7 +374,7 @@ static char *reader(char *s, int n, void *stream)
         l->line++;
         size_t len = strlen(r);
         if (len == (size_t)n - 1 && r[len - 1] != '\n' && !feof(l->f))
-            l->too_long = true;
+            fail(l, l->line, "line longer than %d characters", INI_MAX_LINE - 2);
     }
     return r;
 }
@@ -365,30 +384,19 @@ static int handler(void *user, const char *section, const char *name, const char
     load_t *l = user;
     if (l->failed)
         return 0;
-    if (l->too_long) {
-        msg(l->err, l->cap, "%s:%u: line longer than %d characters", l->path, l->line,
-            INI_MAX_LINE - 2);
-        l->failed = true;
-        return 0;
-    }
     unsigned i;
     const cfg_key_t *k = find_key(section, name, &i);
     if (!k) {
         if (!*section)
-            msg(l->err, l->cap, "%s:%u: key '%s' outside any section (start with [arm])",
-                l->path, l->line, name);
+            fail(l, l->line, "key '%s' outside any section (start with [arm])", name);
         else if (!known_section(section))
-            msg(l->err, l->cap, "%s:%u: unknown section [%s]", l->path, l->line, section);
+            fail(l, l->line, "unknown section [%s]", section);
         else
-            msg(l->err, l->cap, "%s:%u: unknown key '%s' in section [%s]", l->path, l->line,
-                name, section);
-        l->failed = true;
+            fail(l, l->line, "unknown key '%s' in section [%s]", name, section);
         return 0;
     }
     if (l->seen[i]) {
-        msg(l->err, l->cap, "%s:%u: duplicate key '%s' in section [%s]", l->path, l->line, name,
-            section);
-        l->failed = true;
+        fail(l, l->line, "duplicate key '%s' in section [%s]", name, section);
         return 0;
     }
     l->seen[i] = true;
@@ -407,8 +415,7 @@ static int handler(void *user, const char *section, const char *name, const char
     value = text;
     char why[160];
     if (!parse_value(k, value, &l->c->v, why, sizeof why)) {
-        msg(l->err, l->cap, "%s:%u: %s.%s: %s", l->path, l->line, k->section, k->name, why);
-        l->failed = true;
+        fail(l, l->line, "%s.%s: %s", k->section, k->name, why);
         return 0;
     }
     l->c->set[i] = true;
@@ -444,12 +451,9 @@ int pa10_config_load(pa10_config_t *c, const char *path, char *err, size_t cap)
     strcpy(tmp.files[tmp.nfiles++], path);
     int rc = ini_parse_stream(reader, &l, handler, &l);
     fclose(f);
-    if (rc != 0 || l.failed || l.too_long) {
+    if (rc != 0 || l.failed) {
         if (!l.failed) {
-            if (l.too_long)
-                msg(err, cap, "%s:%u: line longer than %d characters", path, l.line,
-                    INI_MAX_LINE - 2);
-            else if (rc > 0)
+            if (rc > 0)
                 msg(err, cap, "%s:%d: syntax error (want [section] or key = value)", path, rc);
             else
                 msg(err, cap, "%s: cannot be parsed", path);
