@@ -452,12 +452,12 @@ int pa10_config_load(pa10_config_t *c, const char *path, char *err, size_t cap)
     int rc = ini_parse_stream(reader, &l, handler, &l);
     fclose(f);
     if (rc != 0 || l.failed) {
-        if (!l.failed) {
-            if (rc > 0)
-                msg(err, cap, "%s:%d: syntax error (want [section] or key = value)", path, rc);
-            else
-                msg(err, cap, "%s: cannot be parsed", path);
-        }
+        /* inih returns the first line it found wrong, ours included; a line
+         * before the first error we recorded is one of its syntax errors. */
+        if (rc > 0 && (!l.failed || (unsigned)rc < l.fail_line))
+            msg(err, cap, "%s:%d: syntax error (want [section] or key = value)", path, rc);
+        else if (!l.failed)
+            msg(err, cap, "%s: cannot be parsed", path);
         return PA10_ECONFIG;
     }
     *c = tmp;
