@@ -1,0 +1,492 @@
+/*
+ * pa10ctl client: the commands that talk to a device's session, and the
+ * start of a session.
+ *
+ * `reset`, `init` and `brake-release` start a session when none answers:
+ * the same binary runs `serve` detached (fork, setsid, fork; stdio on
+ * /dev/null or --log FILE; working directory /), and reports over a pipe
+ * (--ready-fd) once its socket listens, or why it could not start. The
+ * client waits for that report (at most CTL_START_TIMEOUT), then pings the
+ * socket. Every other command needs a running session.
+ */
+#include <errno.h>
+#include <fcntl.h>
+#include <limits.h>
+#include <poll.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "pa10ctl.h"
+
+/* ---- connections ---------------------------------------------------------- */
+
+int ctl_conn_open(const ctl_opts_t *o, ctl_conn_t *c, char *err, size_t cap)
+{
+    c->fd = -1;
+    c->len = 0;
+    ctl_paths_t p;
+    if (ctl_paths_get(o->device, false, &p, err, cap) != 0)
+        return -EACCES;
+    int fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    if (fd < 0) {
+        snprintf(err, cap, "socket: %s", strerror(errno));
+        return -errno;
+    }
+    struct sockaddr_un sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sun_family = AF_UNIX;
+    memcpy(sa.sun_path, p.sock, strlen(p.sock) + 1);
+    if (connect(fd, (struct sockaddr *)&sa, sizeof sa) != 0) {
+        int e = errno;
+        snprintf(err, cap, "%s: %s", p.sock, strerror(e));
+        close(fd);
+        return -e;
+    }
+    c->fd = fd;
+    return 0;
+}
+
+void ctl_conn_close(ctl_conn_t *c)
+{
+    if (c->fd >= 0)
+        close(c->fd);
+    c->fd = -1;
+}
+
+int ctl_conn_line(ctl_conn_t *c, char *line, size_t cap, double timeout)
+{
+    double end = ctl_now() + timeout;
+    for (;;) {
+        char *nl = memchr(c->in, '\n', c->len);
+        if (nl) {
+            size_t n = (size_t)(nl - c->in);
+            size_t k = n < cap - 1 ? n : cap - 1;
+            memcpy(line, c->in, k);
+            line[k] = '\0';
+            memmove(c->in, nl + 1, c->len - n - 1);
+            c->len -= n + 1;
+            return 1;
+        }
+        if (c->len == sizeof c->in)
+            return -EPROTO;
+        if (ctl_signal)
+            return -EINTR;
+        double left = end - ctl_now();
+        if (left <= 0)
+            return -ETIMEDOUT;
+        struct pollfd p = {.fd = c->fd, .events = POLLIN};
+        int ms = left > 0.1 ? 100 : (int)(left * 1000) + 1;
+        int r = poll(&p, 1, ms);
+        if (r < 0 && errno != EINTR)
+            return -errno;
+        if (r <= 0)
+            continue;
+        ssize_t n = read(c->fd, c->in + c->len, sizeof c->in - c->len);
+        if (n < 0 && errno == EINTR)
+            continue;
+        if (n < 0)
+            return -errno;
+        if (n == 0)
+            return 0;
+        c->len += (size_t)n;
+    }
+}
+
+static int conn_send(ctl_conn_t *c, const char *line)
+{
+    size_t n = strlen(line);
+    while (n) {
+        ssize_t w = send(c->fd, line, n, MSG_NOSIGNAL);
+        if (w < 0 && errno == EINTR)
+            continue;
+        if (w < 0)
+            return -errno;
+        line += w;
+        n -= (size_t)w;
+    }
+    return 0;
+}
+
+void ctl_no_session(const ctl_opts_t *o)
+{
+    ctl_err("no session for device '%s' (start one with `pa10ctl -d '%s' reset` or `init`)",
+            o->device, o->device);
+}
+
+/* ---- starting a session ----------------------------------------------- */
+
+/* An absolute path for the session, which runs in "/". */
+static char *absolute(const char *path)
+{
+    if (!path)
+        return NULL;
+    if (path[0] == '/')
+        return strdup(path);
+    char cwd[PATH_MAX];
+    if (!getcwd(cwd, sizeof cwd))
+        return strdup(path);
+    size_t n = strlen(cwd) + strlen(path) + 2;
+    char *p = malloc(n);
+    if (p)
+        snprintf(p, n, "%s/%s", cwd, path);
+    return p;
+}
+
+static void exec_session(const ctl_opts_t *o, int ready, const char *trace, const char *log)
+{
+    char rate[40], scale[40], timeout[40], fd[16];
+    snprintf(rate, sizeof rate, "%.17g", o->rate);
+    snprintf(scale, sizeof scale, "%.17g", o->speed_scale);
+    snprintf(timeout, sizeof timeout, "%.17g", o->setpoint_timeout);
+    snprintf(fd, sizeof fd, "%d", ready);
+    /* exec wants char *const []: copies (this process execs or exits) */
+    const char *words[20];
+    int n = 0;
+    words[n++] = "pa10ctl";
+    words[n++] = "--device";
+    words[n++] = o->device;
+    words[n++] = "--rate";
+    words[n++] = rate;
+    words[n++] = "--speed-scale";
+    words[n++] = scale;
+    words[n++] = "--setpoint-timeout";
+    words[n++] = timeout;
+    if (trace) {
+        words[n++] = "--trace";
+        words[n++] = trace;
+    }
+    words[n++] = "serve";
+    words[n++] = "--ready-fd";
+    words[n++] = fd;
+    char *argv[20];
+    for (int i = 0; i < n; i++)
+        if (!(argv[i] = strdup(words[i])))
+            _exit(127);
+    argv[n] = NULL;
+
+    int nul = open("/dev/null", O_RDWR);
+    int errfd = log ? open(log, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0600) : nul;
+    if (errfd < 0) {
+        dprintf(ready, "err %d --log %s: %s\n", PA10_EIO, log, strerror(errno));
+        _exit(127);
+    }
+    if (nul >= 0) {
+        dup2(nul, STDIN_FILENO);
+        dup2(nul, STDOUT_FILENO);
+    }
+    dup2(errfd, STDERR_FILENO);
+    ctl_set_cloexec(ready, false);
+    if (chdir("/") != 0) {
+        /* stays where it is */
+    }
+    execv("/proc/self/exe", argv);
+    if (strchr(o->argv0, '/'))
+        execv(o->argv0, argv);
+    else
+        execvp(o->argv0, argv);
+    dprintf(ready, "err %d cannot run %s: %s\n", PA10_EIO, o->argv0, strerror(errno));
+    _exit(127);
+}
+
+/*
+ * Start a detached session and wait for its report. Returns 0 (ready),
+ * PA10_EBUSY (another process holds the device), or -1; msg says why.
+ */
+static int spawn_session(const ctl_opts_t *o, char *msg, size_t cap)
+{
+    char *trace = absolute(o->trace), *log = absolute(o->log);
+    int p[2];
+    if (pipe2(p, O_CLOEXEC) != 0) {
+        snprintf(msg, cap, "pipe: %s", strerror(errno));
+        free(trace);
+        free(log);
+        return -1;
+    }
+    fflush(NULL);
+    pid_t pid = fork();
+    if (pid < 0) {
+        snprintf(msg, cap, "fork: %s", strerror(errno));
+        close(p[0]);
+        close(p[1]);
+        free(trace);
+        free(log);
+        return -1;
+    }
+    if (pid == 0) {
+        close(p[0]);
+        setsid();
+        pid_t g = fork();
+        if (g != 0)
+            _exit(g < 0 ? 1 : 0);
+        exec_session(o, p[1], trace, log);
+    }
+    close(p[1]);
+    free(trace);
+    free(log);
+    while (waitpid(pid, NULL, 0) < 0 && errno == EINTR)
+        ;
+
+    char buf[600];
+    size_t len = 0;
+    double end = ctl_now() + CTL_START_TIMEOUT;
+    int rc = -1;
+    snprintf(msg, cap, "the session did not start within %g s", CTL_START_TIMEOUT);
+    for (;;) {
+        double left = end - ctl_now();
+        if (left <= 0 || ctl_signal)
+            break;
+        struct pollfd pf = {.fd = p[0], .events = POLLIN};
+        int r = poll(&pf, 1, left > 0.1 ? 100 : (int)(left * 1000) + 1);
+        if (r <= 0)
+            continue;
+        ssize_t n = read(p[0], buf + len, sizeof buf - 1 - len);
+        if (n < 0 && errno == EINTR)
+            continue;
+        if (n <= 0) {
+            snprintf(msg, cap, "the session exited during start-up (see --log FILE)");
+            break;
+        }
+        len += (size_t)n;
+        buf[len] = '\0';
+        char *nl = strchr(buf, '\n');
+        if (!nl && len < sizeof buf - 1)
+            continue;
+        if (nl)
+            *nl = '\0';
+        if (strcmp(buf, "ok") == 0) {
+            rc = 0;
+        } else if (strncmp(buf, "err ", 4) == 0) {
+            char *text;
+            long code = strtol(buf + 4, &text, 10);
+            while (*text == ' ')
+                text++;
+            snprintf(msg, cap, "%.*s", (int)(cap > 1 ? cap - 1 : 0), text);
+            rc = code == PA10_EBUSY ? PA10_EBUSY : -1;
+        } else {
+            snprintf(msg, cap, "unexpected start-up report '%.80s'", buf);
+        }
+        break;
+    }
+    close(p[0]);
+    return rc;
+}
+
+/* The session answers "ok PID" to ping. */
+static int ping(ctl_conn_t *c, double timeout)
+{
+    if (conn_send(c, "ping\n") != 0)
+        return -1;
+    char line[256];
+    if (ctl_conn_line(c, line, sizeof line, timeout) != 1)
+        return -1;
+    return strncmp(line, "ok", 2) == 0 ? 0 : -1;
+}
+
+/* Connect, retrying until the deadline (a session that another client is starting). */
+static int connect_until(const ctl_opts_t *o, ctl_conn_t *c, double end)
+{
+    char err[512];
+    while (!ctl_signal) {
+        if (ctl_conn_open(o, c, err, sizeof err) == 0) {
+            if (ping(c, end - ctl_now() > 0 ? end - ctl_now() : 0.1) == 0)
+                return 0;
+            ctl_conn_close(c);
+        }
+        if (ctl_now() >= end)
+            break;
+        struct timespec ts = {0, 20 * 1000 * 1000};
+        nanosleep(&ts, NULL); /* between connection attempts */
+    }
+    return -1;
+}
+
+/*
+ * A connection to the session, starting one if allowed. Returns 0, or an
+ * exit code after printing why. *started says whether this call started it.
+ */
+static int session(const ctl_opts_t *o, bool may_start, ctl_conn_t *c, bool *started)
+{
+    char err[512];
+    *started = false;
+    int rc = ctl_conn_open(o, c, err, sizeof err);
+    if (rc == 0)
+        return 0;
+    if (rc != -ENOENT && rc != -ECONNREFUSED) {
+        ctl_err("cannot reach the session: %s", err);
+        return CTL_EXIT_FAIL;
+    }
+    if (!may_start) {
+        ctl_no_session(o);
+        return CTL_EXIT_FAIL;
+    }
+    rc = spawn_session(o, err, sizeof err);
+    if (rc == 0 || rc == PA10_EBUSY) {
+        /* ready (or another client's session is starting: it may answer soon) */
+        if (connect_until(o, c, ctl_now() + CTL_START_TIMEOUT) == 0) {
+            *started = rc == 0;
+            return 0;
+        }
+        if (rc == 0)
+            snprintf(err, sizeof err, "the session started but does not answer");
+    }
+    ctl_err("cannot start a session for '%s': %s", o->device, err);
+    return CTL_EXIT_FAIL;
+}
+
+/* Options that only a new session takes. */
+static void warn_ignored(const ctl_opts_t *o)
+{
+    if (o->rate_set)
+        ctl_warn("--rate ignored: a session already runs for '%s' (end it to change)", o->device);
+    if (o->speed_scale_set)
+        ctl_warn("--speed-scale ignored: a session already runs for '%s'", o->device);
+    if (o->timeout_set)
+        ctl_warn("--setpoint-timeout ignored: a session already runs for '%s'", o->device);
+    if (o->trace)
+        ctl_warn("--trace ignored: a session already runs for '%s'", o->device);
+}
+
+/* ---- one request, its answer --------------------------------------------- */
+
+/* Wait for the session to close the socket after `end` (it exits then). */
+static void wait_gone(ctl_conn_t *c)
+{
+    char line[256];
+    int r;
+    while ((r = ctl_conn_line(c, line, sizeof line, CTL_START_TIMEOUT)) == 1)
+        ;
+    if (r == -ETIMEDOUT)
+        ctl_warn("the session did not exit within %g s", CTL_START_TIMEOUT);
+}
+
+static int transact(ctl_conn_t *c, const char *what, const char *req, bool is_end)
+{
+    if (conn_send(c, req) != 0) {
+        ctl_err("%s: the session closed the connection", what);
+        return CTL_EXIT_FAIL;
+    }
+    char line[8192];
+    for (;;) {
+        int r = ctl_conn_line(c, line, sizeof line, 1e9);
+        if (r == -EINTR) {
+            ctl_err("%s: interrupted (the session carries on)", what);
+            return 128 + (int)ctl_signal;
+        }
+        if (r <= 0) {
+            ctl_err("%s: the session went away before answering", what);
+            return CTL_EXIT_FAIL;
+        }
+        if (line[0] == 'd' && line[1] == ' ') {
+            fputs(line + 2, stdout);
+            fputc('\n', stdout);
+        } else if (line[0] == 'd' && line[1] == '\0') {
+            fputc('\n', stdout);
+        } else if (line[0] == 'w' && line[1] == ' ') {
+            ctl_warn("%s", line + 2);
+        } else if (strncmp(line, "ok", 2) == 0) {
+            if (fflush(stdout) != 0) {
+                ctl_err("stdout: %s", strerror(errno));
+                return CTL_EXIT_FAIL;
+            }
+            if (is_end)
+                wait_gone(c);
+            return CTL_EXIT_OK;
+        } else if (strncmp(line, "err ", 4) == 0) {
+            char *text;
+            strtol(line + 4, &text, 10);
+            while (*text == ' ')
+                text++;
+            fflush(stdout);
+            ctl_err("%s", text);
+            return CTL_EXIT_FAIL;
+        } else {
+            ctl_err("%s: unexpected answer '%.80s'", what, line);
+            return CTL_EXIT_FAIL;
+        }
+    }
+}
+
+/* `limits` without a session: the table a session would use with these options. */
+static int local_limits(const ctl_opts_t *o)
+{
+    pa10_options_t po;
+    int rc = ctl_arm_options(o, &po);
+    if (rc) {
+        ctl_err("limits: %s", pa10_strerror(rc));
+        return CTL_EXIT_FAIL;
+    }
+    strbuf_t b;
+    sb_init(&b);
+    if (!o->json)
+        sb_puts(&b, "# no session: the table a session would use with these options\n");
+    ctl_out_limits(&b, &po.joints, o->speed_scale, o->json, o->deg);
+    fputs(b.p, stdout);
+    sb_free(&b);
+    return fflush(stdout) == 0 ? CTL_EXIT_OK : CTL_EXIT_FAIL;
+}
+
+int ctl_client_cmd(const ctl_opts_t *o, const char *cmd, char **args, int nargs)
+{
+    char req[1024];
+    bool may_start = false, is_end = false;
+    const char *opt = o->deg ? (o->json ? " json deg" : " deg") : (o->json ? " json" : "");
+
+    if (strcmp(cmd, "reset") == 0 || strcmp(cmd, "init") == 0) {
+        may_start = true;
+        snprintf(req, sizeof req, "%s\n", cmd);
+    } else if (strcmp(cmd, "brake-release") == 0) {
+        if (!o->confirm_fall) {
+            ctl_err("brake-release: %s: the brakes open and the arm can fall under gravity; "
+                    "support it, then add --yes-the-arm-can-fall",
+                    pa10_strerror(PA10_ECONFIRM));
+            return CTL_EXIT_FAIL;
+        }
+        may_start = true;
+        snprintf(req, sizeof req, "brake-release %lu\n",
+                 (unsigned long)PA10_BRAKE_RELEASE_CONFIRM);
+    } else if (strcmp(cmd, "move-to") == 0) {
+        size_t k = (size_t)snprintf(req, sizeof req, "move-to");
+        for (int i = 0; i < nargs && i < PA10_AXES; i++) {
+            double v;
+            const char *why;
+            if (ctl_parse_double(args[i], &v, &why) != 0)
+                return CTL_EXIT_USAGE; /* checked in main.c already */
+            if (o->deg)
+                v *= CTL_PI / 180.0;
+            k += (size_t)snprintf(req + k, sizeof req - k, " %.17g", v);
+        }
+        snprintf(req + k, sizeof req - k, "\n");
+    } else if (strcmp(cmd, "flag") == 0) {
+        snprintf(req, sizeof req, "flag %s\n", args[0]);
+    } else if (strcmp(cmd, "status") == 0 || strcmp(cmd, "limits") == 0) {
+        snprintf(req, sizeof req, "%s%s\n", cmd, opt);
+    } else if (strcmp(cmd, "angles") == 0) {
+        snprintf(req, sizeof req, "angles%s\n", o->deg ? " deg" : "");
+    } else {
+        is_end = strcmp(cmd, "end") == 0;
+        snprintf(req, sizeof req, "%s\n", cmd);
+    }
+
+    ctl_conn_t c;
+    bool started = false;
+    if (strcmp(cmd, "limits") == 0) {
+        char err[512];
+        if (ctl_conn_open(o, &c, err, sizeof err) != 0)
+            return local_limits(o);
+    } else {
+        int ex = session(o, may_start, &c, &started);
+        if (ex != 0)
+            return ex;
+    }
+    if (!started && (may_start || strcmp(cmd, "limits") == 0))
+        warn_ignored(o);
+    int ex = transact(&c, cmd, req, is_end);
+    ctl_conn_close(&c);
+    return ex;
+}

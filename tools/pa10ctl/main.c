@@ -1,0 +1,359 @@
+/*
+ * pa10ctl: command line of libpa10. Options, the command table, --help.
+ *
+ *   pa10ctl [options] COMMAND [command options] [args]
+ *
+ * Options may come before or after the command name (but before its
+ * arguments, so that `move-to 0 -0.5 ...` takes -0.5 as a number).
+ * Exit codes: 0 success, 1 runtime failure, 2 usage error, 128+signal.
+ */
+#include <getopt.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "pa10ctl.h"
+
+enum {
+    OPT_RATE = 256,
+    OPT_SPEED_SCALE,
+    OPT_TIMEOUT,
+    OPT_DEG,
+    OPT_JSON,
+    OPT_TRACE,
+    OPT_LOG,
+    OPT_PACE,
+    OPT_TIMED,
+    OPT_EVERY,
+    OPT_COUNT,
+    OPT_CONFIRM,
+    OPT_STRICT,
+    OPT_READY_FD
+};
+
+static const struct option long_opts[] = {
+    {"device", required_argument, NULL, 'd'},
+    {"rate", required_argument, NULL, OPT_RATE},
+    {"speed-scale", required_argument, NULL, OPT_SPEED_SCALE},
+    {"setpoint-timeout", required_argument, NULL, OPT_TIMEOUT},
+    {"deg", no_argument, NULL, OPT_DEG},
+    {"json", no_argument, NULL, OPT_JSON},
+    {"trace", required_argument, NULL, OPT_TRACE},
+    {"log", required_argument, NULL, OPT_LOG},
+    {"pace", required_argument, NULL, OPT_PACE},
+    {"timed", no_argument, NULL, OPT_TIMED},
+    {"every", required_argument, NULL, OPT_EVERY},
+    {"count", required_argument, NULL, OPT_COUNT},
+    {"yes-the-arm-can-fall", no_argument, NULL, OPT_CONFIRM},
+    {"strict", no_argument, NULL, OPT_STRICT},
+    {"ready-fd", required_argument, NULL, OPT_READY_FD},
+    {"help", no_argument, NULL, 'h'},
+    {"version", no_argument, NULL, 'V'},
+    {NULL, 0, NULL, 0},
+};
+
+static void usage(FILE *f)
+{
+    fputs(
+        "Usage: pa10ctl [options] COMMAND [args]\n"
+        "Drive a Mitsubishi PA10 arm through libpa10 (default device: the built-in simulator).\n"
+        "\n"
+        "Session commands (a background session owns the device and runs its cycle):\n"
+        "  reset              start the session if needed; reset the arm (-> hold)\n"
+        "  init               reset, then move to the standby posture (-> hold)\n"
+        "  on                 start velocity control (-> active)\n"
+        "  off                decelerate and hold (-> hold)\n"
+        "  flag 1|0|2         interrupt flag: 1 suspends velocity control, 0 or 2 resume\n"
+        "  move-here          hold exactly where the arm is\n"
+        "  move-to A1 .. A7   joint move to seven angles, S1..W2 (rad; --deg: degrees)\n"
+        "  stream [FILE|-]    play velocity records (rad/s), print measured angles\n"
+        "  angles             print the measured angles once\n"
+        "  status             state, flag, axes, alarms, limit counters, link (--json)\n"
+        "  limits             the joint table in force (--json)\n"
+        "  end                stop the arm (brakes, servo off) and end the session\n"
+        "  brake-release --yes-the-arm-can-fall\n"
+        "                     DANGEROUS: open the brakes (cabinet T mode); the arm can fall\n"
+        "Other commands:\n"
+        "  serve              run the session in the foreground\n"
+        "  monitor            read-only session in the foreground: angles, no motion\n"
+        "  check FILE         validate a stream file offline (speeds, accelerations, limits)\n"
+        "\n"
+        "Options:\n"
+        "  -d, --device URI        device (default $PA10_DEVICE, else sim:)\n"
+        "      --rate HZ           cycle rate of a new session (default 1000)\n"
+        "      --speed-scale F     reduced speed: max speeds and accelerations times F, 0<F<=1\n"
+        "      --setpoint-timeout S  a new session's setpoint watchdog (default 0.1 s)\n"
+        "      --deg               angles in degrees, speeds in deg/s (input and output)\n"
+        "      --json              status and limits as JSON\n"
+        "      --trace FILE        log every frame of a new session (or monitor) to FILE\n"
+        "      --log FILE          a new background session's messages go to FILE\n"
+        "      --pace HZ           stream: one record every rate/HZ cycles\n"
+        "      --timed             stream: the first column is a time in seconds\n"
+        "      --every N           stream/monitor: print angles every N cycles\n"
+        "      --count N           monitor: stop after N records\n"
+        "      --strict            check: clamped lines and limits are errors too\n"
+        "  -h, --help              this help\n"
+        "  -V, --version           version\n"
+        "\n"
+        "Stream records: one line, seven numbers S1..W2 (rad/s, or deg/s with --deg),\n"
+        "separated by blanks or commas; '#' starts a comment; blank lines are skipped.\n"
+        "With --timed a time in seconds comes first. Each record is one cycle's setpoint;\n"
+        "a record holds for at most the setpoint timeout. Angles come back one record per\n"
+        "record played (or every N cycles), seven numbers, flushed per line.\n"
+        "\n"
+        "Examples:\n"
+        "  pa10ctl init && pa10ctl on\n"
+        "  awk 'BEGIN{for(i=0;i<2000;i++) printf \"%g 0 0 0 0 0 0.2\\n\", 0.3*sin(3.14159*i/1000)}' \\\n"
+        "      | pa10ctl stream - > angles.txt\n"
+        "  pa10ctl --deg move-to 10 0 0 0 0 0 -20    (after `pa10ctl off`)\n"
+        "  pa10ctl status --json | python3 -m json.tool\n"
+        "  pa10ctl -d 'sim:?lag=5ms' --trace frames.log reset\n"
+        "  pa10ctl end\n"
+        "\n"
+        "Exit status: 0 success, 1 failure, 2 usage error, 128+N killed by signal N.\n"
+        "See pa10ctl(1).\n",
+        f);
+}
+
+static int bad_usage(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+
+static int bad_usage(const char *fmt, ...)
+{
+    char msg[512];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    ctl_err("%s (try --help)", msg);
+    return CTL_EXIT_USAGE;
+}
+
+/* A number option: strict, finite, in (lo, hi] or [lo, hi]. */
+static int number_opt(const char *name, const char *arg, double lo, double hi, bool lo_open,
+                      double *out)
+{
+    double v;
+    const char *why;
+    char msg[300];
+    if (ctl_parse_double(arg, &v, &why) != 0) {
+        snprintf(msg, sizeof msg, "%s: %s", name, why);
+        return bad_usage("%s", msg);
+    }
+    if ((lo_open ? v <= lo : v < lo) || v > hi) {
+        snprintf(msg, sizeof msg, "%s %s: out of range (%s%g .. %g]", name, arg,
+                 lo_open ? "" : "[", lo, hi);
+        if (!lo_open)
+            msg[strlen(msg) - 1] = ']';
+        return bad_usage("%s", msg);
+    }
+    *out = v;
+    return 0;
+}
+
+/* A negative number is an argument, not an option. */
+static bool looks_numeric(const char *s)
+{
+    return s[0] == '-' && ((s[1] >= '0' && s[1] <= '9') || s[1] == '.');
+}
+
+/* One option pass (stops at the first argument). Returns -1 to go on, or an exit code. */
+static int parse_opts(int argc, char **argv, ctl_opts_t *o)
+{
+    for (;;) {
+        if (optind >= argc || looks_numeric(argv[optind]))
+            break;
+        int c = getopt_long(argc, argv, "+:d:hV", long_opts, NULL);
+        if (c == -1)
+            break;
+        unsigned long u;
+        switch (c) {
+        case 'd':
+            if (!*optarg)
+                return bad_usage("%s", "--device: empty URI");
+            o->device = optarg;
+            o->device_set = true;
+            break;
+        case OPT_RATE:
+            if (number_opt("--rate", optarg, PA10_RATE_MIN, 100000.0, false, &o->rate))
+                return CTL_EXIT_USAGE;
+            o->rate_set = true;
+            break;
+        case OPT_SPEED_SCALE:
+            if (number_opt("--speed-scale", optarg, 0.0, 1.0, true, &o->speed_scale))
+                return CTL_EXIT_USAGE;
+            o->speed_scale_set = true;
+            break;
+        case OPT_TIMEOUT:
+            if (number_opt("--setpoint-timeout", optarg, 0.0, 3600.0, true, &o->setpoint_timeout))
+                return CTL_EXIT_USAGE;
+            o->timeout_set = true;
+            break;
+        case OPT_DEG:
+            o->deg = true;
+            break;
+        case OPT_JSON:
+            o->json = true;
+            break;
+        case OPT_TRACE:
+            o->trace = optarg;
+            break;
+        case OPT_LOG:
+            o->log = optarg;
+            break;
+        case OPT_PACE:
+            if (number_opt("--pace", optarg, 0.0, 1e6, true, &o->pace))
+                return CTL_EXIT_USAGE;
+            break;
+        case OPT_TIMED:
+            o->timed = true;
+            break;
+        case OPT_EVERY:
+            if (ctl_parse_ulong(optarg, 1, 1000000000ul, &o->every) != 0)
+                return bad_usage("--every %s: want a whole number of cycles, 1 or more", optarg);
+            o->every_set = true;
+            break;
+        case OPT_COUNT:
+            if (ctl_parse_ulong(optarg, 1, 1000000000ul, &o->count) != 0)
+                return bad_usage("--count %s: want a whole number, 1 or more", optarg);
+            break;
+        case OPT_CONFIRM:
+            o->confirm_fall = true;
+            break;
+        case OPT_STRICT:
+            o->strict = true;
+            break;
+        case OPT_READY_FD:
+            if (ctl_parse_ulong(optarg, 3, 1023, &u) != 0)
+                return bad_usage("--ready-fd %s: bad descriptor", optarg);
+            o->ready_fd = (int)u;
+            break;
+        case 'h':
+            usage(stdout);
+            return fflush(stdout) == 0 ? CTL_EXIT_OK : CTL_EXIT_FAIL;
+        case 'V':
+            printf("pa10ctl %s (libpa10 %s)\n", PA10_VERSION_STRING, pa10_version_string());
+            return fflush(stdout) == 0 ? CTL_EXIT_OK : CTL_EXIT_FAIL;
+        case ':':
+            return bad_usage("option %s needs a value", argv[optind - 1]);
+        default:
+            if (optopt && optopt < 256) {
+                char s[3] = {'-', (char)optopt, '\0'};
+                return bad_usage("unknown option %s", s);
+            }
+            return bad_usage("unknown option %s", argv[optind - 1]);
+        }
+    }
+    return -1;
+}
+
+typedef enum kind { K_CLIENT, K_STREAM, K_CHECK, K_SERVE, K_MONITOR } kind_t;
+
+static const struct command {
+    const char *name;
+    int min_args, max_args;
+    kind_t kind;
+} commands[] = {
+    {"reset", 0, 0, K_CLIENT},       {"init", 0, 0, K_CLIENT},
+    {"on", 0, 0, K_CLIENT},          {"off", 0, 0, K_CLIENT},
+    {"end", 0, 0, K_CLIENT},         {"move-here", 0, 0, K_CLIENT},
+    {"move-to", PA10_AXES, PA10_AXES, K_CLIENT},
+    {"flag", 1, 1, K_CLIENT},        {"angles", 0, 0, K_CLIENT},
+    {"status", 0, 0, K_CLIENT},      {"limits", 0, 0, K_CLIENT},
+    {"brake-release", 0, 0, K_CLIENT},
+    {"stream", 0, 1, K_STREAM},      {"check", 1, 1, K_CHECK},
+    {"serve", 0, 0, K_SERVE},        {"monitor", 0, 0, K_MONITOR},
+};
+
+/* Arguments of a command, checked before anything else happens. */
+static int check_args(const struct command *c, char **args, int n, const ctl_opts_t *o)
+{
+    if (n < c->min_args || n > c->max_args) {
+        char msg[200];
+        if (c->min_args == c->max_args)
+            snprintf(msg, sizeof msg, "%s takes %d argument%s, not %d", c->name, c->min_args,
+                     c->min_args == 1 ? "" : "s", n);
+        else
+            snprintf(msg, sizeof msg, "%s takes %d to %d arguments, not %d", c->name, c->min_args,
+                     c->max_args, n);
+        return bad_usage("%s", msg);
+    }
+    if (strcmp(c->name, "move-to") == 0) {
+        for (int i = 0; i < n; i++) {
+            double v;
+            const char *why;
+            if (ctl_parse_double(args[i], &v, &why) != 0) {
+                char msg[300];
+                snprintf(msg, sizeof msg, "move-to: angle %d '%s': %s", i + 1, args[i], why);
+                return bad_usage("%s", msg);
+            }
+        }
+    }
+    if (strcmp(c->name, "flag") == 0 && strcmp(args[0], "0") != 0 && strcmp(args[0], "1") != 0 &&
+        strcmp(args[0], "2") != 0)
+        return bad_usage("flag %s: want 1 (interrupt), 0 or 2 (resume)", args[0]);
+    if (o->pace > 0 && o->timed)
+        return bad_usage("%s", "--pace and --timed exclude each other");
+    return -1;
+}
+
+int main(int argc, char **argv)
+{
+    ctl_opts_t o;
+    memset(&o, 0, sizeof o);
+    o.argv0 = argv[0];
+    o.rate = 1000.0;
+    o.speed_scale = 1.0;
+    o.setpoint_timeout = 0.1;
+    o.ready_fd = -1;
+    const char *env = getenv("PA10_DEVICE");
+    o.device = env && *env ? env : CTL_DEFAULT_DEVICE;
+
+    opterr = 0;
+    int ex = parse_opts(argc, argv, &o);
+    if (ex >= 0)
+        return ex;
+    if (optind >= argc)
+        return bad_usage("%s", "no command given");
+    const char *name = argv[optind++];
+    if (strcmp(name, "help") == 0) {
+        usage(stdout);
+        return CTL_EXIT_OK;
+    }
+    const struct command *cmd = NULL;
+    for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
+        if (strcmp(commands[i].name, name) == 0)
+            cmd = &commands[i];
+    if (!cmd)
+        return bad_usage("unknown command '%s'", name);
+    ex = parse_opts(argc, argv, &o); /* the command's options */
+    if (ex >= 0)
+        return ex;
+    if (optind < argc && strcmp(argv[optind], "--") == 0)
+        optind++;
+    char **args = argv + optind;
+    int nargs = argc - optind;
+    ex = check_args(cmd, args, nargs, &o);
+    if (ex >= 0)
+        return ex;
+    if (o.setpoint_timeout < 1.0 / o.rate)
+        return bad_usage("%s", "--setpoint-timeout is shorter than one cycle");
+    if (o.ready_fd >= 0 && cmd->kind != K_SERVE)
+        return bad_usage("%s", "--ready-fd is for serve only");
+
+    ctl_catch_signals();
+    switch (cmd->kind) {
+    case K_STREAM:
+        return ctl_stream(&o, nargs ? args[0] : "-");
+    case K_CHECK:
+        return ctl_check(&o, args[0]);
+    case K_SERVE:
+        return ctl_serve(&o);
+    case K_MONITOR:
+        return ctl_monitor(&o);
+    case K_CLIENT:
+        break;
+    }
+    return ctl_client_cmd(&o, cmd->name, args, nargs);
+}

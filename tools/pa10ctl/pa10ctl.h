@@ -1,0 +1,239 @@
+/*
+ * pa10ctl: the command-line tool of libpa10 (docs/pa10ctl.1).
+ *
+ * Internal header shared by the tool's modules:
+ *   main.c     options, command dispatch, --help
+ *   util.c     string buffers, strict number parsing, messages, signals
+ *   record.c   the stream-record parser (pure; also fuzzed)
+ *   input.c    line-oriented reader of stream files
+ *   paths.c    runtime directory, per-device socket and lock file
+ *   server.c   the background session (`serve`)
+ *   client.c   talking to a session, starting one
+ *   stream.c   `stream`: velocity records to the session, angles back
+ *   output.c   status, angles and joint table as text and JSON
+ *   check.c    `check`: offline validation of a stream file
+ *   monitor.c  `monitor`: read-only session in the foreground
+ *   trace.c    `--trace`: protocol frames to a file
+ */
+#ifndef PA10CTL_H
+#define PA10CTL_H
+
+#include <signal.h>
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#include <pa10/pa10.h>
+
+/* Exit codes (128 + signal number when stopped by a signal). */
+#define CTL_EXIT_OK 0
+#define CTL_EXIT_FAIL 1
+#define CTL_EXIT_USAGE 2
+
+#define CTL_PI 3.14159265358979323846
+#define CTL_DEFAULT_DEVICE "sim:"
+/* How long a client waits for a session to start or to answer (s). */
+#define CTL_START_TIMEOUT 5.0
+
+/* Everything the command line sets. */
+typedef struct ctl_opts {
+    const char *argv0;
+    const char *device;       /* URI: -d, $PA10_DEVICE, or sim: */
+    bool device_set;
+    double rate;              /* Hz */
+    bool rate_set;
+    double speed_scale;       /* 0 < f <= 1 */
+    bool speed_scale_set;
+    double setpoint_timeout;  /* s */
+    bool timeout_set;
+    bool deg;                 /* degrees for every angle and speed */
+    bool json;                /* status/limits as JSON */
+    const char *trace;        /* --trace FILE */
+    const char *log;          /* --log FILE: background session's stderr */
+    double pace;              /* stream --pace HZ (0 = one record per cycle) */
+    bool timed;               /* stream --timed */
+    unsigned long every;      /* --every N cycles (0 = one per record) */
+    bool every_set;
+    unsigned long count;      /* monitor --count N (0 = until a signal) */
+    bool confirm_fall;        /* brake-release --yes-the-arm-can-fall */
+    bool strict;              /* check --strict */
+    int ready_fd;             /* serve --ready-fd (internal) */
+} ctl_opts_t;
+
+/* ---- util.c ------------------------------------------------------------ */
+
+/* A growable string; dies with "out of memory" rather than fail. */
+typedef struct strbuf {
+    char *p;
+    size_t len, cap;
+} strbuf_t;
+
+void sb_init(strbuf_t *b);
+void sb_free(strbuf_t *b);
+void sb_add(strbuf_t *b, const char *s, size_t n);
+void sb_puts(strbuf_t *b, const char *s);
+void sb_printf(strbuf_t *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+/* Drop the first n bytes. */
+void sb_consume(strbuf_t *b, size_t n);
+/* A JSON string literal with every needed escape. */
+void sb_json_str(strbuf_t *b, const char *s);
+/* A JSON number (null if not finite). */
+void sb_json_num(strbuf_t *b, double v);
+
+/* "pa10ctl: message" on stderr. */
+void ctl_err(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+void ctl_warn(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+
+/*
+ * Strict numbers: the whole string must be one decimal number (no hex, no
+ * inf/nan, no trailing junk), finite and within the double range.
+ * Returns 0, or -1 with a reason in `why` (static string).
+ */
+int ctl_parse_double(const char *s, double *out, const char **why);
+/* An unsigned decimal integer in [min, max]; 0 or -1. */
+int ctl_parse_ulong(const char *s, unsigned long min, unsigned long max, unsigned long *out);
+
+/* Monotonic seconds. */
+double ctl_now(void);
+int ctl_set_nonblock(int fd);
+int ctl_set_cloexec(int fd, bool on);
+/* Write all of buf (blocking fd; retries EINTR). 0 or -errno. */
+int ctl_write_all(int fd, const char *buf, size_t n);
+
+/* Signals: SIGINT/SIGTERM/SIGHUP set ctl_signal (no SA_RESTART); SIGPIPE ignored. */
+extern volatile sig_atomic_t ctl_signal;
+void ctl_catch_signals(void);
+
+/* Message for a libpa10 error, with the handle's detail when there is one. */
+const char *ctl_pa10_msg(const pa10_t *arm, int rc, char *buf, size_t cap);
+
+/* "none", "reset", "init", "off", "end", "move-to", "monitor". */
+const char *ctl_op_name(pa10_op_t op);
+
+/* Options of a new handle from the command line (rate, scale, timeout, realtime). */
+int ctl_arm_options(const ctl_opts_t *o, pa10_options_t *po);
+
+/* ---- paths.c ----------------------------------------------------------- */
+
+typedef struct ctl_paths {
+    char dir[256];  /* $XDG_RUNTIME_DIR/pa10 or /tmp/pa10-UID */
+    char sock[108]; /* DIR/dev-HASH.sock */
+    char lock[300]; /* DIR/dev-HASH.lock */
+    char hash[17];  /* FNV-1a 64 of the device URI, hex */
+} ctl_paths_t;
+
+/* Paths for a device; with create, make the directory (0700) and check it is ours. */
+int ctl_paths_get(const char *uri, bool create, ctl_paths_t *p, char *err, size_t cap);
+/*
+ * Take the per-device lock (flock, non-blocking) and write "PID URI" into
+ * it. Returns the lock fd, -2 when another process holds it (the message
+ * names its pid), or -1 on another error.
+ */
+int ctl_lock_device(const ctl_paths_t *p, const char *uri, char *err, size_t cap);
+
+/* ---- record.c (see record.h) ------------------------------------------- */
+
+/* ---- input.c ----------------------------------------------------------- */
+
+#define CTL_INPUT_BUF 65536
+
+/* One stream record as read: velocities in rad/s, time in s (timed). */
+typedef struct ctl_rec {
+    unsigned long line;
+    double t;
+    double v[PA10_AXES];
+} ctl_rec_t;
+
+typedef struct ctl_input {
+    int fd;
+    bool own_fd;
+    const char *name; /* for messages: the path, or "<stdin>" */
+    unsigned long line;
+    unsigned long records, skipped;
+    bool timed, deg, eof;
+    size_t len, pos;
+    char buf[CTL_INPUT_BUF];
+} ctl_input_t;
+
+/* Open a file ("-" = stdin). 0 or -errno. */
+int ctl_input_open(ctl_input_t *in, const char *path, bool timed, bool deg);
+void ctl_input_close(ctl_input_t *in);
+/* One read() into the buffer: >0 bytes, 0 end of file, -errno. */
+int ctl_input_fill(ctl_input_t *in);
+/*
+ * The next record from the buffer: 1 (rec set), 0 (no complete line: fill
+ * again, or the end when in->eof), -1 (malformed: "FILE:LINE: message" in
+ * msg).
+ */
+int ctl_input_next(ctl_input_t *in, ctl_rec_t *rec, char *msg, size_t cap);
+
+/* ---- output.c ---------------------------------------------------------- */
+
+/* A session's state as `status` shows it. */
+typedef struct ctl_status {
+    const char *device;
+    long pid;
+    double uptime;
+    double rate, setpoint_timeout, speed_scale;
+    const char *trace;
+    pa10_state_t state;
+    int flag;
+    pa10_op_t request;
+    pa10_fault_info_t fault;
+    pa10_feedback_t fb;
+    double angle[PA10_AXES]; /* pa10_get_angles */
+    pa10_limit_counters_t clamps;
+    pa10_link_stats_t link;
+    pa10_joint_table_t joints;
+    bool streaming;
+    size_t queued;
+    uint64_t applied, late;
+} ctl_status_t;
+
+/* Seven numbers (rad, or degrees with deg), one line without newline. */
+void ctl_out_vector(strbuf_t *b, const double v[PA10_AXES], bool deg);
+void ctl_out_status(strbuf_t *b, const ctl_status_t *s, bool json, bool deg);
+/* "axis alarm on S2: alarm 0x0f over-velocity, at cycle 123" (or "none"). */
+void ctl_out_fault(strbuf_t *b, const pa10_fault_info_t *f);
+void ctl_out_limits(strbuf_t *b, const pa10_joint_table_t *t, double scale, bool json, bool deg);
+
+/* ---- trace.c ----------------------------------------------------------- */
+
+typedef struct ctl_trace {
+    FILE *f;
+    bool virtual_time;
+    int64_t offset_ns; /* wall clock minus monotonic at open */
+    double last_flush;
+} ctl_trace_t;
+
+/* Open FILE (append) and hook it to the arm. 0 or -errno. */
+int ctl_trace_open(ctl_trace_t *t, pa10_t *arm, const char *path);
+/* Flush if the last flush is older than 50 ms. */
+void ctl_trace_tick(ctl_trace_t *t);
+void ctl_trace_close(ctl_trace_t *t, pa10_t *arm);
+
+/* ---- commands ---------------------------------------------------------- */
+
+int ctl_serve(const ctl_opts_t *o);                                  /* server.c */
+int ctl_client_cmd(const ctl_opts_t *o, const char *cmd, char **args, int nargs); /* client.c */
+int ctl_stream(const ctl_opts_t *o, const char *path);               /* stream.c */
+int ctl_check(const ctl_opts_t *o, const char *path);                /* check.c */
+int ctl_monitor(const ctl_opts_t *o);                                /* monitor.c */
+
+/* client.c, for stream.c: a connection to the session. */
+typedef struct ctl_conn {
+    int fd;
+    size_t len;
+    char in[8192];
+} ctl_conn_t;
+
+/* Connect to the device's session: 0, or -errno (ENOENT/ECONNREFUSED: none). */
+int ctl_conn_open(const ctl_opts_t *o, ctl_conn_t *c, char *err, size_t cap);
+void ctl_conn_close(ctl_conn_t *c);
+/* Next line without newline: 1, 0 at end of file, -errno (ETIMEDOUT, EINTR on a signal). */
+int ctl_conn_line(ctl_conn_t *c, char *line, size_t cap, double timeout);
+/* The message for "no session". */
+void ctl_no_session(const ctl_opts_t *o);
+
+#endif

@@ -1,0 +1,304 @@
+/*
+ * pa10ctl utilities: growable strings, JSON literals, messages, strict
+ * number parsing, small fd helpers and the signal flag.
+ */
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "pa10ctl.h"
+#include "record.h"
+
+/* ---- strings ------------------------------------------------------------ */
+
+void sb_init(strbuf_t *b)
+{
+    b->p = NULL;
+    b->len = b->cap = 0;
+}
+
+void sb_free(strbuf_t *b)
+{
+    free(b->p);
+    sb_init(b);
+}
+
+static void sb_reserve(strbuf_t *b, size_t extra)
+{
+    if (b->len + extra + 1 <= b->cap)
+        return;
+    size_t cap = b->cap ? b->cap : 256;
+    while (cap < b->len + extra + 1)
+        cap *= 2;
+    char *p = realloc(b->p, cap);
+    if (!p) {
+        fputs("pa10ctl: out of memory\n", stderr);
+        exit(CTL_EXIT_FAIL);
+    }
+    b->p = p;
+    b->cap = cap;
+}
+
+void sb_add(strbuf_t *b, const char *s, size_t n)
+{
+    sb_reserve(b, n);
+    memcpy(b->p + b->len, s, n);
+    b->len += n;
+    b->p[b->len] = '\0';
+}
+
+void sb_puts(strbuf_t *b, const char *s)
+{
+    sb_add(b, s, strlen(s));
+}
+
+void sb_printf(strbuf_t *b, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    char tmp[256];
+    int n = vsnprintf(tmp, sizeof tmp, fmt, ap);
+    va_end(ap);
+    if (n < 0)
+        return;
+    if ((size_t)n < sizeof tmp) {
+        sb_add(b, tmp, (size_t)n);
+        return;
+    }
+    sb_reserve(b, (size_t)n);
+    va_start(ap, fmt);
+    vsnprintf(b->p + b->len, (size_t)n + 1, fmt, ap);
+    va_end(ap);
+    b->len += (size_t)n;
+}
+
+void sb_consume(strbuf_t *b, size_t n)
+{
+    if (n >= b->len) {
+        b->len = 0;
+    } else {
+        memmove(b->p, b->p + n, b->len - n);
+        b->len -= n;
+    }
+    if (b->p)
+        b->p[b->len] = '\0';
+}
+
+void sb_json_str(strbuf_t *b, const char *s)
+{
+    if (!s) {
+        sb_puts(b, "null");
+        return;
+    }
+    sb_add(b, "\"", 1);
+    for (const unsigned char *p = (const unsigned char *)s; *p; p++) {
+        switch (*p) {
+        case '"':
+            sb_puts(b, "\\\"");
+            break;
+        case '\\':
+            sb_puts(b, "\\\\");
+            break;
+        case '\n':
+            sb_puts(b, "\\n");
+            break;
+        case '\t':
+            sb_puts(b, "\\t");
+            break;
+        case '\r':
+            sb_puts(b, "\\r");
+            break;
+        default:
+            if (*p < 0x20 || *p == 0x7f)
+                sb_printf(b, "\\u%04x", *p);
+            else
+                sb_add(b, (const char *)p, 1);
+        }
+    }
+    sb_add(b, "\"", 1);
+}
+
+void sb_json_num(strbuf_t *b, double v)
+{
+    if (isfinite(v))
+        sb_printf(b, "%.9g", v);
+    else
+        sb_puts(b, "null");
+}
+
+/* ---- messages ------------------------------------------------------------ */
+
+void ctl_err(const char *fmt, ...)
+{
+    char msg[1024];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    fprintf(stderr, "pa10ctl: %s\n", msg);
+}
+
+void ctl_warn(const char *fmt, ...)
+{
+    char msg[1024];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    fprintf(stderr, "pa10ctl: warning: %s\n", msg);
+}
+
+const char *ctl_pa10_msg(const pa10_t *arm, int rc, char *buf, size_t cap)
+{
+    const char *d = arm ? pa10_error_detail(arm) : "";
+    if (d && *d)
+        snprintf(buf, cap, "%s (%s)", pa10_strerror(rc), d);
+    else
+        snprintf(buf, cap, "%s", pa10_strerror(rc));
+    return buf;
+}
+
+const char *ctl_op_name(pa10_op_t op)
+{
+    switch (op) {
+    case PA10_OP_NONE:
+        return "none";
+    case PA10_OP_RESET:
+        return "reset";
+    case PA10_OP_INIT:
+        return "init";
+    case PA10_OP_OFF:
+        return "off";
+    case PA10_OP_END:
+        return "end";
+    case PA10_OP_MOVE_TO:
+        return "move-to";
+    case PA10_OP_MONITOR:
+        return "monitor";
+    }
+    return "?";
+}
+
+/* ---- numbers ---------------------------------------------------------- */
+
+int ctl_parse_double(const char *s, double *out, const char **why)
+{
+    static char reason[128];
+    if (!s || !*s) {
+        *why = "empty number";
+        return -1;
+    }
+    for (const char *p = s; *p; p++) {
+        if (*p == ' ' || *p == '\t' || *p == ',' || *p == '#' || *p == '\n' || *p == '\r') {
+            *why = "not a single number";
+            return -1;
+        }
+    }
+    record_t rec;
+    if (record_parse(s, strlen(s), 1, &rec) != RECORD_VALUES) {
+        snprintf(reason, sizeof reason, "%s", rec.error);
+        *why = reason;
+        return -1;
+    }
+    *out = rec.v[0];
+    return 0;
+}
+
+int ctl_parse_ulong(const char *s, unsigned long min, unsigned long max, unsigned long *out)
+{
+    if (!s || *s < '0' || *s > '9')
+        return -1;
+    errno = 0;
+    char *end;
+    unsigned long v = strtoul(s, &end, 10);
+    if (errno || *end || v < min || v > max)
+        return -1;
+    *out = v;
+    return 0;
+}
+
+/* ---- time, fds, signals ----------------------------------------------- */
+
+double ctl_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+int ctl_set_nonblock(int fd)
+{
+    int fl = fcntl(fd, F_GETFL);
+    if (fl < 0 || fcntl(fd, F_SETFL, fl | O_NONBLOCK) < 0)
+        return -errno;
+    return 0;
+}
+
+int ctl_set_cloexec(int fd, bool on)
+{
+    int fl = fcntl(fd, F_GETFD);
+    if (fl < 0)
+        return -errno;
+    fl = on ? fl | FD_CLOEXEC : fl & ~FD_CLOEXEC;
+    return fcntl(fd, F_SETFD, fl) < 0 ? -errno : 0;
+}
+
+int ctl_write_all(int fd, const char *buf, size_t n)
+{
+    while (n) {
+        ssize_t w = write(fd, buf, n);
+        if (w < 0) {
+            if (errno == EINTR)
+                continue;
+            return -errno;
+        }
+        buf += w;
+        n -= (size_t)w;
+    }
+    return 0;
+}
+
+volatile sig_atomic_t ctl_signal;
+
+static void on_signal(int sig)
+{
+    ctl_signal = sig;
+}
+
+void ctl_catch_signals(void)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = 0; /* no SA_RESTART: poll() returns EINTR */
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    sigaction(SIGHUP, &sa, NULL);
+    sa.sa_handler = SIG_IGN;
+    sigaction(SIGPIPE, &sa, NULL);
+}
+
+/* ---- handle options -------------------------------------------------------- */
+
+int ctl_arm_options(const ctl_opts_t *o, pa10_options_t *po)
+{
+    int rc = pa10_options_default(po);
+    if (rc)
+        return rc;
+    po->rate = o->rate;
+    po->realtime = true; /* a session runs on the host clock, simulator included */
+    po->setpoint_timeout = o->setpoint_timeout;
+    if (o->speed_scale != 1.0) {
+        rc = pa10_joints_scale(&po->joints, o->speed_scale);
+        if (rc)
+            return rc;
+    }
+    return pa10_limit_params_default(&po->limits, 1.0 / o->rate);
+}
