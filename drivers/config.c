@@ -344,6 +344,7 @@ typedef struct load {
     size_t cap;
     bool failed;
     unsigned fail_line; /* line of the first error found by the reader or handler */
+    unsigned last_key;  /* 1 + index of the last key read since the last [section], or 0 */
 } load_t;
 
 /* Record the first error of a load as "FILE:LINE: what" (later ones are dropped). */
@@ -362,6 +363,39 @@ static void fail(load_t *l, unsigned line, const char *fmt, ...)
 }
 
 /*
+ * Check a [section] line as inih will read it: the name runs from '[' to
+ * ']' (a ';' after a space starts a comment first, a syntax error for inih).
+ * inih calls the handler only for keys, so an unknown section with no key
+ * in it would otherwise pass unnoticed. An indented line after a key is not
+ * a section for inih but the continuation of that key's value (the handler
+ * refuses it).
+ */
+static void section_line(load_t *l, const char *raw)
+{
+    const char *p = raw;
+    while (*p && isspace((unsigned char)*p))
+        p++;
+    if (*p != '[' || (p > raw && l->last_key))
+        return;
+    const char *end = p + 1;
+    while (*end && *end != ']' && !(*end == ';' && isspace((unsigned char)end[-1])))
+        end++;
+    if (*end != ']')
+        return; /* inih's syntax error */
+    char name[16];
+    size_t n = (size_t)(end - (p + 1));
+    if (n >= sizeof name) {
+        fail(l, l->line, "unknown section [%.*s]", (int)n, p + 1);
+        return;
+    }
+    memcpy(name, p + 1, n);
+    name[n] = '\0';
+    if (!known_section(name))
+        fail(l, l->line, "unknown section [%s]", name);
+    l->last_key = 0;
+}
+
+/*
  * inih reader: fgets that counts lines, so handler errors can name the
  * line. A line that does not fit inih's buffer is an error on that line
  * (inih would read the rest of it as further lines).
@@ -375,6 +409,7 @@ static char *reader(char *s, int n, void *stream)
         size_t len = strlen(r);
         if (len == (size_t)n - 1 && r[len - 1] != '\n' && !feof(l->f))
             fail(l, l->line, "line longer than %d characters", INI_MAX_LINE - 2);
+        section_line(l, r);
     }
     return r;
 }
