@@ -345,6 +345,7 @@ typedef struct load {
     bool failed;
     unsigned fail_line; /* line of the first error found by the reader or handler */
     unsigned last_key;  /* 1 + index of the last key read since the last [section], or 0 */
+    bool indented;      /* the line being parsed starts with white space */
 } load_t;
 
 /* Record the first error of a load as "FILE:LINE: what" (later ones are dropped). */
@@ -409,6 +410,7 @@ static char *reader(char *s, int n, void *stream)
         size_t len = strlen(r);
         if (len == (size_t)n - 1 && r[len - 1] != '\n' && !feof(l->f))
             fail(l, l->line, "line longer than %d characters", INI_MAX_LINE - 2);
+        l->indented = *r != '\n' && isspace((unsigned char)*r);
         section_line(l, r);
     }
     return r;
@@ -421,6 +423,17 @@ static int handler(void *user, const char *section, const char *name, const char
         return 0;
     unsigned i;
     const cfg_key_t *k = find_key(section, name, &i);
+    /* inih reads an indented line after a key as more of that key's value
+     * (called again with the same name): not a format libpa10 has. */
+    if (k && l->indented && l->last_key == i + 1) {
+        fail(l, l->line,
+             "syntax error: an indented line continues the value of '%s' (multi-line values "
+             "are not supported; remove the indentation)",
+             name);
+        return 0;
+    }
+    if (k)
+        l->last_key = i + 1;
     if (!k) {
         if (!*section)
             fail(l, l->line, "key '%s' outside any section (start with [arm])", name);
