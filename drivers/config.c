@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
 
 #include <pa10/config.h>
 
@@ -346,6 +347,7 @@ typedef struct load {
     unsigned fail_line; /* line of the first error found by the reader or handler */
     unsigned last_key;  /* 1 + index of the last key read since the last [section], or 0 */
     bool indented;      /* the line being parsed starts with white space */
+    int read_errno;     /* the file could not be read (0: it could) */
 } load_t;
 
 /* Record the first error of a load as "FILE:LINE: what" (later ones are dropped). */
@@ -412,6 +414,8 @@ static char *reader(char *s, int n, void *stream)
             fail(l, l->line, "line longer than %d characters", INI_MAX_LINE - 2);
         l->indented = *r != '\n' && isspace((unsigned char)*r);
         section_line(l, r);
+    } else if (ferror(l->f)) {
+        l->read_errno = errno ? errno : EIO; /* e.g. EISDIR: fopen takes a directory */
     }
     return r;
 }
@@ -497,8 +501,13 @@ int pa10_config_load(pa10_config_t *c, const char *path, char *err, size_t cap)
     l.err = err;
     l.cap = cap;
     strcpy(tmp.files[tmp.nfiles++], path);
+    errno = 0;
     int rc = ini_parse_stream(reader, &l, handler, &l);
     fclose(f);
+    if (l.read_errno) {
+        msg(err, cap, "%s: %s", path, strerror(l.read_errno));
+        return PA10_EIO;
+    }
     if (rc != 0 || l.failed) {
         /* inih returns the first line it found wrong, ours included; a line
          * before the first error we recorded is one of its syntax errors. */
@@ -512,12 +521,17 @@ int pa10_config_load(pa10_config_t *c, const char *path, char *err, size_t cap)
     return PA10_OK;
 }
 
-static bool exists(const char *path)
+/*
+ * Read a default location if there is a file there: a missing file (or
+ * directory on the way) is skipped; one that exists but cannot be read is
+ * an error, not silently left out (it may be the file lowering the limits).
+ */
+static int load_if_present(pa10_config_t *c, const char *path, char *err, size_t cap)
 {
-    FILE *f = fopen(path, "r");
-    if (f)
-        fclose(f);
-    return f != NULL;
+    struct stat st;
+    if (stat(path, &st) != 0 && (errno == ENOENT || errno == ENOTDIR))
+        return PA10_OK;
+    return pa10_config_load(c, path, err, cap);
 }
 
 int pa10_config_load_default(pa10_config_t *c, char *err, size_t cap)
@@ -527,22 +541,25 @@ int pa10_config_load_default(pa10_config_t *c, char *err, size_t cap)
     const char *system = getenv("PA10_CONFIG_SYSTEM");
     if (!system)
         system = PA10_CONFIG_SYSTEM;
-    if (exists(system)) {
-        int rc = pa10_config_load(c, system, err, cap);
-        if (rc)
-            return rc;
-    }
+    int rc = load_if_present(c, system, err, cap);
+    if (rc)
+        return rc;
     char user[PA10_CONFIG_PATH_MAX];
     const char *xdg = getenv("XDG_CONFIG_HOME");
     const char *home = getenv("HOME");
-    int n = -1;
+    int n;
     if (xdg && *xdg)
         n = snprintf(user, sizeof user, "%s/pa10/pa10.conf", xdg);
     else if (home && *home)
         n = snprintf(user, sizeof user, "%s/.config/pa10/pa10.conf", home);
-    if (n > 0 && (size_t)n < sizeof user && exists(user))
-        return pa10_config_load(c, user, err, cap);
-    return PA10_OK;
+    else
+        return PA10_OK;
+    if (n < 0 || (size_t)n >= sizeof user) {
+        msg(err, cap, "%s/...: the user's configuration path is too long",
+            xdg && *xdg ? xdg : home);
+        return PA10_ECONFIG;
+    }
+    return load_if_present(c, user, err, cap);
 }
 
 int pa10_config_set(pa10_config_t *c, const char *key, const char *value,
