@@ -465,11 +465,21 @@ static int handler(void *user, const char *section, const char *name, const char
     for (size_t n = strlen(text); n > 0 && (text[n - 1] == ' ' || text[n - 1] == '\t'); n--)
         text[n - 1] = '\0';
     value = text;
+    /* The command line is over every file, whichever is read first: a value
+     * set from it is kept (the file's is still checked). */
+    pa10_config_values_t scratch, *dst = &l->c->v;
+    const bool keep = l->c->set[i] && l->c->origin[i].source == PA10_CONFIG_COMMAND_LINE;
+    if (keep) {
+        scratch = l->c->v;
+        dst = &scratch;
+    }
     char why[160];
-    if (!parse_value(k, value, &l->c->v, why, sizeof why)) {
+    if (!parse_value(k, value, dst, why, sizeof why)) {
         fail(l, l->line, "%s.%s: %s", k->section, k->name, why);
         return 0;
     }
+    if (keep)
+        return 1;
     l->c->set[i] = true;
     l->c->origin[i].source = PA10_CONFIG_FILE;
     l->c->origin[i].file = l->file;
