@@ -668,10 +668,32 @@ int pa10_config_options(const pa10_config_t *c, pa10_options_t *o, char *err, si
     for (int i = 0; i < PA10_AXES; i++) {
         double cab = o->sign[i] * o->standby[i] + o->offset[i];
         if (fabs(cab) > o->joints.joint[i].soft_limit) {
-            char at[PA10_CONFIG_PATH_MAX + 16];
-            where(c, index_of("arm", "standby"), at, sizeof at);
-            msg(err, cap, "%s: standby posture of %s (%g rad in the cabinet's frame) is beyond its software limit of %g rad",
-                at, o->joints.joint[i].name, cab, o->joints.joint[i].soft_limit);
+            /* Name the standby's line, and the offset's and sign's when they
+             * are not the defaults: any of them may be the one to change. */
+            const char *axis = o->joints.joint[i].name;
+            const unsigned ks = index_of("arm", "standby"), ko = index_of(axis, "offset"),
+                           kg = index_of(axis, "sign");
+            char at[PA10_CONFIG_PATH_MAX + 16], loc[PA10_CONFIG_PATH_MAX + 16];
+            char how[2 * PA10_CONFIG_PATH_MAX + 96] = "";
+            size_t n = 0;
+            if (!c->set[ks])
+                n += (size_t)snprintf(how + n, sizeof how - n, ", default");
+            if (c->set[ko]) {
+                where(c, ko, loc, sizeof loc);
+                n += (size_t)snprintf(how + n, sizeof how - n, ", %s.offset %g at %s", axis,
+                                      o->offset[i], loc);
+            }
+            if (c->set[kg] && n < sizeof how) {
+                where(c, kg, loc, sizeof loc);
+                snprintf(how + n, sizeof how - n, ", %s.sign %d at %s", axis, o->sign[i], loc);
+            }
+            where(c, c->set[ks] || !(c->set[ko] || c->set[kg]) ? ks : c->set[ko] ? ko : kg, at,
+                  sizeof at);
+            msg(err, cap,
+                "%s: arm.standby: %s standby %g rad (%s) is %g rad in the cabinet's frame, "
+                "beyond its software limit of %g rad",
+                at, axis, o->standby[i], how[0] ? how + 2 : "no offset", cab,
+                o->joints.joint[i].soft_limit);
             return PA10_ECONFIG;
         }
     }
