@@ -1,0 +1,1270 @@
+/*
+ * Tests of the configuration files (drivers/config.c, <pa10/config.h>),
+ * written from docs/configuration.md: every key of its tables with its
+ * range and default, the precedence of the locations and of the command
+ * line, the refusal to raise a built-in limit, the errors with FILE:LINE,
+ * and an end-to-end run on `sim:` with options made from a file.
+ *
+ * Every file is written into a mkdtemp directory; PA10_CONFIG_SYSTEM,
+ * XDG_CONFIG_HOME and HOME are pointed inside it, so /etc and the real home
+ * directory are never read.
+ *
+ * Hand-computed values (docs/limits.md, radians = degrees * pi / 180):
+ *   S1 soft limit 177 deg = 3.0892327760299634 rad
+ *   S2 soft limit  94 deg = 1.6406094968746698 rad
+ *   built-in maximum speeds 1, 1, 1, 2, 2pi, 2pi, 2pi rad/s and
+ *   accelerations 2, 2, 2, 4, 8, 8, 8 rad/s² (the doc's [S1]..[W2] table).
+ */
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <setjmp.h>
+#include <cmocka.h>
+
+#include <errno.h>
+#include <ftw.h>
+#include <math.h>
+#include <stdbool.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <pa10/config.h>
+#include <pa10/pa10.h>
+#include <pa10/sim.h>
+#include <pa10/sim_link.h>
+
+#define PI 3.14159265358979323846
+#define TWO_PI 6.283185307179586
+#define SOFT_S1 3.0892327760299634 /* 177 deg */
+#define SOFT_S2 1.6406094968746698 /*  94 deg */
+
+static const char *const AXIS[PA10_AXES] = {"S1", "S2", "S3", "E1", "E2", "W1", "W2"};
+static const double MAX_SPEED[PA10_AXES] = {1, 1, 1, 2, TWO_PI, TWO_PI, TWO_PI};
+static const double MAX_ACCEL[PA10_AXES] = {2, 2, 2, 4, 8, 8, 8};
+/* Soft limits, cabinet frame (docs/limits.md): 177 94 174 137 255 165 255 deg. */
+static const double SOFT[PA10_AXES] = {3.0892327760299634, 1.6406094968746698, 3.036872898470133,
+                                       2.3911010752322315, 4.4505895925855405, 2.8797932657906435,
+                                       4.4505895925855405};
+/* Servo and mechanical limits (must not move with an offset or a speed scale). */
+static const double SERVO[PA10_AXES] = {3.106686068549907, 1.6580627893946132, 3.0543261909900763,
+                                        2.4085543677521746, 4.468042885105484, 2.897246558310587,
+                                        4.468042885105484};
+
+/* ---- the temporary directory ------------------------------------------------ */
+
+static char tmpdir[128];
+static unsigned serial;
+
+static int rm_one(const char *p, const struct stat *sb, int flag, struct FTW *ftw)
+{
+    (void)sb;
+    (void)flag;
+    (void)ftw;
+    return remove(p);
+}
+
+static void point_defaults_nowhere(void)
+{
+    char p[256];
+    snprintf(p, sizeof p, "%s/no-system.conf", tmpdir);
+    setenv("PA10_CONFIG_SYSTEM", p, 1);
+    snprintf(p, sizeof p, "%s/no-xdg", tmpdir);
+    setenv("XDG_CONFIG_HOME", p, 1);
+    snprintf(p, sizeof p, "%s/no-home", tmpdir);
+    setenv("HOME", p, 1);
+}
+
+static int group_setup(void **state)
+{
+    (void)state;
+    snprintf(tmpdir, sizeof tmpdir, "/tmp/pa10-test-config-XXXXXX");
+    if (!mkdtemp(tmpdir))
+        return -1;
+    point_defaults_nowhere();
+    return 0;
+}
+
+static int group_teardown(void **state)
+{
+    (void)state;
+    return nftw(tmpdir, rm_one, 16, FTW_DEPTH | FTW_PHYS);
+}
+
+static int test_setup(void **state)
+{
+    (void)state;
+    point_defaults_nowhere();
+    return 0;
+}
+
+static void mkdirs(const char *path)
+{
+    char p[256];
+    snprintf(p, sizeof p, "%s", path);
+    for (char *s = p + 1; *s; s++) {
+        if (*s == '/') {
+            *s = '\0';
+            mkdir(p, 0700);
+            *s = '/';
+        }
+    }
+    mkdir(p, 0700);
+}
+
+/* Write `text` to `rel` under the directory (a fresh name when rel is NULL). */
+static void write_file(const char *rel, const char *text, char *path, size_t cap)
+{
+    if (rel)
+        snprintf(path, cap, "%s/%s", tmpdir, rel);
+    else
+        snprintf(path, cap, "%s/t%u.conf", tmpdir, ++serial);
+    char d[256];
+    snprintf(d, sizeof d, "%s", path);
+    char *slash = strrchr(d, '/');
+    *slash = '\0';
+    mkdirs(d);
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    assert_int_equal(fputs(text, f) >= 0, 1);
+    assert_int_equal(fclose(f), 0);
+}
+
+/* ---- helpers ------------------------------------------------------------------ */
+
+/* Find key "section.key" with pa10_config_describe; its value and origin. */
+static bool describe(const pa10_config_t *c, const char *key, char *value, size_t vcap,
+                     char *origin, size_t ocap)
+{
+    for (unsigned i = 0; i < pa10_config_key_count(); i++) {
+        char name[64];
+        assert_int_equal(pa10_config_describe(c, i, name, sizeof name, value, vcap, origin, ocap),
+                         0);
+        if (!strcmp(name, key))
+            return true;
+    }
+    return false;
+}
+
+static void expect_origin(const pa10_config_t *c, const char *key, const char *want, int line)
+{
+    char value[300], origin[300];
+    if (!describe(c, key, value, sizeof value, origin, sizeof origin))
+        fail_msg("line %d: key %s not described", line, key);
+    if (strcmp(origin, want))
+        fail_msg("line %d: %s comes from '%s', want '%s'", line, key, origin, want);
+}
+#define EXPECT_ORIGIN(c, key, want) expect_origin((c), (key), (want), __LINE__)
+
+/* "PATH:LINE" of a file line, as origins and errors name it. */
+static const char *at(const char *path, unsigned line)
+{
+    static char buf[4][300];
+    static unsigned n;
+    char *b = buf[n++ % 4];
+    snprintf(b, 300, "%s:%u", path, line);
+    return b;
+}
+
+/* A configuration that is not the defaults: one file read already (rate = 750). */
+static void base_config(pa10_config_t *c)
+{
+    char path[256], err[512];
+    assert_int_equal(pa10_config_init(c), 0);
+    write_file(NULL, "[arm]\nrate = 750\n", path, sizeof path);
+    assert_int_equal(pa10_config_load(c, path, err, sizeof err), 0);
+}
+
+/*
+ * Load `text` on top of the base configuration and expect PA10_ECONFIG with
+ * a message containing "FILE:LINE:" and `needle` (a key name, or a word of
+ * the error), and the configuration unchanged.
+ */
+static void expect_load_error(const char *text, unsigned line, const char *needle, int srcline)
+{
+    pa10_config_t c, before;
+    base_config(&c);
+    memcpy(&before, &c, sizeof c);
+    char path[256], err[1024] = "";
+    write_file(NULL, text, path, sizeof path);
+    int rc = pa10_config_load(&c, path, err, sizeof err);
+    char want[300];
+    snprintf(want, sizeof want, "%s:%u:", path, line);
+    if (rc != PA10_ECONFIG)
+        fail_msg("line %d: load of <<%s>> returned %d (%s), want PA10_ECONFIG", srcline, text,
+                 rc, err);
+    if (!strstr(err, want))
+        fail_msg("line %d: <<%s>>: error '%s' does not name %s", srcline, text, err, want);
+    if (needle && !strstr(err, needle))
+        fail_msg("line %d: <<%s>>: error '%s' does not mention '%s'", srcline, text, err, needle);
+    if (memcmp(&before, &c, sizeof c))
+        fail_msg("line %d: <<%s>>: the failed load changed the configuration", srcline, text);
+}
+#define EXPECT_LOAD_ERROR(text, line, needle) expect_load_error((text), (line), (needle), __LINE__)
+
+/* Load "[section]\nkey = value\n" (key on line 4) into a fresh configuration; 0 or error. */
+static int load_kv(pa10_config_t *c, const char *section, const char *key, const char *value,
+                   char *path, size_t pcap, char *err, size_t ecap)
+{
+    char text[400];
+    snprintf(text, sizeof text, "# test\n\n[%s]\n%s = %s\n", section, key, value);
+    assert_int_equal(pa10_config_init(c), 0);
+    write_file(NULL, text, path, pcap);
+    return pa10_config_load(c, path, err, ecap);
+}
+
+/* Accept: the load succeeds, the value comes from FILE:4 and the options can be made. */
+static void accept_kv(pa10_config_t *c, pa10_options_t *o, const char *section, const char *key,
+                      const char *value, int srcline)
+{
+    char path[256], err[1024] = "";
+    int rc = load_kv(c, section, key, value, path, sizeof path, err, sizeof err);
+    if (rc)
+        fail_msg("line %d: [%s] %s = %s refused: %d %s", srcline, section, key, value, rc, err);
+    char full[64];
+    snprintf(full, sizeof full, "%s.%s", section, key);
+    expect_origin(c, full, at(path, 4), srcline);
+    if (o) {
+        rc = pa10_config_options(c, o, err, sizeof err);
+        if (rc)
+            fail_msg("line %d: [%s] %s = %s: options refused: %d %s", srcline, section, key,
+                     value, rc, err);
+    }
+}
+
+/* Reject: PA10_ECONFIG naming FILE:4 and the key, configuration unchanged. */
+static void reject_kv(const char *section, const char *key, const char *value, const char *needle,
+                      int srcline)
+{
+    char text[400];
+    snprintf(text, sizeof text, "# test\n\n[%s]\n%s = %s\n", section, key, value);
+    expect_load_error(text, 4, needle ? needle : key, srcline);
+}
+
+/* Values no numeric key takes. */
+static const char *const NOT_NUMBERS[] = {"",     "abc",   "nan",  "NaN",  "-nan",
+                                          "inf",  "-inf",  "+Infinity",   "1e999",
+                                          "-1e999", "1 2", "1,5",  "0.5x", "--1"};
+#define N_NOT_NUMBERS (sizeof NOT_NUMBERS / sizeof NOT_NUMBERS[0])
+
+static void reject_not_numbers(const char *section, const char *key, int srcline)
+{
+    for (size_t j = 0; j < N_NOT_NUMBERS; j++)
+        reject_kv(section, key, NOT_NUMBERS[j], key, srcline);
+}
+
+static const char *num(double d)
+{
+    static char buf[4][40];
+    static unsigned n;
+    char *b = buf[n++ % 4];
+    snprintf(b, 40, "%.17g", d);
+    return b;
+}
+
+/* ---- the doc's numeric keys ------------------------------------------------------ */
+
+typedef enum { F_DBL, F_UNS, F_U16, F_DBL7, F_SCALE } field_t;
+typedef enum { K_REAL, K_INT, K_WORD } kind_t;
+
+#define OPT(f) offsetof(pa10_options_t, f)
+
+/* docs/configuration.md, [arm] and [sim]: key, kind, range, default, the option it sets. */
+static const struct numkey {
+    const char *section, *key;
+    kind_t kind;
+    double lo, hi, def;
+    field_t field;
+    size_t off;
+} NUMKEYS[] = {
+    {"arm", "rate", K_REAL, 1, 20000, 1000, F_DBL, OPT(rate)},
+    {"arm", "init_speed", K_REAL, 0.01, 1, 0.25, F_DBL, OPT(init_speed)},
+    {"arm", "setpoint_timeout", K_REAL, 0.002, 60, 0.1, F_DBL, OPT(setpoint_timeout)},
+    {"arm", "reply_deadline", K_REAL, 0.05, 1, 0.8, F_DBL, OPT(reply_deadline)},
+    {"arm", "missed_replies", K_INT, 1, 100, 2, F_UNS, OPT(missed_replies)},
+    {"arm", "brake_dwell", K_REAL, 0, 10, 0.1, F_DBL, OPT(brake_dwell)},
+    {"arm", "servo_on_dwell", K_REAL, 0, 10, 0.1, F_DBL, OPT(servo_on_dwell)},
+    {"arm", "servo_off_dwell", K_REAL, 0, 10, 0.1, F_DBL, OPT(servo_off_dwell)},
+    {"arm", "hold_gain", K_REAL, 0.1, 100, 10, F_DBL, OPT(hold_gain)},
+    {"arm", "hold_speed", K_REAL, 0.001, 1, 0.05, F_DBL, OPT(hold_speed)},
+    {"arm", "speed_scale", K_REAL, 0.001, 1, 1, F_SCALE, 0},
+    {"arm", "trailer_word", K_WORD, 0, 0xFFFF, 0, F_U16, OPT(trailer_word)},
+    {"arm", "axis_base", K_INT, 0, 1, 1, F_UNS, OPT(axis_base)},
+    {"sim", "watchdog", K_REAL, 0.001, 10, 0.006, F_DBL, OPT(sim_params.watchdog)},
+    {"sim", "lag", K_REAL, 0, 1, 0.005, F_DBL7, OPT(sim_params.lag)},
+    {"sim", "brake_engage_delay", K_REAL, 0, 1, 0.010, F_DBL, OPT(sim_params.brake_engage_delay)},
+    {"sim", "brake_release_delay", K_REAL, 0, 1, 0.010, F_DBL,
+     OPT(sim_params.brake_release_delay)},
+    {"sim", "axis_base", K_INT, 0, 1, 1, F_UNS, OPT(sim_params.axis_base)},
+};
+#define N_NUMKEYS (sizeof NUMKEYS / sizeof NUMKEYS[0])
+
+/* The value a numeric key put into the options. */
+static double option_of(const struct numkey *k, const pa10_options_t *o, int srcline)
+{
+    const char *p = (const char *)o + k->off;
+    double d;
+    switch (k->field) {
+    case F_DBL:
+        memcpy(&d, p, sizeof d);
+        return d;
+    case F_UNS: {
+        unsigned u;
+        memcpy(&u, p, sizeof u);
+        return u;
+    }
+    case F_U16: {
+        uint16_t w;
+        memcpy(&w, p, sizeof w);
+        return w;
+    }
+    case F_DBL7: {
+        double v[PA10_AXES];
+        memcpy(v, p, sizeof v);
+        for (int i = 1; i < PA10_AXES; i++)
+            if (v[i] != v[0])
+                fail_msg("line %d: %s.%s: axis %d differs", srcline, k->section, k->key, i);
+        return v[0];
+    }
+    case F_SCALE:
+        /* Every maximum speed and acceleration times the scale; nothing else. */
+        for (int i = 0; i < PA10_AXES; i++) {
+            double f = o->joints.joint[i].max_speed / MAX_SPEED[i];
+            if (fabs(o->joints.joint[i].max_accel / MAX_ACCEL[i] - f) > 1e-12)
+                fail_msg("line %d: speed_scale: axis %d accel scaled differently", srcline, i);
+            if (o->joints.joint[i].soft_limit != SOFT[i] ||
+                o->joints.joint[i].servo_limit != SERVO[i])
+                fail_msg("line %d: speed_scale moved the angle limits of %s", srcline, AXIS[i]);
+        }
+        return o->joints.joint[0].max_speed / MAX_SPEED[0];
+    }
+    return NAN;
+}
+
+static void check_option(const struct numkey *k, const pa10_options_t *o, double want,
+                         int srcline)
+{
+    double got = option_of(k, o, srcline);
+    double eps = k->field == F_SCALE ? 1e-15 : 0.0;
+    if (!(fabs(got - want) <= eps))
+        fail_msg("line %d: %s.%s: option is %.17g, want %.17g", srcline, k->section, k->key, got,
+                 want);
+}
+
+/* The doc's key list: every key the code has is in the doc's tables and vice versa. */
+static void test_key_list_matches_doc(void **state)
+{
+    (void)state;
+    static const char *const doc[] = {
+        "arm.device", "arm.rate", "arm.variant", "arm.standby", "arm.init_speed",
+        "arm.setpoint_timeout", "arm.reply_deadline", "arm.missed_replies", "arm.brake_dwell",
+        "arm.servo_on_dwell", "arm.servo_off_dwell", "arm.hold_gain", "arm.hold_speed",
+        "arm.speed_scale", "arm.servo_off_word", "arm.trailer_word", "arm.axis_base",
+        "sim.params", "sim.watchdog", "sim.lag", "sim.brake_engage_delay",
+        "sim.brake_release_delay", "sim.extended_reply", "sim.axis_base", "session.runtime_dir",
+        "session.trace"};
+    const unsigned ndoc = (unsigned)(sizeof doc / sizeof doc[0]);
+    /* 17 [arm] + 4 per axis x 7 + 7 [sim] + 2 [session] = 54 */
+    assert_int_equal(ndoc + 4 * PA10_AXES, 54);
+    assert_int_equal(pa10_config_key_count(), 54);
+    pa10_config_t c;
+    assert_int_equal(pa10_config_init(&c), 0);
+    char v[300], o[300], name[64];
+    for (unsigned i = 0; i < ndoc; i++) {
+        if (!describe(&c, doc[i], v, sizeof v, o, sizeof o))
+            fail_msg("%s missing", doc[i]);
+        assert_string_equal(o, "default");
+    }
+    static const char *const axis_keys[] = {"max_speed", "max_accel", "offset", "sign"};
+    for (int a = 0; a < PA10_AXES; a++) {
+        for (int k = 0; k < 4; k++) {
+            snprintf(name, sizeof name, "%s.%s", AXIS[a], axis_keys[k]);
+            if (!describe(&c, name, v, sizeof v, o, sizeof o))
+                fail_msg("%s missing", name);
+            assert_string_equal(o, "default");
+        }
+    }
+    assert_int_equal(pa10_config_describe(&c, 54, name, sizeof name, v, sizeof v, o, sizeof o),
+                     PA10_EINVAL);
+    assert_int_equal(pa10_config_describe(NULL, 0, name, sizeof name, v, sizeof v, o, sizeof o),
+                     PA10_EINVAL);
+}
+
+/* The defaults column, through pa10_config_options. */
+static void test_defaults(void **state)
+{
+    (void)state;
+    pa10_config_t c;
+    pa10_options_t o;
+    char err[512];
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), 0);
+    for (size_t k = 0; k < N_NUMKEYS; k++)
+        check_option(&NUMKEYS[k], &o, NUMKEYS[k].def, __LINE__);
+    assert_string_equal(c.v.device, "sim:");
+    assert_int_equal(o.servo_off_word, 0x0001);
+    assert_int_equal(o.joints.variant, PA10_VARIANT_7C);
+    assert_true(o.sim_params_set);
+    assert_false(o.sim_params.extended_reply);
+    for (int i = 0; i < PA10_AXES; i++) {
+        assert_true(o.joints.joint[i].used);
+        assert_true(o.joints.joint[i].max_speed == MAX_SPEED[i]);
+        assert_true(o.joints.joint[i].max_accel == MAX_ACCEL[i]);
+        assert_true(o.offset[i] == 0.0);
+        assert_int_equal(o.sign[i], 1);
+        assert_true(o.standby[i] == 0.0);
+    }
+    char v[300], or[300];
+    assert_true(describe(&c, "arm.variant", v, sizeof v, or, sizeof or));
+    assert_string_equal(v, "7c");
+    assert_true(describe(&c, "sim.params", v, sizeof v, or, sizeof or));
+    assert_string_equal(v, "default");
+    assert_int_equal(pa10_config_init(NULL), PA10_EINVAL);
+    assert_int_equal(pa10_config_options(NULL, &o, err, sizeof err), PA10_EINVAL);
+    assert_int_equal(pa10_config_options(&c, NULL, err, sizeof err), PA10_EINVAL);
+}
+
+/* Both ends of each range accepted, landing in the options; just outside refused. */
+static void test_numeric_keys_range(void **state)
+{
+    (void)state;
+    for (size_t n = 0; n < N_NUMKEYS; n++) {
+        const struct numkey *k = &NUMKEYS[n];
+        pa10_config_t c;
+        pa10_options_t o;
+        const double ends[2] = {k->lo, k->hi};
+        for (int e = 0; e < 2; e++) {
+            accept_kv(&c, &o, k->section, k->key, num(ends[e]), __LINE__);
+            check_option(k, &o, ends[e], __LINE__);
+        }
+        if (k->kind == K_REAL) {
+            /* the nearest doubles outside the range, and clearly outside */
+            reject_kv(k->section, k->key, num(nextafter(k->lo, -INFINITY)), k->key, __LINE__);
+            reject_kv(k->section, k->key, num(nextafter(k->hi, INFINITY)), k->key, __LINE__);
+            reject_kv(k->section, k->key, num(k->lo - 1), k->key, __LINE__);
+            reject_kv(k->section, k->key, num(k->hi * 2 + 1), k->key, __LINE__);
+        } else {
+            reject_kv(k->section, k->key, num(k->lo - 1), k->key, __LINE__);
+            reject_kv(k->section, k->key, num(k->hi + 1), k->key, __LINE__);
+            reject_kv(k->section, k->key, "0.5", k->key, __LINE__);
+            reject_kv(k->section, k->key, "1.5", k->key, __LINE__);
+        }
+        reject_not_numbers(k->section, k->key, __LINE__);
+    }
+}
+
+/* Whole numbers: decimal (a leading zero is not octal); words also in 0x hex. */
+static void test_whole_number_forms(void **state)
+{
+    (void)state;
+    pa10_config_t c;
+    pa10_options_t o;
+    /* "010" is ten, not eight */
+    accept_kv(&c, &o, "arm", "missed_replies", "010", __LINE__);
+    assert_int_equal(o.missed_replies, 10);
+    accept_kv(&c, &o, "arm", "trailer_word", "0x0008", __LINE__);
+    assert_int_equal(o.trailer_word, 0x0008);
+    accept_kv(&c, &o, "arm", "trailer_word", "0xFFFF", __LINE__);
+    assert_int_equal(o.trailer_word, 0xFFFF);
+    accept_kv(&c, &o, "arm", "trailer_word", "65535", __LINE__);
+    assert_int_equal(o.trailer_word, 0xFFFF);
+    accept_kv(&c, &o, "arm", "trailer_word", "0010", __LINE__);
+    assert_int_equal(o.trailer_word, 10);
+    reject_kv("arm", "trailer_word", "0x10000", NULL, __LINE__);
+    reject_kv("arm", "trailer_word", "-0x1", NULL, __LINE__);
+    reject_kv("arm", "trailer_word", "0x", NULL, __LINE__);
+    reject_kv("arm", "trailer_word", "0xG", NULL, __LINE__);
+    /* hex is for words only */
+    reject_kv("arm", "missed_replies", "0x10", NULL, __LINE__);
+    reject_kv("arm", "axis_base", "0x1", NULL, __LINE__);
+    reject_kv("arm", "missed_replies", "99999999999999999999999", NULL, __LINE__);
+}
+
+/* servo_off_word: brake bit (0x0001) set, servo bit (0x0002) clear, 16 bits. */
+static void test_servo_off_word(void **state)
+{
+    (void)state;
+    pa10_config_t c;
+    pa10_options_t o;
+    static const struct {
+        const char *text;
+        unsigned want;
+    } ok[] = {{"0x0001", 0x0001}, {"1", 0x0001}, {"0x0005", 0x0005}, {"0xFFFD", 0xFFFD}};
+    for (size_t i = 0; i < sizeof ok / sizeof ok[0]; i++) {
+        accept_kv(&c, &o, "arm", "servo_off_word", ok[i].text, __LINE__);
+        assert_int_equal(o.servo_off_word, ok[i].want);
+    }
+    static const char *const bad[] = {"0x0000", "0x0002", "0x0003", "0x0007", "0xFFFF",
+                                      "0x10001", "-1", "0x"};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++)
+        reject_kv("arm", "servo_off_word", bad[i], NULL, __LINE__);
+    reject_not_numbers("arm", "servo_off_word", __LINE__);
+}
+
+/* device and the [session] paths: 1..255 characters. */
+static void test_string_keys(void **state)
+{
+    (void)state;
+    static const char *const keys[][2] = {
+        {"arm", "device"}, {"session", "runtime_dir"}, {"session", "trace"}};
+    pa10_config_t c;
+    char v[300], or[300], err[512], full[64];
+    /* The longest a file can hold: 9 characters of "device = " + 189 = 198. */
+    char longest[190];
+    memset(longest, 'x', 189);
+    longest[189] = '\0';
+    for (size_t k = 0; k < 3; k++) {
+        snprintf(full, sizeof full, "%s.%s", keys[k][0], keys[k][1]);
+        accept_kv(&c, NULL, keys[k][0], keys[k][1], "x", __LINE__);
+        assert_true(describe(&c, full, v, sizeof v, or, sizeof or));
+        assert_string_equal(v, "x");
+        accept_kv(&c, NULL, keys[k][0], keys[k][1], "/run/pa10 dir/with spaces", __LINE__);
+        assert_true(describe(&c, full, v, sizeof v, or, sizeof or));
+        assert_string_equal(v, "/run/pa10 dir/with spaces");
+        reject_kv(keys[k][0], keys[k][1], "", keys[k][1], __LINE__);
+        /* 255 characters by pa10_config_set; 256 refused */
+        char s[257];
+        memset(s, 'p', 256);
+        s[255] = '\0';
+        assert_int_equal(pa10_config_init(&c), 0);
+        assert_int_equal(pa10_config_set(&c, full, s, PA10_CONFIG_COMMAND_LINE, err, sizeof err),
+                         0);
+        assert_true(describe(&c, full, v, sizeof v, or, sizeof or));
+        assert_string_equal(v, s);
+        s[255] = 'p';
+        s[256] = '\0';
+        assert_int_equal(pa10_config_set(&c, full, s, PA10_CONFIG_COMMAND_LINE, err, sizeof err),
+                         PA10_ECONFIG);
+        assert_non_null(strstr(err, keys[k][1]));
+    }
+    accept_kv(&c, NULL, "arm", "device", longest, __LINE__);
+    assert_string_equal(c.v.device, longest);
+    /* A '#' inside a URI is not a comment (fault:URI#options) */
+    accept_kv(&c, NULL, "arm", "device", "fault:sim:#drop=0.1", __LINE__);
+    assert_string_equal(c.v.device, "fault:sim:#drop=0.1");
+}
+
+/* variant: 7c or 6c; 6c leaves S3 unused (joint table and simulator). */
+static void test_variant(void **state)
+{
+    (void)state;
+    pa10_config_t c;
+    pa10_options_t o;
+    accept_kv(&c, &o, "arm", "variant", "6c", __LINE__);
+    assert_int_equal(o.joints.variant, PA10_VARIANT_6C);
+    for (int i = 0; i < PA10_AXES; i++)
+        assert_int_equal(o.joints.joint[i].used, i != 2);
+    assert_false(o.sim_params.joints.joint[2].used);
+    char v[300], or[300];
+    assert_true(describe(&c, "arm.variant", v, sizeof v, or, sizeof or));
+    assert_string_equal(v, "6c");
+    accept_kv(&c, &o, "arm", "variant", "7c", __LINE__);
+    assert_int_equal(o.joints.variant, PA10_VARIANT_7C);
+    for (int i = 0; i < PA10_AXES; i++)
+        assert_true(o.joints.joint[i].used);
+    static const char *const bad[] = {"", "7", "6", "5c", "8c", "7cc", "6-c", "nan", "0x7c"};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++)
+        reject_kv("arm", "variant", bad[i], NULL, __LINE__);
+}
+
+/* standby: seven numbers, each within ±4.72 rad at load; software limits at options. */
+static void test_standby(void **state)
+{
+    (void)state;
+    pa10_config_t c;
+    pa10_options_t o;
+    char err[1024], path[256];
+    /* ±4.72 is the key's range, so the load takes it; but no software limit
+     * reaches 4.72 rad (the widest, E2 and W2, is 255 deg = 4.4506 rad), so the
+     * options refuse it, naming the standby line. */
+    for (int s = -1; s <= 1; s += 2) {
+        for (int a = 0; a < PA10_AXES; a++) {
+            char vec[200] = "";
+            for (int i = 0; i < PA10_AXES; i++) {
+                strcat(vec, i == a ? (s > 0 ? "4.72" : "-4.72") : "0");
+                if (i < PA10_AXES - 1)
+                    strcat(vec, ", ");
+            }
+            assert_int_equal(load_kv(&c, "arm", "standby", vec, path, sizeof path, err,
+                                     sizeof err),
+                             0);
+            assert_true(c.v.standby[a] == s * 4.72);
+            assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), PA10_ECONFIG);
+            assert_non_null(strstr(err, at(path, 4)));
+            assert_non_null(strstr(err, "standby"));
+            /* just outside ±4.72 */
+            char bad[200] = "";
+            for (int i = 0; i < PA10_AXES; i++) {
+                strcat(bad, i == a ? num(s * nextafter(4.72, 5.0)) : "0");
+                if (i < PA10_AXES - 1)
+                    strcat(bad, ",");
+            }
+            reject_kv("arm", "standby", bad, "standby", __LINE__);
+        }
+    }
+    /* Inside the limits: lands in o.standby. */
+    accept_kv(&c, &o, "arm", "standby", "0.1, -0.2, 0.3, -0.4, 0.5, -0.6, 0.7", __LINE__);
+    const double want[PA10_AXES] = {0.1, -0.2, 0.3, -0.4, 0.5, -0.6, 0.7};
+    for (int i = 0; i < PA10_AXES; i++)
+        assert_true(o.standby[i] == want[i]);
+    /* Exactly on the S1 soft limit is inside; the next double beyond is not. */
+    char vec[200];
+    snprintf(vec, sizeof vec, "%s,0,0,0,0,0,0", num(SOFT_S1));
+    accept_kv(&c, &o, "arm", "standby", vec, __LINE__);
+    assert_true(o.standby[0] == SOFT_S1);
+    snprintf(vec, sizeof vec, "0,0,0,0,0,0,%s", num(-SOFT[6]));
+    accept_kv(&c, &o, "arm", "standby", vec, __LINE__);
+    snprintf(vec, sizeof vec, "%s,0,0,0,0,0,0", num(nextafter(SOFT_S1, 4.0)));
+    assert_int_equal(load_kv(&c, "arm", "standby", vec, path, sizeof path, err, sizeof err), 0);
+    assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), PA10_ECONFIG);
+    assert_non_null(strstr(err, at(path, 4)));
+    static const char *const bad[] = {"",
+                                      "0,0,0,0,0,0",
+                                      "0,0,0,0,0,0,0,0",
+                                      "0,0,0,0,0,0,0,",
+                                      ",0,0,0,0,0,0,0",
+                                      "0,,0,0,0,0,0",
+                                      "0,0,0,nan,0,0,0",
+                                      "0,0,0,0,0,0,inf",
+                                      "-inf,0,0,0,0,0,0",
+                                      "0 0 0 0 0 0 0",
+                                      "0,0,0,0,0,0,x",
+                                      "0;0;0;0;0;0;0",
+                                      "zero"};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++)
+        reject_kv("arm", "standby", bad[i], "standby", __LINE__);
+}
+
+/* [S1]..[W2] offset (±pi) and sign (1, -1). */
+static void test_offset_and_sign(void **state)
+{
+    (void)state;
+    pa10_config_t c;
+    pa10_options_t o;
+    char err[512], vec[300];
+    for (int a = 0; a < PA10_AXES; a++) {
+        const double ends[2] = {-3.141592653589793, 3.141592653589793};
+        for (int e = 0; e < 2; e++) {
+            accept_kv(&c, NULL, AXIS[a], "offset", num(ends[e]), __LINE__);
+            /* An offset of ±pi puts the default standby (0) at ±pi in the
+             * cabinet's frame, past S1's 177 deg; a standby of -offset is at 0. */
+            vec[0] = '\0';
+            for (int i = 0; i < PA10_AXES; i++) {
+                strcat(vec, i == a ? num(-ends[e]) : "0");
+                if (i < PA10_AXES - 1)
+                    strcat(vec, ",");
+            }
+            assert_int_equal(pa10_config_set(&c, "arm.standby", vec, PA10_CONFIG_COMMAND_LINE,
+                                             err, sizeof err),
+                             0);
+            assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), 0);
+            assert_true(o.offset[a] == ends[e]);
+            for (int i = 0; i < PA10_AXES; i++)
+                if (i != a)
+                    assert_true(o.offset[i] == 0.0);
+        }
+        reject_kv(AXIS[a], "offset", num(nextafter(-3.141592653589793, -4.0)), "offset",
+                  __LINE__);
+        reject_kv(AXIS[a], "offset", num(nextafter(3.141592653589793, 4.0)), "offset", __LINE__);
+        reject_kv(AXIS[a], "offset", "4", "offset", __LINE__);
+        reject_not_numbers(AXIS[a], "offset", __LINE__);
+
+        accept_kv(&c, &o, AXIS[a], "sign", "-1", __LINE__);
+        for (int i = 0; i < PA10_AXES; i++)
+            assert_int_equal(o.sign[i], i == a ? -1 : 1);
+        accept_kv(&c, &o, AXIS[a], "sign", "1", __LINE__);
+        for (int i = 0; i < PA10_AXES; i++)
+            assert_int_equal(o.sign[i], 1);
+        static const char *const bad[] = {"0", "2", "-2", "0.5", "-1.5", "1.0x", "minus"};
+        for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++)
+            reject_kv(AXIS[a], "sign", bad[i], "sign", __LINE__);
+        reject_not_numbers(AXIS[a], "sign", __LINE__);
+    }
+    /* Section names are the axis names; lower case is the same section. */
+    char path[256];
+    assert_int_equal(load_kv(&c, "w2", "sign", "-1", path, sizeof path, err, sizeof err), 0);
+    EXPECT_ORIGIN(&c, "W2.sign", at(path, 4));
+    assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), 0);
+    assert_int_equal(o.sign[6], -1);
+}
+
+/* max_speed / max_accel: > 0 and at most the built-in value; equal accepted, above refused. */
+static void test_axis_limits_only_lower(void **state)
+{
+    (void)state;
+    pa10_config_t c;
+    pa10_options_t o;
+    static const char *const keys[2] = {"max_speed", "max_accel"};
+    for (int a = 0; a < PA10_AXES; a++) {
+        for (int k = 0; k < 2; k++) {
+            const double top = k ? MAX_ACCEL[a] : MAX_SPEED[a];
+            /* equal to the built-in value */
+            accept_kv(&c, &o, AXIS[a], keys[k], num(top), __LINE__);
+            assert_true((k ? o.joints.joint[a].max_accel : o.joints.joint[a].max_speed) == top);
+            /* the low end: any positive value */
+            accept_kv(&c, &o, AXIS[a], keys[k], "1e-9", __LINE__);
+            assert_true((k ? o.joints.joint[a].max_accel : o.joints.joint[a].max_speed) ==
+                        1e-9);
+            /* the other quantity and the other axes keep the built-in values */
+            assert_true((k ? o.joints.joint[a].max_speed : o.joints.joint[a].max_accel) ==
+                        (k ? MAX_SPEED[a] : MAX_ACCEL[a]));
+            for (int i = 0; i < PA10_AXES; i++) {
+                if (i == a)
+                    continue;
+                assert_true(o.joints.joint[i].max_speed == MAX_SPEED[i]);
+                assert_true(o.joints.joint[i].max_accel == MAX_ACCEL[i]);
+            }
+            /* above the built-in value, by the least amount and by a lot: "only lower" */
+            reject_kv(AXIS[a], keys[k], num(nextafter(top, 100.0)), "lower", __LINE__);
+            reject_kv(AXIS[a], keys[k], num(nextafter(top, 100.0)), keys[k], __LINE__);
+            reject_kv(AXIS[a], keys[k], num(top * 10), "lower", __LINE__);
+            reject_kv(AXIS[a], keys[k], "0", keys[k], __LINE__);
+            reject_kv(AXIS[a], keys[k], "-0", keys[k], __LINE__);
+            reject_kv(AXIS[a], keys[k], "-1e-9", keys[k], __LINE__);
+            reject_not_numbers(AXIS[a], keys[k], __LINE__);
+        }
+    }
+    /* By the command line too. */
+    char err[512];
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(pa10_config_set(&c, "S1.max_speed", "1.5", PA10_CONFIG_COMMAND_LINE, err,
+                                     sizeof err),
+                     PA10_ECONFIG);
+    assert_non_null(strstr(err, "lower"));
+    assert_int_equal(pa10_config_set(&c, "E2.max_accel", "8.01", PA10_CONFIG_COMMAND_LINE, err,
+                                     sizeof err),
+                     PA10_ECONFIG);
+    assert_non_null(strstr(err, "lower"));
+    /* A 6C has the same built-in speeds: S3 may not be raised either. */
+    EXPECT_LOAD_ERROR("[arm]\nvariant = 6c\n[S3]\nmax_speed = 1.01\n", 4, "lower");
+}
+
+/* speed_scale scales speeds and accelerations (after a per-axis lowering), never angle limits. */
+static void test_speed_scale(void **state)
+{
+    (void)state;
+    pa10_config_t c;
+    pa10_options_t o;
+    char path[256], err[512];
+    write_file(NULL, "[arm]\nspeed_scale = 0.5\n[S1]\nmax_speed = 0.6\nmax_accel = 1.5\n", path,
+               sizeof path);
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(pa10_config_load(&c, path, err, sizeof err), 0);
+    assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), 0);
+    /* S1: 0.6 * 0.5 = 0.3 rad/s, 1.5 * 0.5 = 0.75 rad/s²; others: built-in * 0.5 */
+    assert_true(fabs(o.joints.joint[0].max_speed - 0.3) < 1e-15);
+    assert_true(fabs(o.joints.joint[0].max_accel - 0.75) < 1e-15);
+    for (int i = 1; i < PA10_AXES; i++) {
+        assert_true(fabs(o.joints.joint[i].max_speed - MAX_SPEED[i] * 0.5) < 1e-15);
+        assert_true(fabs(o.joints.joint[i].max_accel - MAX_ACCEL[i] * 0.5) < 1e-15);
+    }
+    pa10_joint_table_t builtin;
+    assert_int_equal(pa10_joints_default(&builtin, PA10_VARIANT_7C), 0);
+    for (int i = 0; i < PA10_AXES; i++) {
+        assert_true(o.joints.joint[i].soft_limit == SOFT[i]);
+        assert_true(o.joints.joint[i].servo_limit == SERVO[i]);
+        assert_true(o.joints.joint[i].mech_limit == builtin.joint[i].mech_limit);
+    }
+    /* The hold and init speeds are fractions of the (scaled) maxima: untouched. */
+    assert_true(o.init_speed == 0.25);
+    assert_true(o.hold_speed == 0.05);
+    assert_int_equal(pa10_joints_validate(&o.joints), 0);
+}
+
+/* sim.params, sim.extended_reply; the sim values replace the chosen set's. */
+static void test_sim_keys(void **state)
+{
+    (void)state;
+    pa10_config_t c;
+    pa10_options_t o;
+    char path[256], err[512];
+    /* worst plausible (docs/simulator.md): lag 0.020, brake delays 0.030 / 0.050 */
+    accept_kv(&c, &o, "sim", "params", "worst", __LINE__);
+    assert_true(o.sim_params_set);
+    for (int i = 0; i < PA10_AXES; i++)
+        assert_true(o.sim_params.lag[i] == 0.020);
+    assert_true(o.sim_params.brake_engage_delay == 0.030);
+    assert_true(o.sim_params.brake_release_delay == 0.050);
+    assert_true(o.sim_params.watchdog == 0.006);
+    accept_kv(&c, &o, "sim", "params", "default", __LINE__);
+    for (int i = 0; i < PA10_AXES; i++)
+        assert_true(o.sim_params.lag[i] == 0.005);
+    assert_true(o.sim_params.brake_engage_delay == 0.010);
+    static const char *const badp[] = {"", "best", "worst!", "nan", "1"};
+    for (size_t i = 0; i < sizeof badp / sizeof badp[0]; i++)
+        reject_kv("sim", "params", badp[i], "params", __LINE__);
+
+    /* A value given replaces the worst set's; the rest stay worst. */
+    write_file(NULL, "[sim]\nparams = worst\nlag = 0.003\nwatchdog = 0.5\n", path, sizeof path);
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(pa10_config_load(&c, path, err, sizeof err), 0);
+    assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), 0);
+    for (int i = 0; i < PA10_AXES; i++)
+        assert_true(o.sim_params.lag[i] == 0.003);
+    assert_true(o.sim_params.watchdog == 0.5);
+    assert_true(o.sim_params.brake_engage_delay == 0.030);
+
+    static const struct {
+        const char *text;
+        bool want;
+    } b[] = {{"true", true}, {"false", false}, {"1", true}, {"0", false}, {"yes", true},
+             {"no", false},  {"on", true},     {"off", false}};
+    for (size_t i = 0; i < sizeof b / sizeof b[0]; i++) {
+        accept_kv(&c, &o, "sim", "extended_reply", b[i].text, __LINE__);
+        assert_int_equal(o.sim_params.extended_reply, b[i].want);
+    }
+    static const char *const badb[] = {"", "2", "-1", "maybe", "nan", "truee", "0x1"};
+    for (size_t i = 0; i < sizeof badb / sizeof badb[0]; i++)
+        reject_kv("sim", "extended_reply", badb[i], "extended_reply", __LINE__);
+}
+
+/* ---- errors with FILE:LINE --------------------------------------------------- */
+
+static void test_structure_errors(void **state)
+{
+    (void)state;
+    /* unknown section, unknown key, key outside any section */
+    EXPECT_LOAD_ERROR("[arm]\nrate = 500\n\n[motor]\nspeed = 1\n", 4, "motor");
+    EXPECT_LOAD_ERROR("[arm]\nrate = 500\n[arm]\nrat = 500\n", 4, "rat");
+    EXPECT_LOAD_ERROR("[S8]\nmax_speed = 0.5\n", 1, "S8");
+    EXPECT_LOAD_ERROR("# a comment\nrate = 500\n[arm]\n", 2, "rate");
+    EXPECT_LOAD_ERROR("[sim]\nrate = 500\n", 2, "rate");
+    /* An unknown section is an error even with no key in it. */
+    EXPECT_LOAD_ERROR("[arm]\nrate = 500\n; nothing follows\n[armm]\n", 4, "armm");
+    EXPECT_LOAD_ERROR("[arm]\n[]\n", 2, NULL);
+    /* A key given twice in one file: the second line is named. */
+    EXPECT_LOAD_ERROR("[S1]\nmax_speed = 0.5\n\n[S2]\noffset = 0\n[S1]\nmax_speed = 0.4\n", 7,
+                      "max_speed");
+    EXPECT_LOAD_ERROR("[arm]\nrate = 500\nrate = 500\n", 3, "rate");
+    EXPECT_LOAD_ERROR("[sim]\nlag = 0\n[SIM]\nlag = 0\n", 4, "lag");
+    /* syntax: neither [section], key = value, a comment nor blank */
+    EXPECT_LOAD_ERROR("[arm]\nrate = 500\nthis is not a setting\n", 3, "syntax");
+    EXPECT_LOAD_ERROR("[arm\nrate = 500\n", 1, "syntax");
+    EXPECT_LOAD_ERROR("\n\n\n[arm]\ninit_speed 0.5\n", 5, "syntax");
+    /* the first error is the one named: a syntax error before an unknown key */
+    EXPECT_LOAD_ERROR("[arm]\nrate 500\nfoo = 1\n", 2, "syntax");
+    EXPECT_LOAD_ERROR("[arm]\nrate 500\n[motor]\n", 2, "syntax");
+    /* An indented line continues the previous value in some INI dialects; here
+     * it is a syntax error on its own line (not a duplicate of the key above). */
+    EXPECT_LOAD_ERROR("[arm]\nrate = 500\n  init_speed = 0.5\n", 3, "syntax");
+}
+
+static void test_long_lines(void **state)
+{
+    (void)state;
+    char text[1024], path[256], err[512];
+    pa10_config_t c;
+    /* 198 characters are a line; 199 are too long, wherever the line is. */
+    char x[400];
+    memset(x, 'x', sizeof x);
+    /* "device = " (9) + 189 = 198 characters: fine (test_string_keys). 190: too long. */
+    snprintf(text, sizeof text, "[arm]\ndevice = %.190s\n", x);
+    EXPECT_LOAD_ERROR(text, 2, "long");
+    /* a long comment, then a key: the comment's line is named */
+    snprintf(text, sizeof text, "[arm]\n#%.250s\nrate = 500\n", x);
+    EXPECT_LOAD_ERROR(text, 2, "long");
+    /* a long comment as the last line */
+    snprintf(text, sizeof text, "[arm]\nrate = 500\n\n;%.400s\n", x);
+    EXPECT_LOAD_ERROR(text, 4, "long");
+    /* a 198-character comment is fine, and the lines after it count right */
+    snprintf(text, sizeof text, "[arm]\n#%.197s\nrate = 500\nfoo = 1\n", x);
+    EXPECT_LOAD_ERROR(text, 4, "foo");
+    snprintf(text, sizeof text, "[arm]\n#%.197s\nrate = 500\n", x);
+    write_file(NULL, text, path, sizeof path);
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(pa10_config_load(&c, path, err, sizeof err), 0);
+    EXPECT_ORIGIN(&c, "arm.rate", at(path, 3));
+    /* a last line without a newline is read */
+    write_file(NULL, "[arm]\nrate = 600", path, sizeof path);
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(pa10_config_load(&c, path, err, sizeof err), 0);
+    assert_true(c.v.rate == 600);
+}
+
+/* Comments: whole lines with # or ;, and after a value following a space. */
+static void test_comments(void **state)
+{
+    (void)state;
+    pa10_config_t c;
+    char path[256], err[512];
+    write_file(NULL,
+               "# hash comment\n; semicolon comment\n\n[arm]  ; the arm\n"
+               "rate = 500 ; Hz\n"
+               "init_speed = 0.5 # fraction\n"
+               "hold_gain = 20\t# tab before\n"
+               "standby = 0, 0.3, 0, 0.6, 0, 0.4, 0   ; rad\n"
+               "   # an indented comment\n"
+               "[S1]\n"
+               "max_speed = 0.8        ; lower than the built-in 1 rad/s\n",
+               path, sizeof path);
+    assert_int_equal(pa10_config_init(&c), 0);
+    int rc = pa10_config_load(&c, path, err, sizeof err);
+    if (rc)
+        fail_msg("%d %s", rc, err);
+    assert_true(c.v.rate == 500);
+    assert_true(c.v.init_speed == 0.5);
+    assert_true(c.v.hold_gain == 20);
+    assert_true(c.v.standby[1] == 0.3 && c.v.standby[3] == 0.6 && c.v.standby[5] == 0.4);
+    assert_true(c.v.max_speed[0] == 0.8);
+    EXPECT_ORIGIN(&c, "S1.max_speed", at(path, 11));
+}
+
+static void test_io_errors(void **state)
+{
+    (void)state;
+    pa10_config_t c, before;
+    char path[256], err[512];
+    base_config(&c);
+    memcpy(&before, &c, sizeof c);
+    /* a file named explicitly must exist */
+    snprintf(path, sizeof path, "%s/does-not-exist.conf", tmpdir);
+    assert_int_equal(pa10_config_load(&c, path, err, sizeof err), PA10_EIO);
+    assert_non_null(strstr(err, path));
+    /* a directory is not a readable file */
+    snprintf(path, sizeof path, "%s/a-directory", tmpdir);
+    mkdirs(path);
+    assert_int_equal(pa10_config_load(&c, path, err, sizeof err), PA10_EIO);
+    assert_non_null(strstr(err, path));
+    assert_memory_equal(&before, &c, sizeof c);
+    assert_int_equal(pa10_config_load(NULL, path, err, sizeof err), PA10_EINVAL);
+    assert_int_equal(pa10_config_load(&c, NULL, err, sizeof err), PA10_EINVAL);
+    /* A system file that exists but cannot be read is an error, not skipped. */
+    setenv("PA10_CONFIG_SYSTEM", path, 1);
+    assert_int_equal(pa10_config_load_default(&c, err, sizeof err), PA10_EIO);
+    assert_memory_equal(&before, &c, sizeof c);
+    /* A user path too long to name is an error, not a file silently left out. */
+    point_defaults_nowhere();
+    char longdir[400];
+    memset(longdir, 'd', sizeof longdir - 1);
+    longdir[0] = '/';
+    longdir[sizeof longdir - 1] = '\0';
+    setenv("XDG_CONFIG_HOME", longdir, 1);
+    assert_int_equal(pa10_config_load_default(&c, err, sizeof err), PA10_ECONFIG);
+    assert_memory_equal(&before, &c, sizeof c);
+    /* An error in the system file stops the load with its line. */
+    char sys[256];
+    write_file("bad-system/pa10.conf", "[arm]\nrate = 0\n", sys, sizeof sys);
+    setenv("PA10_CONFIG_SYSTEM", sys, 1);
+    assert_int_equal(pa10_config_load_default(&c, err, sizeof err), PA10_ECONFIG);
+    assert_non_null(strstr(err, at(sys, 2)));
+    assert_memory_equal(&before, &c, sizeof c);
+}
+
+/* ---- precedence --------------------------------------------------------------- */
+
+static void test_precedence(void **state)
+{
+    (void)state;
+    pa10_config_t c;
+    pa10_options_t o;
+    char sys[256], user[256], expl[256], err[512];
+    write_file("prec/etc/pa10.conf",
+               "[arm]\nrate = 600\ninit_speed = 0.3\nhold_gain = 20\nmissed_replies = 3\n", sys,
+               sizeof sys);
+    write_file("prec/xdg/pa10/pa10.conf", "[arm]\nrate = 700\n\ninit_speed = 0.4\n", user,
+               sizeof user);
+    write_file("prec/explicit.conf", "[arm]\nrate = 800\n", expl, sizeof expl);
+    char xdg[256];
+    snprintf(xdg, sizeof xdg, "%s/prec/xdg", tmpdir);
+    setenv("PA10_CONFIG_SYSTEM", sys, 1);
+    setenv("XDG_CONFIG_HOME", xdg, 1);
+
+    assert_int_equal(pa10_config_init(&c), 0);
+    EXPECT_ORIGIN(&c, "arm.rate", "default");
+    assert_int_equal(pa10_config_load_default(&c, err, sizeof err), 0);
+    /* system < user */
+    assert_true(c.v.rate == 700);
+    EXPECT_ORIGIN(&c, "arm.rate", at(user, 2));
+    assert_true(c.v.init_speed == 0.4);
+    EXPECT_ORIGIN(&c, "arm.init_speed", at(user, 4));
+    assert_true(c.v.hold_gain == 20);
+    EXPECT_ORIGIN(&c, "arm.hold_gain", at(sys, 4));
+    assert_true(c.v.missed_replies == 3);
+    EXPECT_ORIGIN(&c, "arm.missed_replies", at(sys, 5));
+    EXPECT_ORIGIN(&c, "arm.reply_deadline", "default");
+    /* user < explicit file */
+    assert_int_equal(pa10_config_load(&c, expl, err, sizeof err), 0);
+    assert_true(c.v.rate == 800);
+    EXPECT_ORIGIN(&c, "arm.rate", at(expl, 2));
+    EXPECT_ORIGIN(&c, "arm.init_speed", at(user, 4));
+    /* explicit file < command line */
+    assert_int_equal(
+        pa10_config_set(&c, "arm.rate", "900", PA10_CONFIG_COMMAND_LINE, err, sizeof err), 0);
+    assert_true(c.v.rate == 900);
+    EXPECT_ORIGIN(&c, "arm.rate", "command line");
+    assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), 0);
+    assert_true(o.rate == 900);
+    assert_true(o.init_speed == 0.4);
+    assert_true(o.hold_gain == 20);
+    assert_int_equal(o.missed_replies, 3);
+    assert_true(o.reply_deadline == 0.8);
+
+    /* The command line wins whatever the order: a file read after it does not
+     * override it (pa10ctl --rate 900 --config FILE). */
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(
+        pa10_config_set(&c, "arm.rate", "900", PA10_CONFIG_COMMAND_LINE, err, sizeof err), 0);
+    assert_int_equal(pa10_config_load_default(&c, err, sizeof err), 0);
+    assert_int_equal(pa10_config_load(&c, expl, err, sizeof err), 0);
+    assert_true(c.v.rate == 900);
+    EXPECT_ORIGIN(&c, "arm.rate", "command line");
+    assert_true(c.v.init_speed == 0.4);
+    /* ... but the file's value is still checked, and a failed load changes nothing */
+    {
+        pa10_config_t before;
+        memcpy(&before, &c, sizeof c);
+        char bad[256];
+        write_file(NULL, "[arm]\nrate = 0\n", bad, sizeof bad);
+        assert_int_equal(pa10_config_load(&c, bad, err, sizeof err), PA10_ECONFIG);
+        assert_non_null(strstr(err, at(bad, 2)));
+        assert_memory_equal(&before, &c, sizeof c);
+    }
+
+    /* HOME/.config when XDG_CONFIG_HOME is unset (or empty) */
+    char home[256], homefile[256];
+    write_file("prec/home/.config/pa10/pa10.conf", "[arm]\nrate = 650\n", homefile,
+               sizeof homefile);
+    snprintf(home, sizeof home, "%s/prec/home", tmpdir);
+    setenv("HOME", home, 1);
+    unsetenv("XDG_CONFIG_HOME");
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(pa10_config_load_default(&c, err, sizeof err), 0);
+    assert_true(c.v.rate == 650);
+    EXPECT_ORIGIN(&c, "arm.rate", at(homefile, 2));
+    EXPECT_ORIGIN(&c, "arm.hold_gain", at(sys, 4));
+    setenv("XDG_CONFIG_HOME", "", 1);
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(pa10_config_load_default(&c, err, sizeof err), 0);
+    EXPECT_ORIGIN(&c, "arm.rate", at(homefile, 2));
+    /* XDG_CONFIG_HOME set: HOME/.config is not read */
+    setenv("XDG_CONFIG_HOME", xdg, 1);
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(pa10_config_load_default(&c, err, sizeof err), 0);
+    EXPECT_ORIGIN(&c, "arm.rate", at(user, 2));
+    snprintf(xdg, sizeof xdg, "%s/prec/empty-xdg", tmpdir);
+    mkdirs(xdg);
+    setenv("XDG_CONFIG_HOME", xdg, 1);
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(pa10_config_load_default(&c, err, sizeof err), 0);
+    EXPECT_ORIGIN(&c, "arm.rate", at(sys, 2));
+
+    /* Missing system and user files are not errors. */
+    point_defaults_nowhere();
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(pa10_config_load_default(&c, err, sizeof err), 0);
+    EXPECT_ORIGIN(&c, "arm.rate", "default");
+    assert_int_equal(c.nfiles, 0);
+    unsetenv("XDG_CONFIG_HOME");
+    unsetenv("HOME");
+    assert_int_equal(pa10_config_load_default(&c, err, sizeof err), 0);
+    assert_int_equal(c.nfiles, 0);
+    assert_int_equal(pa10_config_load_default(NULL, err, sizeof err), PA10_EINVAL);
+
+    /* A later file may set a key an earlier file set (no duplicate across files). */
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(pa10_config_load(&c, expl, err, sizeof err), 0);
+    assert_int_equal(pa10_config_load(&c, expl, err, sizeof err), 0);
+    EXPECT_ORIGIN(&c, "arm.rate", at(expl, 2));
+}
+
+static void test_set_errors(void **state)
+{
+    (void)state;
+    pa10_config_t c, before;
+    char err[512];
+    base_config(&c);
+    memcpy(&before, &c, sizeof c);
+    static const char *const bad[][2] = {
+        {"rate", "500"},          {"arm.", "500"},         {".rate", "500"},
+        {"arm.rat", "500"},       {"motor.rate", "500"},   {"arm.rate", "fast"},
+        {"arm.rate", "0"},        {"arm.rate", "nan"},     {"arm.rate", ""},
+        {"S1.max_speed", "2"},    {"S1.sign", "0"},        {"sim.params", "best"},
+        {"averyveryverylongsectionname.rate", "5"}};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        err[0] = '\0';
+        if (pa10_config_set(&c, bad[i][0], bad[i][1], PA10_CONFIG_COMMAND_LINE, err,
+                            sizeof err) != PA10_ECONFIG)
+            fail_msg("%s = %s accepted", bad[i][0], bad[i][1]);
+        assert_true(strlen(err) > 0);
+        assert_memory_equal(&before, &c, sizeof c);
+    }
+    assert_int_equal(pa10_config_set(&c, "arm.rate", "fast", PA10_CONFIG_COMMAND_LINE, err,
+                                     sizeof err),
+                     PA10_ECONFIG);
+    assert_non_null(strstr(err, "rate"));
+    assert_int_equal(pa10_config_set(NULL, "arm.rate", "5", PA10_CONFIG_COMMAND_LINE, err,
+                                     sizeof err),
+                     PA10_EINVAL);
+    /* every kind of key by the command line, landing in the options */
+    pa10_options_t o;
+    assert_int_equal(
+        pa10_config_set(&c, "W1.offset", "0.25", PA10_CONFIG_COMMAND_LINE, err, sizeof err), 0);
+    assert_int_equal(
+        pa10_config_set(&c, "sim.lag", "0.002", PA10_CONFIG_COMMAND_LINE, err, sizeof err), 0);
+    assert_int_equal(
+        pa10_config_set(&c, "arm.variant", "6c", PA10_CONFIG_COMMAND_LINE, err, sizeof err), 0);
+    assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), 0);
+    assert_true(o.offset[5] == 0.25);
+    assert_true(o.sim_params.lag[3] == 0.002);
+    assert_false(o.joints.joint[2].used);
+    assert_true(o.rate == 750);
+    EXPECT_ORIGIN(&c, "W1.offset", "command line");
+    EXPECT_ORIGIN(&c, "arm.rate", at(c.files[0], 2));
+}
+
+/* ---- the standby posture against the software limits ------------------------- */
+
+static void test_standby_beyond_limit(void **state)
+{
+    (void)state;
+    pa10_config_t c;
+    pa10_options_t o;
+    char path[256], err[1024];
+    /* S1 soft limit 3.0892 rad. standby 3.0 + offset 0.1 = 3.1 in the cabinet's frame. */
+    write_file(NULL, "[arm]\nrate = 1000\nstandby = 3.0, 0, 0, 0, 0, 0, 0\n[S1]\noffset = 0.1\n",
+               path, sizeof path);
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(pa10_config_load(&c, path, err, sizeof err), 0);
+    assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), PA10_ECONFIG);
+    assert_non_null(strstr(err, at(path, 3)));
+    assert_non_null(strstr(err, "standby"));
+    assert_non_null(strstr(err, "S1"));
+    /* offset -0.1: 2.9, inside */
+    assert_int_equal(
+        pa10_config_set(&c, "S1.offset", "-0.1", PA10_CONFIG_COMMAND_LINE, err, sizeof err), 0);
+    assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), 0);
+    /* sign -1: cabinet = -1 * 3.0 + 0.1 = -2.9 inside; with offset -0.1, -3.1 beyond */
+    assert_int_equal(
+        pa10_config_set(&c, "S1.sign", "-1", PA10_CONFIG_COMMAND_LINE, err, sizeof err), 0);
+    assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), PA10_ECONFIG);
+    assert_non_null(strstr(err, at(path, 3)));
+    assert_int_equal(
+        pa10_config_set(&c, "S1.offset", "0.1", PA10_CONFIG_COMMAND_LINE, err, sizeof err), 0);
+    assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), 0);
+    assert_true(o.standby[0] == 3.0);
+    assert_int_equal(o.sign[0], -1);
+    assert_true(o.offset[0] == 0.1);
+
+    /* The standby directly beyond: S2 at 1.7 rad > 1.6406 */
+    write_file(NULL, "[arm]\n\nstandby = 0, 1.7, 0, 0, 0, 0, 0\n", path, sizeof path);
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(pa10_config_load(&c, path, err, sizeof err), 0);
+    assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), PA10_ECONFIG);
+    assert_non_null(strstr(err, at(path, 3)));
+    assert_non_null(strstr(err, "S2"));
+    /* From the command line: the message says so */
+    assert_int_equal(pa10_config_set(&c, "arm.standby", "0,-1.7,0,0,0,0,0",
+                                     PA10_CONFIG_COMMAND_LINE, err, sizeof err),
+                     0);
+    assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), PA10_ECONFIG);
+    assert_non_null(strstr(err, "command line"));
+    assert_non_null(strstr(err, "standby"));
+
+    /* The default standby (0) moved beyond S2's limit by an offset alone:
+     * 0 + 2.0 > 1.6406. The offset's line is named. */
+    write_file(NULL, "[S2]\noffset = 2.0\n", path, sizeof path);
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(pa10_config_load(&c, path, err, sizeof err), 0);
+    assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), PA10_ECONFIG);
+    assert_non_null(strstr(err, "standby"));
+    assert_non_null(strstr(err, at(path, 2)));
+    /* a standby of -0.5 brings it back inside: -0.5 + 2.0 = 1.5 */
+    assert_int_equal(pa10_config_set(&c, "arm.standby", "0,-0.5,0,0,0,0,0",
+                                     PA10_CONFIG_COMMAND_LINE, err, sizeof err),
+                     0);
+    assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), 0);
+    assert_true(fabs(o.standby[1] * o.sign[1] + o.offset[1] - 1.5) < 1e-15);
+}
+
+/* ---- end to end on sim: ------------------------------------------------------- */
+
+static void test_end_to_end(void **state)
+{
+    (void)state;
+    pa10_config_t c;
+    pa10_options_t o;
+    char path[256], err[512];
+    write_file(NULL,
+               "[arm]\n"
+               "device = sim:\n"
+               "rate = 1000\n"
+               "standby = 0.2, 0.3, 0, 0.6, 0, 0.4, 0   ; rad\n"
+               "init_speed = 0.5\n"
+               "[S1]\n"
+               "max_speed = 0.6        ; below the built-in 1 rad/s\n"
+               "[E1]\n"
+               "offset = 0.1\n"
+               "sign = -1\n",
+               path, sizeof path);
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(pa10_config_load(&c, path, err, sizeof err), 0);
+    assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), 0);
+    assert_true(o.joints.joint[0].max_speed == 0.6);
+
+    static pa10_t arm;
+    assert_int_equal(pa10_open_opts(&arm, c.v.device, &o), 0);
+    assert_int_equal(pa10_init(&arm), 0);
+    const double standby[PA10_AXES] = {0.2, 0.3, 0, 0.6, 0, 0.4, 0};
+    double th[PA10_AXES];
+    assert_int_equal(pa10_get_angles(&arm, th), 0);
+    for (int i = 0; i < PA10_AXES; i++)
+        if (!(fabs(th[i] - standby[i]) <= 1e-3))
+            fail_msg("%s at %.6f rad after init, standby %.6f", AXIS[i], th[i], standby[i]);
+    /* E1 in the cabinet's frame: sign * standby + offset = -0.6 + 0.1 = -0.5 */
+    pa10_sim_state_t st;
+    assert_int_equal(pa10_sim_get_state(pa10_sim_link_model(&arm), &st), 0);
+    assert_true(fabs(st.axis[3].angle - (-0.5)) <= 1e-3);
+    assert_true(fabs(st.axis[0].angle - 0.2) <= 1e-3);
+
+    /* Stream 1 rad/s on S1 (above the configured 0.6) for one second. */
+    assert_int_equal(pa10_on(&arm), 0);
+    const double vel[PA10_AXES] = {1.0, 0, 0, 0, 0, 0, 0};
+    double top = 0.0;
+    for (int n = 0; n < 1000; n++) {
+        assert_int_equal(pa10_set_velocity(&arm, vel), 0);
+        assert_int_equal(pa10_cycle(&arm), 0);
+        pa10_feedback_t fb;
+        assert_int_equal(pa10_get_feedback(&arm, &fb), 0);
+        if (!(fb.command[0] <= 0.6 + 1e-12))
+            fail_msg("cycle %d: S1 commanded %.9f rad/s above the configured 0.6", n,
+                     fb.command[0]);
+        if (fb.command[0] > top)
+            top = fb.command[0];
+        assert_int_equal(pa10_sim_get_state(pa10_sim_link_model(&arm), &st), 0);
+        assert_true(fabs(st.axis[0].speed) <= 0.6 * 1.01);
+    }
+    /* It did reach the configured speed (one count is 0.0002 rad/s). */
+    assert_true(top >= 0.6 - 0.0002);
+    assert_int_equal(pa10_get_state(&arm), PA10_STATE_ACTIVE);
+    assert_int_equal(pa10_end(&arm), 0);
+    assert_int_equal(pa10_close(&arm), 0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup(test_key_list_matches_doc, test_setup),
+        cmocka_unit_test_setup(test_defaults, test_setup),
+        cmocka_unit_test_setup(test_numeric_keys_range, test_setup),
+        cmocka_unit_test_setup(test_whole_number_forms, test_setup),
+        cmocka_unit_test_setup(test_servo_off_word, test_setup),
+        cmocka_unit_test_setup(test_string_keys, test_setup),
+        cmocka_unit_test_setup(test_variant, test_setup),
+        cmocka_unit_test_setup(test_standby, test_setup),
+        cmocka_unit_test_setup(test_offset_and_sign, test_setup),
+        cmocka_unit_test_setup(test_axis_limits_only_lower, test_setup),
+        cmocka_unit_test_setup(test_speed_scale, test_setup),
+        cmocka_unit_test_setup(test_sim_keys, test_setup),
+        cmocka_unit_test_setup(test_structure_errors, test_setup),
+        cmocka_unit_test_setup(test_long_lines, test_setup),
+        cmocka_unit_test_setup(test_comments, test_setup),
+        cmocka_unit_test_setup(test_io_errors, test_setup),
+        cmocka_unit_test_setup(test_precedence, test_setup),
+        cmocka_unit_test_setup(test_set_errors, test_setup),
+        cmocka_unit_test_setup(test_standby_beyond_limit, test_setup),
+        cmocka_unit_test_setup(test_end_to_end, test_setup),
+    };
+    return cmocka_run_group_tests(tests, group_setup, group_teardown);
+}
