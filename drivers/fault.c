@@ -271,15 +271,18 @@ static int fault_init(pa10_t *arm, fault_t *f, const char *opts)
             } else if (pa10_uri_key_is(&o, "delay")) {
                 known = true;
                 e = pa10_uri_duration(&o, 0.0, 10.0, &d);
-                f->delay_ns = (uint64_t)(d * 1e9 + 0.5);
+                if (!e) /* d is set only on success */
+                    f->delay_ns = (uint64_t)(d * 1e9 + 0.5);
             } else if (pa10_uri_key_is(&o, "cut")) {
                 known = true;
                 e = pa10_uri_uint(&o, 1, 0xFFFFFFFFul, &u);
-                f->stats.cut_after = u;
+                if (!e)
+                    f->stats.cut_after = u;
             } else if (pa10_uri_key_is(&o, "seed")) {
                 known = true;
                 e = pa10_uri_uint(&o, 0, 0xFFFFFFFFul, &u);
-                f->rng = (uint64_t)u * 0x9E3779B97F4A7C15ULL + 1;
+                if (!e)
+                    f->rng = (uint64_t)u * 0x9E3779B97F4A7C15ULL + 1;
             }
             if (!known) {
                 pa10_uri_error(arm, "unknown option", &o, "fault");
