@@ -1492,6 +1492,131 @@ static void test_feedback_and_stats(void **unused)
     pa10_close(&A);
 }
 
+/* ---- pacing on a clock the test controls -------------------------------- */
+
+/*
+ * A transport that forwards to a sim: transport but keeps time on the
+ * test's clock: `now` is what the test says, `sleep_until` jumps to the
+ * target, and each exchange costs `work` ns. The model itself does not
+ * advance here; only the host's pacing is looked at.
+ */
+static uint64_t fake_now, fake_work;
+static const pa10_transport_ops_t *fwd_inner;
+static void *fwd_st;
+
+static uint64_t fake_clock_now(void *ctx)
+{
+    (void)ctx;
+    return fake_now;
+}
+
+static int fake_sleep_until(void *ctx, uint64_t t)
+{
+    (void)ctx;
+    if (t > fake_now)
+        fake_now = t;
+    return 0;
+}
+
+static int fwd_send(void *st, const uint8_t *buf, size_t len)
+{
+    (void)st;
+    fake_now += fake_work;
+    return fwd_inner->send(fwd_st, buf, len);
+}
+
+static int fwd_recv(void *st, uint8_t *buf, size_t cap, uint64_t deadline)
+{
+    (void)st;
+    return fwd_inner->recv(fwd_st, buf, cap, deadline);
+}
+
+static void fwd_close(void *st)
+{
+    (void)st;
+    fwd_inner->close(fwd_st);
+}
+
+static const pa10_transport_ops_t fwd_ops = {
+    .name = "fwd", .send = fwd_send, .recv = fwd_recv, .close = fwd_close};
+
+/*
+ * Absolute deadlines: a cycle whose exchange takes 0.3 ms still starts on
+ * the 1 ms grid (no drift). After an overrun the cycle goes at once, the
+ * next one waits for the next grid point: no burst of catch-up cycles.
+ */
+static void test_pacing_grid_and_overrun(void **unused)
+{
+    (void)unused;
+    ok(pa10_open(&A, "sim:"));
+    fwd_inner = pa10_get_transport(&A, &fwd_st);
+    fake_now = 1000000000; /* 1 s */
+    fake_work = 300000;    /* 0.3 ms per exchange */
+    pa10_clock_t clk = {fake_clock_now, fake_sleep_until, NULL};
+    ok(pa10_attach(&A, &fwd_ops, NULL, &clk, NULL));
+    ok(pa10_reset(&A));
+    pa10_feedback_t fb = feedback(&A);
+    uint64_t base = fb.time_ns;
+    for (int k = 1; k <= 20; k++) {
+        ok(pa10_cycle(&A));
+        fb = feedback(&A);
+        assert_int_equal(fb.time_ns - base, (uint64_t)k * 1000000u);
+    }
+    assert_int_equal(link_stats(&A).overruns, 0);
+    /* the program stalls for 3.5 ms: cycle 21 starts late, at +23.5 ms ... */
+    fake_now = base + 20000000 + 3500000;
+    ok(pa10_cycle(&A));
+    fb = feedback(&A);
+    assert_int_equal(fb.time_ns - base, 23500000u);
+    assert_int_equal(link_stats(&A).overruns, 1);
+    /* ... and the next ones are back on the grid: +24, +25, ... */
+    for (int k = 24; k <= 30; k++) {
+        ok(pa10_cycle(&A));
+        fb = feedback(&A);
+        assert_int_equal(fb.time_ns - base, (uint64_t)k * 1000000u);
+    }
+    assert_int_equal(link_stats(&A).overruns, 1);
+    pa10_link_stats_t ls = link_stats(&A);
+    assert_int_equal(ls.worst_cycle_ns, 3500000);
+    assert_int_equal(ls.last_cycle_ns, 1000000);
+    pa10_close(&A);
+}
+
+/* ---- user frames: sign and offset per axis -------------------------------- */
+
+/* user angle = sign * (cabinet angle - offset); velocities likewise by sign. */
+static void test_user_frames(void **unused)
+{
+    (void)unused;
+    pa10_options_t o;
+    pa10_options_default(&o);
+    o.sign[S1] = -1;
+    o.offset[S1] = 0.1;
+    o.offset[E1] = -0.2;
+    ok(pa10_open_opts(&A, "sim:?angles=0,0,0,0,0,0,0", &o));
+    ok(pa10_reset(&A));
+    double th[7];
+    ok(pa10_get_angles(&A, th));
+    assert_true(fabs(th[S1] - 0.1) < 1e-5);  /* -(0 - 0.1) */
+    assert_true(fabs(th[E1] - 0.2) < 1e-5);  /* +(0 + 0.2) */
+    /* init goes to the standby posture in the user's frame: cabinet S1 = 0.1, E1 = -0.2 */
+    ok(pa10_init(&A));
+    assert_true(fabs(true_angle(&A, S1) - 0.1) < 1e-3);
+    assert_true(fabs(true_angle(&A, E1) + 0.2) < 1e-3);
+    ok(pa10_get_angles(&A, th));
+    assert_true(fabs(th[S1]) < 1e-3 && fabs(th[E1]) < 1e-3);
+    /* +0.1 rad/s in the user's frame on S1 turns the cabinet's S1 negative */
+    ok(pa10_on(&A));
+    static const double v[7] = {0.1, 0, 0, 0, 0, 0, 0};
+    stream(&A, v, 500);
+    assert_true(true_angle(&A, S1) < 0.1 - 0.04);
+    ok(pa10_get_angles(&A, th));
+    assert_true(th[S1] > 0.04);
+    pa10_feedback_t fb = feedback(&A);
+    assert_true(fb.command[S1] > 0.09 && fb.speed[S1] > 0.09);
+    pa10_close(&A);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1525,6 +1650,8 @@ int main(void)
         cmocka_unit_test(test_request_errors),
         cmocka_unit_test(test_callback_called_and_cancels),
         cmocka_unit_test(test_feedback_and_stats),
+        cmocka_unit_test(test_pacing_grid_and_overrun),
+        cmocka_unit_test(test_user_frames),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

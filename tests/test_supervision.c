@@ -604,6 +604,23 @@ static void test_account_dup(void **unused)
 }
 
 /*
+ * reorder= holds a reply back until the next one has been delivered: its
+ * own exchange goes without it (lost), and it arrives two exchanges later,
+ * answering a missed exchange: late.
+ */
+static void test_account_reorder(void **unused)
+{
+    (void)unused;
+    counts_t c = workload("fault:sim:#reorder=0.05&seed=18", 20);
+    common(&c);
+    assert_true(c.f.reordered > 50);
+    assert_int_equal(c.l.lost, c.f.reordered);
+    assert_in_range(c.f.reordered - c.l.late, 0, 1);
+    assert_int_equal(c.l.replies, c.f.replies - c.f.reordered);
+    assert_int_equal(c.l.out_of_seq + c.l.malformed, 0);
+}
+
+/*
  * corrupt= flips a bit inside a reply's data (bytes 2..): sim: has no CRC
  * below the wrapper, so the codec cannot see it and nothing is counted as
  * malformed; the flipped bit lands in an angle, speed, torque or status
@@ -790,6 +807,28 @@ static void test_status_bits(void **unused)
     }
 }
 
+/* monitor from FAULT once the cause is gone (the teaching switch opened again). */
+static void test_monitor_from_fault(void **unused)
+{
+    (void)unused;
+    open_opts(&A, "sim:", NULL);
+    pa10_sim_t *m = model(&A);
+    moving(&A);
+    assert_int_equal(pa10_sim_set_switch(m, PA10_SW_TEACH, true), 0);
+    faults(&A, PA10_FAULT_TEACH_SWITCH);
+    assert_int_equal(pa10_sim_set_switch(m, PA10_SW_TEACH, false), 0);
+    check(&A, pa10_monitor(&A), "monitor");
+    cycles(&A, 200);
+    assert_int_equal(pa10_get_state(&A), PA10_STATE_MONITOR);
+    pa10_sim_state_t s = mstate(m);
+    assert_int_equal(s.mode, PA10_SIM_CONTROL);
+    for (int i = 0; i < 7; i++) {
+        assert_false(s.axis[i].servo_on);
+        assert_true(s.axis[i].brake_engaged);
+    }
+    pa10_close(&A);
+}
+
 /* Servo power off is expected in MONITOR: no fault there. */
 static void test_servo_off_expected_in_monitor(void **unused)
 {
@@ -819,6 +858,7 @@ int main(void)
         cmocka_unit_test(test_account_truncate),
         cmocka_unit_test(test_account_badcmd),
         cmocka_unit_test(test_account_dup),
+        cmocka_unit_test(test_account_reorder),
         cmocka_unit_test(test_reproducible_with_seed),
         cmocka_unit_test(test_axis_alarm),
         cmocka_unit_test(test_estop),
@@ -827,6 +867,7 @@ int main(void)
         cmocka_unit_test(test_deadman),
         cmocka_unit_test(test_axis_limit_bit),
         cmocka_unit_test(test_status_bits),
+        cmocka_unit_test(test_monitor_from_fault),
         cmocka_unit_test(test_servo_off_expected_in_monitor),
     };
     (void)B;
