@@ -88,7 +88,7 @@ PA10_API int pa10_config_init(pa10_config_t *c);
 
 /**
  * Read one file on top of what is there. Returns 0, PA10_EIO (cannot be
- * read; errno kept in *os_error if non-NULL) or PA10_ECONFIG with a
+ * read; the message in err names the OS error) or PA10_ECONFIG with a
  * message "FILE:LINE: ..." in err (cap bytes).
  */
 PA10_API int pa10_config_load(pa10_config_t *c, const char *path, char *err, size_t cap);
