@@ -296,6 +296,10 @@ static void test_missing_replies(void **unused)
     assert_int_equal(pa10_get_state(&A), PA10_STATE_ACTIVE);
     stream(&A, V_S1, 10); /* the next reply resets the run */
     assert_int_equal(lstats(&A).consecutive_missing, 0);
+    /* one missing among the last 100 exchanges: 99 % success */
+    assert_true(fabs(lstats(&A).success_rate - 0.99) < 1e-12);
+    stream(&A, V_S1, 100);
+    assert_true(fabs(lstats(&A).success_rate - 1.0) < 1e-12);
     assert_int_equal(pa10_get_state(&A), PA10_STATE_ACTIVE);
 
     size_t mark = nsent;
