@@ -140,11 +140,12 @@ static char *absolute(const char *path)
 
 static void exec_session(const ctl_opts_t *o, int ready, const char *trace, const char *log)
 {
-    char rate[40], scale[40], timeout[40], fd[16];
+    char rate[40], scale[40], timeout[40], fd[16], prio[16];
     snprintf(rate, sizeof rate, "%.17g", o->rate);
     snprintf(scale, sizeof scale, "%.17g", o->speed_scale);
     snprintf(timeout, sizeof timeout, "%.17g", o->setpoint_timeout);
     snprintf(fd, sizeof fd, "%d", ready);
+    snprintf(prio, sizeof prio, "%d", o->priority);
     /* exec wants char *const []: copies (this process execs or exits) */
     const char *words[20];
     int n = 0;
@@ -157,6 +158,8 @@ static void exec_session(const ctl_opts_t *o, int ready, const char *trace, cons
     words[n++] = scale;
     words[n++] = "--setpoint-timeout";
     words[n++] = timeout;
+    words[n++] = "--priority";
+    words[n++] = prio;
     if (trace) {
         words[n++] = "--trace";
         words[n++] = trace;
@@ -348,6 +351,8 @@ static void warn_ignored(const ctl_opts_t *o)
         ctl_warn("--speed-scale ignored: a session already runs for '%s'", o->device);
     if (o->timeout_set)
         ctl_warn("--setpoint-timeout ignored: a session already runs for '%s'", o->device);
+    if (o->priority_set)
+        ctl_warn("--priority ignored: a session already runs for '%s'", o->device);
     if (o->trace)
         ctl_warn("--trace ignored: a session already runs for '%s'", o->device);
 }

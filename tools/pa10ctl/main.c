@@ -30,7 +30,8 @@ enum {
     OPT_COUNT,
     OPT_CONFIRM,
     OPT_STRICT,
-    OPT_READY_FD
+    OPT_READY_FD,
+    OPT_PRIORITY
 };
 
 static const struct option long_opts[] = {
@@ -49,6 +50,7 @@ static const struct option long_opts[] = {
     {"yes-the-arm-can-fall", no_argument, NULL, OPT_CONFIRM},
     {"strict", no_argument, NULL, OPT_STRICT},
     {"ready-fd", required_argument, NULL, OPT_READY_FD},
+    {"priority", required_argument, NULL, OPT_PRIORITY},
     {"help", no_argument, NULL, 'h'},
     {"version", no_argument, NULL, 'V'},
     {NULL, 0, NULL, 0},
@@ -89,6 +91,7 @@ static void usage(FILE *f)
         "      --json              status and limits as JSON\n"
         "      --trace FILE        log every frame of a new session (or monitor) to FILE\n"
         "      --log FILE          a new background session's messages go to FILE\n"
+        "      --priority N        SCHED_FIFO priority of a new session or monitor (20; 0: none)\n"
         "      --pace HZ           stream: one record every rate/HZ cycles\n"
         "      --timed             stream: the first column is a time in seconds\n"
         "      --every N           stream/monitor: print angles every N cycles\n"
@@ -224,6 +227,12 @@ static int parse_opts(int argc, char **argv, ctl_opts_t *o)
         case OPT_STRICT:
             o->strict = true;
             break;
+        case OPT_PRIORITY:
+            if (ctl_parse_ulong(optarg, 0, 99, &u) != 0)
+                return bad_usage("--priority %s: want 0 (normal scheduling) to 99", optarg);
+            o->priority = (int)u;
+            o->priority_set = true;
+            break;
         case OPT_READY_FD:
             if (ctl_parse_ulong(optarg, 3, 1023, &u) != 0)
                 return bad_usage("--ready-fd %s: bad descriptor", optarg);
@@ -307,6 +316,7 @@ int main(int argc, char **argv)
     o.speed_scale = 1.0;
     o.setpoint_timeout = 0.1;
     o.ready_fd = -1;
+    o.priority = 20;
     const char *env = getenv("PA10_DEVICE");
     o.device = env && *env ? env : CTL_DEFAULT_DEVICE;
 

@@ -54,6 +54,8 @@ int ctl_monitor(const ctl_opts_t *o)
         close(lock);
         return CTL_EXIT_FAIL;
     }
+    if (ctl_realtime(o->priority, err, sizeof err) != 0)
+        ctl_warn("%s", err);
     ctl_catch_signals();
     pa10_set_cycle_callback(&arm, stop_on_signal, NULL);
 

@@ -59,6 +59,8 @@ typedef struct ctl_opts {
     bool confirm_fall;        /* brake-release --yes-the-arm-can-fall */
     bool strict;              /* check --strict */
     int ready_fd;             /* serve --ready-fd (internal) */
+    int priority;             /* SCHED_FIFO priority of a session (0: normal scheduling) */
+    bool priority_set;
 } ctl_opts_t;
 
 /* ---- util.c ------------------------------------------------------------ */
@@ -110,6 +112,13 @@ const char *ctl_pa10_msg(const pa10_t *arm, int rc, char *buf, size_t cap);
 
 /* "none", "reset", "init", "off", "end", "move-to", "monitor". */
 const char *ctl_op_name(pa10_op_t op);
+
+/*
+ * Real-time scheduling for a process that runs the cycle: SCHED_FIFO at
+ * `priority` (1..99; 0 leaves the scheduling alone) and mlockall of what
+ * is mapped now. Best effort: returns 0, or -1 with what failed in msg.
+ */
+int ctl_realtime(int priority, char *msg, size_t cap);
 
 /* Options of a new handle from the command line (rate, scale, timeout, realtime). */
 int ctl_arm_options(const ctl_opts_t *o, pa10_options_t *po);

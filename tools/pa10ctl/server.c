@@ -13,7 +13,9 @@
  *   ping | status [json] [deg] | angles [deg] | limits [json] [deg]
  *   reset | init | off | end | on | move-here | move-to A1..A7 (rad)
  *   flag 0|1|2 | brake-release CONFIRM
- *   stream every=N deg=0|1        then  r CYCLE V1..V7 ... and  end CYCLE | abort
+ *   stream every=N deg=0|1        then  r CYCLE V1..V7 ... and  fin CYCLE | abort
+ * A connection whose stream failed is closed once the error is sent: the
+ * rest of what it sent is never read as requests.
  * Session to client:
  *   d TEXT   a line for stdout      w TEXT   a warning for stderr
  *   s rate=HZ timeout=S             the stream is accepted
@@ -60,6 +62,7 @@ typedef struct conn {
     size_t in_len;
     strbuf_t out;
     unsigned long dropped; /* output lines dropped: client not reading */
+    bool closing;          /* read nothing more; close once `out` is sent */
     char in[CONN_IN];
 } conn_t;
 
@@ -274,6 +277,8 @@ static void stream_fail(server_t *s, int rc, const char *msg)
 {
     slog("stream stopped: %s", msg);
     reply(s, s->st.owner, "err %d stream stopped: %s", rc, msg);
+    s->conn[s->st.owner].closing = true;
+    s->conn[s->st.owner].in_len = 0;
     command_zero(s);
     stream_clear(s);
 }
@@ -348,7 +353,7 @@ static bool stream_line(server_t *s, const char *line, size_t n)
         t->have_last = true;
         return true;
     }
-    if (n >= 4 && memcmp(line, "end ", 4) == 0) {
+    if (n >= 4 && memcmp(line, "fin ", 4) == 0) {
         record_t rec;
         uint64_t c;
         if (t->input_ended || record_parse(line + 4, n - 4, 1, &rec) != RECORD_VALUES ||
@@ -384,10 +389,7 @@ static void stream_pull(server_t *s)
             break;
         size_t n = (size_t)(nl - (c->in + pos));
         if (!stream_line(s, c->in + pos, n)) {
-            int owner = t->owner;
             stream_fail(s, PA10_EPROTO, "malformed stream line from the client");
-            pos = c->in_len;
-            close_conn(s, owner);
             return;
         }
         pos += n + 1;
@@ -530,6 +532,24 @@ static void handle_line(server_t *s, int ci, char *line)
         return;
     const char *cmd = tok[0];
     int rc;
+    /* every request has a fixed number of words */
+    static const struct {
+        const char *name;
+        int min, max;
+    } words[] = {
+        {"ping", 1, 1},     {"status", 1, 3},   {"angles", 1, 2},    {"limits", 1, 3},
+        {"on", 1, 1},       {"move-here", 1, 1}, {"flag", 2, 2},     {"reset", 1, 1},
+        {"init", 1, 1},     {"off", 1, 1},      {"end", 1, 1},       {"move-to", 8, 8},
+        {"brake-release", 2, 2}, {"stream", 1, 3},
+    };
+    bool known = false;
+    for (size_t i = 0; i < sizeof words / sizeof words[0]; i++)
+        if (strcmp(cmd, words[i].name) == 0 && ntok >= words[i].min && ntok <= words[i].max)
+            known = true;
+    if (!known || ntok == 12) {
+        reply(s, ci, "err %d unknown or malformed request '%.40s'", PA10_EINVAL, cmd);
+        return;
+    }
     if (strcmp(cmd, "ping") == 0) {
         reply(s, ci, "ok %ld", (long)getpid());
     } else if (strcmp(cmd, "status") == 0 || strcmp(cmd, "angles") == 0 ||
@@ -559,7 +579,7 @@ static void handle_line(server_t *s, int ci, char *line)
             reply_err(s, ci, rc, cmd);
         else
             reply(s, ci, "ok");
-    } else if (strcmp(cmd, "flag") == 0 && ntok == 2) {
+    } else if (strcmp(cmd, "flag") == 0) {
         unsigned long f;
         if (ctl_parse_ulong(tok[1], 0, 2, &f) != 0) {
             reply(s, ci, "err %d flag: want 1 (interrupt), 0 or 2 (resume)", PA10_EINVAL);
@@ -578,7 +598,7 @@ static void handle_line(server_t *s, int ci, char *line)
         start_request(s, ci, PA10_OP_OFF, NULL);
     } else if (strcmp(cmd, "end") == 0) {
         start_request(s, ci, PA10_OP_END, NULL);
-    } else if (strcmp(cmd, "move-to") == 0 && ntok == 1 + PA10_AXES) {
+    } else if (strcmp(cmd, "move-to") == 0) {
         double th[PA10_AXES];
         for (int i = 0; i < PA10_AXES; i++) {
             const char *why;
@@ -588,7 +608,7 @@ static void handle_line(server_t *s, int ci, char *line)
             }
         }
         start_request(s, ci, PA10_OP_MOVE_TO, th);
-    } else if (strcmp(cmd, "brake-release") == 0 && ntok == 2) {
+    } else if (strcmp(cmd, "brake-release") == 0) {
         unsigned long v = 0;
         if (ctl_parse_ulong(tok[1], 0, 0xFFFFFFFFul, &v) != 0)
             v = 0;
@@ -622,6 +642,7 @@ static void close_conn(server_t *s, int ci)
     close(c->fd);
     c->fd = -1;
     c->in_len = 0;
+    c->closing = false;
     sb_free(&c->out);
 }
 
@@ -654,6 +675,7 @@ static void accept_conns(server_t *s)
         s->conn[ci].fd = fd;
         s->conn[ci].in_len = 0;
         s->conn[ci].dropped = 0;
+        s->conn[ci].closing = false;
         sb_init(&s->conn[ci].out);
     }
 }
@@ -661,6 +683,12 @@ static void accept_conns(server_t *s)
 static void read_conn(server_t *s, int ci)
 {
     conn_t *c = &s->conn[ci];
+    if (c->closing) {
+        char sink[512];
+        if (recv(c->fd, sink, sizeof sink, 0) == 0)
+            close_conn(s, ci);
+        return;
+    }
     if (c->in_len == sizeof c->in)
         return; /* no room: the queue drains it first */
     ssize_t r = recv(c->fd, c->in + c->in_len, sizeof c->in - c->in_len, 0);
@@ -683,7 +711,7 @@ static void read_conn(server_t *s, int ci)
         *nl = '\0';
         handle_line(s, ci, c->in + pos);
         pos = (size_t)(nl - c->in) + 1;
-        if (c->fd < 0)
+        if (c->fd < 0 || c->closing)
             return;
         if (s->st.owner == ci) {
             /* the rest of the buffer is stream records */
@@ -710,6 +738,8 @@ static void write_conn(server_t *s, int ci)
     if (w > 0)
         sb_consume(&c->out, (size_t)w);
     else if (w < 0 && errno != EAGAIN && errno != EINTR)
+        close_conn(s, ci);
+    if (c->fd >= 0 && c->closing && !c->out.len)
         close_conn(s, ci);
 }
 
@@ -742,6 +772,12 @@ static void poll_io(server_t *s)
         int ci = who[k];
         if (s->conn[ci].fd != pfd[k].fd)
             continue;
+        if ((pfd[k].revents & (POLLHUP | POLLERR)) && s->st.owner == ci) {
+            /* the streaming client is gone: what it sent but we did not
+             * read yet is not played */
+            close_conn(s, ci);
+            continue;
+        }
         if (pfd[k].revents & (POLLIN | POLLHUP | POLLERR))
             read_conn(s, ci);
         if (s->conn[ci].fd == pfd[k].fd && (pfd[k].revents & POLLOUT))
@@ -835,6 +871,8 @@ static int serve_setup(server_t *s)
         return startup_fail(s, rc, err);
     }
     s->arm_open = true;
+    if (ctl_realtime(s->o->priority, err, sizeof err) != 0)
+        slog("%s", err);
     pa10_get_options(&s->arm, &po);
     s->rate = po.rate;
     s->timeout = po.setpoint_timeout;
@@ -920,8 +958,8 @@ int ctl_serve(const ctl_opts_t *o)
         free(s);
         return ex;
     }
-    slog("session for %s on %s: %g Hz, setpoint timeout %g s, speed scale %g", o->device,
-         s->paths.sock, s->rate, s->timeout, o->speed_scale);
+    slog("session for %s on %s: %g Hz, setpoint timeout %g s, speed scale %g, priority %d",
+         o->device, s->paths.sock, s->rate, s->timeout, o->speed_scale, o->priority);
     ready_msg(s, "ok\n");
 
     double end_deadline = 0.0;

@@ -109,7 +109,7 @@ static void pump_input(streamer_t *s)
         if (k == 0) {
             if (s->in->eof) {
                 uint64_t end = s->any ? s->last_c + (s->o->timed ? 1 : s->hold) : 0;
-                sb_printf(&s->out, "end %llu\n", (unsigned long long)end);
+                sb_printf(&s->out, "fin %llu\n", (unsigned long long)end);
                 s->sent_end = true;
             }
             return;
