@@ -174,7 +174,7 @@ int pa10_sim_link_open(pa10_t *arm, void *storage, size_t size, const char *rest
     const char *cur = rest;
     while ((r = pa10_uri_next_opt(&cur, NULL, &o)) == 1) {
         int e = PA10_OK;
-        bool b;
+        bool b = false;
         if (pa10_uri_key_is(&o, "realtime")) {
             e = pa10_uri_bool(&o, &b);
             s->realtime = b;
