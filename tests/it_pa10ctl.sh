@@ -298,6 +298,28 @@ check "monitor --count 3 prints 3 angle records and exits 0" \
     bash -c "[ $rc -eq 0 ] && [ \$(wc -l <'$T/mon.out') -eq 3 ] && awk 'NF!=7{exit 1}' '$T/mon.out'"
 check "monitor is refused while a session owns the device" rc_is 1 pa -d "$D1" monitor --count 1
 
+# ---- brake-release with its confirmation (stop mode only) ---------------------------
+
+pa -d "$D3" --yes-the-arm-can-fall brake-release >/dev/null 2>"$T/brk2.err"; rc=$?
+S3PID=$(session_pid "$D3" 2>/dev/null); [ -n "$S3PID" ] && PIDS+=("$S3PID")
+check "brake-release --yes-the-arm-can-fall starts a session in brake-release" \
+    bash -c "[ $rc -eq 0 ] && [ \"\$('$P' -d '$D3' status --json | python3 -c 'import json,sys; print(json.load(sys.stdin)[\"state\"])')\" = brake-release ]"
+check "... and end leaves it" rc_is 0 pa -d "$D3" end
+check "brake-release on a session in hold is refused" \
+    bash -c "'$P' -d '$D1' reset && ! '$P' -d '$D1' --yes-the-arm-can-fall brake-release 2>/dev/null &&
+             [ \"\$('$P' -d '$D1' status --json | python3 -c 'import json,sys; print(json.load(sys.stdin)[\"state\"])')\" = hold ]"
+
+# ---- examples ------------------------------------------------------------------------
+
+pa -d "$D1" on >/dev/null
+PA10CTL="$P" PA10_DEVICE="$D1" sh examples/set_flg.sh; rc=$?
+check "examples/set_flg.sh (flag 1, off, init, on, flag 0) exits 0" [ $rc -eq 0 ]
+check "... leaving the arm active with the flag off" \
+    bash -c "[ \"\$('$P' -d '$D1' status --json | python3 -c 'import json,sys; j=json.load(sys.stdin); print(j[\"state\"], j[\"flag\"])')\" = 'active 0' ]"
+O="$O" sh examples/demo.sh >"$T/demo.out" 2>&1; rc=$?
+check "examples/demo.sh exits 0 and prints angles" \
+    bash -c "[ $rc -eq 0 ] && grep -q '^\\$ pa10ctl angles' '$T/demo.out'"
+
 # ---- limits and reduced speed -----------------------------------------------------
 
 pa -d "$D4" --speed-scale 0.5 --setpoint-timeout 0.5 reset; rc=$?
