@@ -1,0 +1,397 @@
+#!/usr/bin/env bash
+# Integration test of pa10-sim, the udp: and serial: transports and the
+# fault wrapper on the device side. Run by `make check` with O=builddir.
+#
+# Every daemon is started with --ready-file and the script polls for that
+# file (never a fixed sleep), talks to it with a host program built from
+# tests/it_pa10sim_host.c against $O/libpa10.a, stops it by its PID with
+# SIGTERM and reads the state file it writes on exit. Real-time runs use
+# --watchdog 50ms (a loaded machine must not trip the model); one test
+# shows the default 6 ms watchdog trips when the host stops cycling.
+set -u
+
+O=${O:-build}
+SIM=$O/pa10-sim
+CTL=$O/pa10ctl
+CC=${CC:-cc}
+pass=0
+fail=0
+pids=()
+
+TMP=$(mktemp -d "${TMPDIR:-/tmp}/it_pa10sim.XXXXXX")
+cleanup() {
+    for p in "${pids[@]}"; do
+        kill -TERM "$p" 2>/dev/null
+    done
+    for p in "${pids[@]}"; do
+        wait "$p" 2>/dev/null
+    done
+    rm -rf "$TMP"
+}
+trap cleanup EXIT
+
+ok() { pass=$((pass + 1)); echo "ok - $1"; }
+bad() { fail=$((fail + 1)); echo "FAIL - $1"; }
+check() { # NAME ARITH-EXPR [context file...]
+    local name=$1 expr=$2
+    shift 2
+    if (( $expr )) 2>/dev/null; then
+        ok "$name"
+    else
+        bad "$name: ($expr) is false"
+        for f in "$@"; do [ -f "$f" ] && sed 's/^/    /' "$f"; done
+    fi
+}
+check_str() { # NAME GOT WANT
+    if [ "$2" = "$3" ]; then ok "$1"; else bad "$1: got '$2', want '$3'"; fi
+}
+
+# load PREFIX FILE: every key=value line becomes the variable PREFIX_key.
+load() {
+    local prefix=$1 file=$2 k v
+    [ -f "$file" ] || return 0
+    while IFS='=' read -r k v; do
+        case $k in
+        *[!a-z0-9_]* | '') ;;
+        *) printf -v "${prefix}_$k" '%s' "$v" ;;
+        esac
+    done <"$file"
+}
+# clear PREFIX: forget every PREFIX_* variable.
+clear_vars() {
+    local v
+    for v in $(compgen -v "$1_"); do unset "$v"; done
+}
+
+if [ ! -x "$SIM" ]; then
+    echo "pa10-sim: $SIM not built"
+    echo "pa10-sim: 0 passed, 1 failed"
+    exit 1
+fi
+HOST=$TMP/host
+if ! $CC -std=c11 -D_GNU_SOURCE -Iinclude tests/it_pa10sim_host.c "$O/libpa10.a" -lm -o "$HOST"; then
+    echo "pa10-sim: cannot build the host program"
+    echo "pa10-sim: 0 passed, 1 failed"
+    exit 1
+fi
+
+# start_sim NAME ARGS...: start a daemon, wait until it serves; sets
+# SIM_PID and SIM_URI. Returns 1 if it never became ready.
+start_sim() {
+    local name=$1
+    shift
+    rm -f "$TMP/$name.ready" "$TMP/$name.state"
+    "$SIM" --ready-file "$TMP/$name.ready" --state-file "$TMP/$name.state" --duration 120 "$@" \
+        >"$TMP/$name.out" 2>"$TMP/$name.err" &
+    SIM_PID=$!
+    pids+=("$SIM_PID")
+    local i
+    for ((i = 0; i < 1000; i++)); do
+        if [ -s "$TMP/$name.ready" ]; then
+            SIM_URI=$(cat "$TMP/$name.ready")
+            return 0
+        fi
+        kill -0 "$SIM_PID" 2>/dev/null || break
+        sleep 0.01
+    done
+    bad "$name: pa10-sim never became ready"
+    sed 's/^/    /' "$TMP/$name.err"
+    return 1
+}
+
+# stop_sim NAME: SIGTERM, wait, expect exit 0 and the ready file gone;
+# load the final state as d_*.
+stop_sim() {
+    local name=$1 rc
+    kill -TERM "$SIM_PID" 2>/dev/null
+    wait "$SIM_PID"
+    rc=$?
+    clear_vars d
+    load d "$TMP/$name.state"
+    [ "$rc" -eq 0 ] || bad "$name: pa10-sim exited with $rc"
+    [ ! -e "$TMP/$name.ready" ] || bad "$name: ready file left behind"
+}
+
+# host NAME MODE URI [RATE [MISSED]]: run the host program (bounded in time);
+# its key=value output is loaded as h_*; sets HOST_RC.
+host() {
+    local name=$1
+    shift
+    clear_vars h
+    timeout 60 "$HOST" "$@" >"$TMP/$name.host" 2>"$TMP/$name.host.err"
+    HOST_RC=$?
+    load h "$TMP/$name.host"
+}
+
+near() { # A B EPS -> true when |A-B| <= EPS
+    awk -v a="$1" -v b="$2" -v e="$3" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d <= e) }'
+}
+
+# ---- the service calls over both transports -----------------------------------
+
+for kind in udp pty; do
+    name=scenario_$kind
+    listen=udp://127.0.0.1:0
+    [ $kind = pty ] && listen=pty
+    start_sim $name --listen $listen --watchdog 50ms || continue
+    case $kind in
+    udp) check_str "$name: ready file names a udp URI" "${SIM_URI%%:*}" udp ;;
+    pty) check_str "$name: ready file names a serial pty" "${SIM_URI%%/pts/*}" serial:/dev ;;
+    esac
+    grep -qx "ready $SIM_URI" "$TMP/$name.out" && ok "$name: 'ready URI' on stdout" ||
+        bad "$name: no 'ready $SIM_URI' line on stdout"
+    host $name scenario "$SIM_URI" 1000 10
+    check "$name: reset, init, on, stream, off, end all succeed at 1 kHz" "HOST_RC == 0" \
+        "$TMP/$name.host" "$TMP/$name.host.err"
+    check_str "$name: host ends ENDED" "${h_state:-}" ended
+    if near "${h_s1:-0}" 0.2 0.02; then ok "$name: S1 = ${h_s1:-?} rad after 1 s at 0.2 rad/s"; else
+        bad "$name: S1 = ${h_s1:-?}, want 0.2 +- 0.02"; fi
+    stop_sim $name
+    check_str "$name: the model is back in stop mode" "${d_mode:-}" stop
+    check "$name: the model's watchdog never tripped" "${d_watchdog_trips:-1} == 0"
+    check_str "$name: the model's brakes hold" "${d_brake:-}" 1,1,1,1,1,1,1
+    d_s1=${d_angle%%,*}
+    if near "$d_s1" "${h_s1:-0}" 0.0001; then ok "$name: host and model agree on S1"; else
+        bad "$name: model S1 $d_s1, host S1 ${h_s1:-?}"; fi
+    check "$name: every command the host sent reached the model" \
+        "${d_commands:-0} == ${h_exchanges:-1}"
+    if [ $kind = pty ]; then
+        check "$name: no frame the host sent failed its CRC" \
+            "${d_crc_errors:-1} + ${d_framing_errors:-1} == 0"
+    fi
+done
+
+# ---- the framing on the pty, byte by byte, and recovery after garbage ------
+
+name=rawpty
+if start_sim $name --listen pty --watchdog 50ms; then
+    host $name rawpty "${SIM_URI#serial:}"
+    check_str "$name: the reply to S is 00 05 06 53 DD 3F 00 on the wire" "${h_reply_s:-}" ok
+    check_str "$name: a frame after line noise is answered" "${h_reply_after_garbage:-}" ok
+    check_str "$name: a command with a bad CRC gets no reply" "${h_corrupt_command_ignored:-}" ok
+    check_str "$name: the line works after the bad frame" "${h_reply_after_corrupt:-}" ok
+    stop_sim $name
+    check "$name: the model counted one framing error (the noise) and one CRC error" \
+        "${d_framing_errors:-0} == 1 && ${d_crc_errors:-0} == 1" "$TMP/$name.state"
+    check "$name: the bad frame never reached the model" "${d_commands:-0} == 3"
+fi
+
+# ---- faults injected on the device side: the host counts them ------------------
+# The host runs at 100 Hz (forced) with 20 missing replies allowed, so an
+# 8 ms reply deadline leaves no room for timing noise in the counts.
+
+# fault NAME LISTEN OPTS: run the `faults` host scenario against a daemon
+# injecting OPTS; leaves h_* and d_* loaded.
+fault() {
+    local name=$1 listen=$2 opts=$3
+    start_sim "$name" --listen "$listen" --watchdog 50ms --fault "$opts" || return 1
+    host "$name" faults "$SIM_URI" 100 20
+    stop_sim "$name"
+    check "$name: the host ran and printed its statistics" \
+        "HOST_RC == 0 && ${h_cycles:-0} > 0" "$TMP/$name.host.err"
+}
+all="$TMP/\$name.host $TMP/\$name.state"
+
+if fault udp_drop udp://127.0.0.1:0 'drop=0.1&seed=3'; then
+    check "udp_drop: replies were dropped" "${d_fault_dropped:-0} > 0"
+    check "udp_drop: lost == dropped (${h_lost:-?} == ${d_fault_dropped:-?})" \
+        "${h_lost:-0} == ${d_fault_dropped:-1}"
+    check "udp_drop: nothing else counted" "${h_malformed:-1} + ${h_late:-1} + ${h_out_of_seq:-1} == 0"
+fi
+if fault udp_txdrop udp://127.0.0.1:0 'txdrop=0.1&seed=4'; then
+    check "udp_txdrop: commands were dropped before the model" "${d_fault_tx_dropped:-0} > 0"
+    check "udp_txdrop: lost == tx_dropped (${h_lost:-?} == ${d_fault_tx_dropped:-?})" \
+        "${h_lost:-0} == ${d_fault_tx_dropped:-1}"
+    check "udp_txdrop: the model saw exactly the commands that passed" \
+        "${d_commands:-0} == ${h_exchanges:-0} - ${d_fault_tx_dropped:-0}"
+fi
+if fault udp_dup udp://127.0.0.1:0 'dup=0.1&seed=5'; then
+    # A duplicate is read at the next exchange, as a reply to an old number;
+    # the duplicate of the very last reply arrives after the host closed.
+    check "udp_dup: replies were duplicated" "${d_fault_duplicated:-0} > 0"
+    check "udp_dup: out_of_seq == duplicated (${h_out_of_seq:-?} vs ${d_fault_duplicated:-?})" \
+        "${h_out_of_seq:-0} <= ${d_fault_duplicated:-0} && ${h_out_of_seq:-0} >= ${d_fault_duplicated:-0} - 1"
+    check "udp_dup: nothing lost" "${h_lost:-1} == 0"
+fi
+if fault udp_reorder udp://127.0.0.1:0 'reorder=0.1&seed=6'; then
+    # A held-back reply misses its deadline (lost) and comes in after the
+    # next one (late); one still held, or released after the last, is not seen.
+    check "udp_reorder: replies were reordered" "${d_fault_reordered:-0} > 0"
+    check "udp_reorder: lost == reordered (${h_lost:-?} == ${d_fault_reordered:-?})" \
+        "${h_lost:-0} == ${d_fault_reordered:-1}"
+    check "udp_reorder: late == reordered, but for the last" \
+        "${h_late:-0} <= ${d_fault_reordered:-0} && ${h_late:-0} >= ${d_fault_reordered:-0} - 2"
+fi
+if fault udp_delay_long udp://127.0.0.1:0 'delay=25ms&delayp=0.05&seed=7'; then
+    check "udp_delay_long: replies were delayed" "${d_fault_delayed:-0} > 0"
+    check "udp_delay_long: lost == delayed beyond the deadline (${h_lost:-?} == ${d_fault_delayed:-?})" \
+        "${h_lost:-0} == ${d_fault_delayed:-1}"
+    check "udp_delay_long: each comes in late, but those still in flight at the end" \
+        "${h_late:-0} <= ${d_fault_delayed:-0} && ${h_late:-0} >= ${d_fault_delayed:-0} - 3"
+fi
+if fault udp_delay_short udp://127.0.0.1:0 'delay=3ms&seed=8'; then
+    check "udp_delay_short: every reply delayed 3 ms, within the 8 ms deadline: none lost" \
+        "${h_lost:-1} == 0 && ${d_fault_delayed:-0} == ${h_exchanges:-1}"
+    check "udp_delay_short: the round trip shows it (${h_worst_rtt_us:-?} us >= 3000)" \
+        "${h_worst_rtt_us:-0} >= 3000"
+fi
+if fault udp_truncate udp://127.0.0.1:0 'truncate=0.1&seed=9'; then
+    check "udp_truncate: replies were cut short" "${d_fault_truncated:-0} > 0"
+    check "udp_truncate: malformed == truncated (${h_malformed:-?} == ${d_fault_truncated:-?})" \
+        "${h_malformed:-0} == ${d_fault_truncated:-1}"
+    check "udp_truncate: and each is a missing reply" "${h_lost:-0} == ${d_fault_truncated:-1}"
+fi
+if fault udp_badcmd udp://127.0.0.1:0 'badcmd=0.1&seed=10'; then
+    check "udp_badcmd: command characters were replaced" "${d_fault_bad_cmd:-0} > 0"
+    check "udp_badcmd: malformed == bad_cmd (${h_malformed:-?} == ${d_fault_bad_cmd:-?})" \
+        "${h_malformed:-0} == ${d_fault_bad_cmd:-1} && ${h_lost:-0} == ${d_fault_bad_cmd:-1}"
+fi
+if fault udp_seq udp://127.0.0.1:0 'seq=0.1&seed=11'; then
+    # A replaced number is "late" if it happens to be one recently missed.
+    check "udp_seq: sequence numbers were replaced" "${d_fault_seq_replaced:-0} > 0"
+    check "udp_seq: out_of_seq + late == seq_replaced (${h_out_of_seq:-?} + ${h_late:-?} == ${d_fault_seq_replaced:-?})" \
+        "${h_out_of_seq:-0} + ${h_late:-0} == ${d_fault_seq_replaced:-1}"
+    check "udp_seq: and each is a missing reply" \
+        "${h_lost:-0} == ${d_fault_seq_replaced:-1} && ${h_malformed:-1} == 0"
+fi
+
+# Serial: the injector sits below the CRC, so every mangled reply is caught.
+if fault pty_corrupt pty 'corrupt=0.1&seed=12'; then
+    check "pty_corrupt: reply bits were flipped" "${d_fault_corrupted:-0} > 0"
+    check "pty_corrupt: malformed == corrupted, via the CRC (${h_malformed:-?} == ${d_fault_corrupted:-?})" \
+        "${h_malformed:-0} == ${d_fault_corrupted:-1} && ${h_lost:-0} == ${d_fault_corrupted:-1}"
+fi
+if fault pty_truncate pty 'truncate=0.1&seed=13'; then
+    check "pty_truncate: malformed == truncated (${h_malformed:-?} == ${d_fault_truncated:-?})" \
+        "${d_fault_truncated:-0} > 0 && ${h_malformed:-0} == ${d_fault_truncated:-1}"
+fi
+if fault pty_seq pty 'seq=0.1&seed=14'; then
+    check "pty_seq: a replaced number fails the CRC: malformed == seq_replaced" \
+        "${d_fault_seq_replaced:-0} > 0 && ${h_malformed:-0} == ${d_fault_seq_replaced:-1} && ${h_out_of_seq:-1} == 0"
+fi
+if fault pty_badcmd pty 'badcmd=0.1&seed=15'; then
+    check "pty_badcmd: malformed == bad_cmd" \
+        "${d_fault_bad_cmd:-0} > 0 && ${h_malformed:-0} == ${d_fault_bad_cmd:-1}"
+fi
+if fault pty_drop pty 'drop=0.1&seed=16'; then
+    check "pty_drop: lost == dropped, nothing malformed" \
+        "${d_fault_dropped:-0} > 0 && ${h_lost:-0} == ${d_fault_dropped:-1} && ${h_malformed:-1} == 0"
+fi
+
+# ---- a cut link: FAULT on the host, the model braked by its watchdog --------
+
+for kind in udp pty; do
+    name=cut_$kind
+    listen=udp://127.0.0.1:0
+    [ $kind = pty ] && listen=pty
+    start_sim $name --listen $listen --watchdog 50ms --fault 'cut=150' || continue
+    host $name cut "$SIM_URI" 100 2
+    check "$name: the host program returned (no hang, no crash)" "HOST_RC == 0" "$TMP/$name.host.err"
+    check_str "$name: the host is in FAULT" "${h_state:-}" fault
+    check_str "$name: ... because the link was lost" "${h_fault:-}" "link lost"
+    # The model's watchdog (50 ms) trips and its brakes engage: ask for its
+    # state (SIGUSR1) until they do, for at most 5 s.
+    for ((i = 0; i < 100; i++)); do
+        kill -USR1 "$SIM_PID"
+        sleep 0.05
+        clear_vars d
+        load d "$TMP/$name.state"
+        [ "${d_brake:-}" = 1,1,1,1,1,1,1 ] && [ "${d_watchdog_trips:-0}" -ge 1 ] && break
+    done
+    stop_sim $name
+    check "$name: the model's watchdog tripped once" "${d_watchdog_trips:-0} == 1"
+    check_str "$name: the model is braked" "${d_brake:-}" 1,1,1,1,1,1,1
+    check_str "$name: ... and back in stop mode" "${d_mode:-}" stop
+    check "$name: the cut counted" "${d_fault_cut:-0} == 1"
+done
+
+# ---- the default 6 ms watchdog trips when the host stops cycling ------------
+# The host resets (1 kHz), holds for 20 cycles, then does not cycle for 50 ms.
+# With the default watchdog the model trips (comm time-out alarm 0xFF on every
+# axis, which the host reports as an axis alarm); with a 200 ms watchdog the
+# same pause does nothing, so the trip is the pause's doing. A reset that
+# fails because this machine stalled for > 6 ms is retried (3 tries).
+
+for try in 1 2 3; do
+    name=watchdog_default
+    start_sim $name --listen udp://127.0.0.1:0 || break
+    host $name watchdog "$SIM_URI" 1000 10
+    stop_sim $name
+    [ "${h_reset:-}" = ok ] && [ "${h_state_before_pause:-}" = hold ] && break
+    echo "# $name: the host could not hold before the pause (try $try), again"
+done
+check_str "watchdog_default: the host held before the pause" "${h_state_before_pause:-}" hold
+check "watchdog_default: the model's 6 ms watchdog tripped" "${d_watchdog_trips:-0} == 1" \
+    "$TMP/$name.state"
+check_str "watchdog_default: the host sees it: FAULT" "${h_state:-}" fault
+check "watchdog_default: ... an axis alarm with the comm time-out code 0xFF" \
+    "${h_fault_code:-0} == 255"
+
+name=watchdog_long
+if start_sim $name --listen udp://127.0.0.1:0 --watchdog 200ms; then
+    host $name watchdog "$SIM_URI" 1000 10
+    stop_sim $name
+    check "watchdog_long: a 200 ms watchdog does not trip in the 50 ms pause" \
+        "${d_watchdog_trips:-1} == 0"
+    check_str "watchdog_long: the host still holds" "${h_state:-}" hold
+fi
+
+# ---- the daemon's own behaviour ------------------------------------------------
+
+name=signals
+if start_sim $name --listen udp://127.0.0.1:0; then
+    kill -USR1 "$SIM_PID"
+    for ((i = 0; i < 500; i++)); do
+        grep -q '^status time=' "$TMP/$name.out" && break
+        sleep 0.01
+    done
+    grep -q '^status time=.* mode=stop ' "$TMP/$name.out" && ok "$name: SIGUSR1 prints a status line" ||
+        bad "$name: no status line after SIGUSR1"
+    [ -s "$TMP/$name.state" ] && ok "$name: SIGUSR1 writes the state file" ||
+        bad "$name: no state file after SIGUSR1"
+    kill -INT "$SIM_PID"
+    wait "$SIM_PID"
+    check "$name: SIGINT: exit 0" "$? == 0"
+    [ ! -e "$TMP/$name.ready" ] && ok "$name: SIGINT removes the ready file" ||
+        bad "$name: ready file left after SIGINT"
+fi
+
+timeout 10 "$SIM" --bogus >/dev/null 2>&1
+check "usage: an unknown option exits 2" "$? == 2"
+timeout 10 "$SIM" --fault 'bogus=1' --listen udp://127.0.0.1:0 >/dev/null 2>"$TMP/badfault.err"
+check "usage: an unknown fault option exits 2" "$? == 2"
+grep -q "bogus" "$TMP/badfault.err" && ok "usage: ... and names it" || bad "usage: fault error does not name the option"
+timeout 10 "$SIM" --watchdog 20s >/dev/null 2>&1
+check "usage: a watchdog beyond 10 s exits 2" "$? == 2"
+timeout 10 "$SIM" --listen udp://127.0.0.1 >/dev/null 2>&1
+check "usage: a listen URI without a port exits 2" "$? == 2"
+timeout 10 "$SIM" --help | grep -q -- '--ready-file' && ok "usage: --help lists the options" || bad "usage: --help"
+
+# ---- pa10ctl against pa10-sim (when pa10ctl is built) ---------------------------
+
+if [ -x "$CTL" ]; then
+    name=pa10ctl_udp
+    if start_sim $name --listen udp://127.0.0.1:0 --watchdog 50ms; then
+        export XDG_RUNTIME_DIR=$TMP/xdg
+        mkdir -p -m 700 "$XDG_RUNTIME_DIR"
+        ctl() { timeout 60 "$CTL" -d "$SIM_URI" --log "$TMP/$name.log" "$@"; }
+        rc=0
+        ctl reset >"$TMP/$name.ctl" 2>&1 || rc=1
+        ctl init >>"$TMP/$name.ctl" 2>&1 || rc=1
+        ctl on >>"$TMP/$name.ctl" 2>&1 || rc=1
+        awk 'BEGIN { for (i = 0; i < 1000; i++) print "0.2 0 0 0 0 0 0" }' |
+            ctl stream - >"$TMP/$name.angles" 2>>"$TMP/$name.ctl" || rc=1
+        ctl off >>"$TMP/$name.ctl" 2>&1 || rc=1
+        ctl end >>"$TMP/$name.ctl" 2>&1 || rc=1
+        check "$name: reset, init, on, stream, off, end succeed" "rc == 0" "$TMP/$name.ctl" "$TMP/$name.log"
+        last=$(tail -n 1 "$TMP/$name.angles" | tr ',' ' ' | awk '{print $1}')
+        if near "${last:-0}" 0.2 0.03; then ok "$name: S1 = $last rad after 1000 records of 0.2 rad/s"; else
+            bad "$name: S1 = ${last:-?}, want about 0.2"; fi
+        stop_sim $name
+        check "$name: the model's watchdog never tripped" "${d_watchdog_trips:-1} == 0"
+        unset XDG_RUNTIME_DIR
+    fi
+fi
+
+echo "pa10-sim: $pass passed, $fail failed"
+[ "$fail" -eq 0 ]
