@@ -251,11 +251,18 @@ check "... and the session goes on" running "$S1PID"
 pa -d "$D1" reset; rc=$?
 check "a second reset resets the running session (exit 0)" [ $rc -eq 0 ]
 check "... in the same process" [ "$(session_pid "$D1")" = "$S1PID" ]
+"$P" -d "$D3" --log "$T/session3a.log" reset >/dev/null 2>&1 & r1=$!
+"$P" -d "$D3" --log "$T/session3a.log" reset >/dev/null 2>&1 & r2=$!
+wait $r1; rc1=$?; wait $r2; rc2=$?
+S3PID=$(session_pid "$D3"); PIDS+=("$S3PID")
+check "two resets at once for a new device both succeed (exit $rc1, $rc2)" [ $rc1 -eq 0 -a $rc2 -eq 0 ]
+check "... with a single session (the log shows one start)" [ "$(grep -c 'session for' "$T/session3a.log")" -eq 1 ]
+pa -d "$D3" end >/dev/null
 pa -d "$D1" serve >/dev/null 2>"$T/serve2.err"; rc=$?
 check "a second session for the same device is refused (exit 1)" [ $rc -eq 1 ]
 check "... saying the device is in use" grep -q "in use by pa10ctl process $S1PID" "$T/serve2.err"
 
-pa -d "$D2" --trace "$T/trace.log" init; rc=$?
+pa -d "$D2" --log "$T/session2.log" --trace "$T/trace.log" init; rc=$?
 S2PID=$(session_pid "$D2"); PIDS+=("$S2PID")
 check "a second device gets its own session" \
     bash -c "[ $rc -eq 0 ] && [ '$S2PID' != '$S1PID' ] && [ -n '$S2PID' ]"
@@ -300,7 +307,7 @@ check "monitor is refused while a session owns the device" rc_is 1 pa -d "$D1" m
 
 # ---- brake-release with its confirmation (stop mode only) ---------------------------
 
-pa -d "$D3" --yes-the-arm-can-fall brake-release >/dev/null 2>"$T/brk2.err"; rc=$?
+pa -d "$D3" --log "$T/session3.log" --yes-the-arm-can-fall brake-release >/dev/null 2>"$T/brk2.err"; rc=$?
 S3PID=$(session_pid "$D3" 2>/dev/null); [ -n "$S3PID" ] && PIDS+=("$S3PID")
 check "brake-release --yes-the-arm-can-fall starts a session in brake-release" \
     bash -c "[ $rc -eq 0 ] && [ \"\$('$P' -d '$D3' status --json | python3 -c 'import json,sys; print(json.load(sys.stdin)[\"state\"])')\" = brake-release ]"
@@ -322,7 +329,7 @@ check "examples/demo.sh exits 0 and prints angles" \
 
 # ---- limits and reduced speed -----------------------------------------------------
 
-pa -d "$D4" --speed-scale 0.5 --setpoint-timeout 0.5 reset; rc=$?
+pa -d "$D4" --log "$T/session4.log" --speed-scale 0.5 --setpoint-timeout 0.5 reset; rc=$?
 S4PID=$(session_pid "$D4"); PIDS+=("$S4PID")
 check "--speed-scale 0.5 session starts" [ $rc -eq 0 ]
 pa -d "$D4" limits --json >"$T/limits.json"
@@ -358,6 +365,10 @@ pa -d "$D1" end; rc=$?
 check "end exits 0" [ $rc -eq 0 ]
 check "after end no session process is left (pid $S1PID)" bash -c "$(declare -f running); ! running $S1PID"
 check "after end a command finds no session (exit 1)" rc_is 1 pa -d "$D1" status
+
+# Sessions log to files: a sanitizer build reports there.
+check "no sanitizer or valgrind report in the session logs" \
+    bash -c "! grep -l 'Sanitizer\|runtime error\|Invalid read\|Invalid write\|definitely lost' '$T'/session*.log 2>/dev/null"
 
 if [ $failed -ne 0 ]; then
     for f in "$T"/session*.log; do [ -f "$f" ] && { echo "--- $f"; tail -20 "$f"; }; done

@@ -13,6 +13,7 @@
 #include <fcntl.h>
 #include <limits.h>
 #include <poll.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -138,12 +139,22 @@ static char *absolute(const char *path)
     return p;
 }
 
+/* The shortest decimal that reads back as exactly v. */
+static void number(char *buf, size_t cap, double v)
+{
+    for (int prec = 6; prec <= 17; prec++) {
+        snprintf(buf, cap, "%.*g", prec, v);
+        if (strtod(buf, NULL) == v)
+            return;
+    }
+}
+
 static void exec_session(const ctl_opts_t *o, int ready, const char *trace, const char *log)
 {
     char rate[40], scale[40], timeout[40], fd[16], prio[16];
-    snprintf(rate, sizeof rate, "%.17g", o->rate);
-    snprintf(scale, sizeof scale, "%.17g", o->speed_scale);
-    snprintf(timeout, sizeof timeout, "%.17g", o->setpoint_timeout);
+    number(rate, sizeof rate, o->rate);
+    number(scale, sizeof scale, o->speed_scale);
+    number(timeout, sizeof timeout, o->setpoint_timeout);
     snprintf(fd, sizeof fd, "%d", ready);
     snprintf(prio, sizeof prio, "%d", o->priority);
     /* exec wants char *const []: copies (this process execs or exits) */
@@ -359,15 +370,37 @@ static void warn_ignored(const ctl_opts_t *o)
 
 /* ---- one request, its answer --------------------------------------------- */
 
-/* Wait for the session to close the socket after `end` (it exits then). */
-static void wait_gone(ctl_conn_t *c)
+/* Has the process exited? A zombie nobody reaped yet has. */
+static bool exited(long pid)
+{
+    if (kill((pid_t)pid, 0) != 0 && errno == ESRCH)
+        return true;
+    char path[64], buf[256];
+    snprintf(path, sizeof path, "/proc/%ld/stat", pid);
+    FILE *f = fopen(path, "re");
+    if (!f)
+        return false; /* no /proc: kill() is all we know */
+    size_t n = fread(buf, 1, sizeof buf - 1, f);
+    fclose(f);
+    buf[n] = '\0';
+    const char *p = strrchr(buf, ')');
+    return !p || p[1] != ' ' || p[2] == 'Z' || p[2] == 'X';
+}
+
+/* After `end`: the session closes the socket, then its process exits. */
+static void wait_gone(ctl_conn_t *c, long pid)
 {
     char line[256];
     int r;
+    double end = ctl_now() + CTL_START_TIMEOUT;
     while ((r = ctl_conn_line(c, line, sizeof line, CTL_START_TIMEOUT)) == 1)
         ;
-    if (r == -ETIMEDOUT)
-        ctl_warn("the session did not exit within %g s", CTL_START_TIMEOUT);
+    while (pid > 0 && !exited(pid) && ctl_now() < end && !ctl_signal) {
+        struct timespec ts = {0, 5 * 1000 * 1000};
+        nanosleep(&ts, NULL); /* polling for the exit of a process that is not our child */
+    }
+    if (r == -ETIMEDOUT || (pid > 0 && !exited(pid)))
+        ctl_warn("the session (pid %ld) did not exit within %g s", pid, CTL_START_TIMEOUT);
 }
 
 static int transact(ctl_conn_t *c, const char *what, const char *req, bool is_end)
@@ -400,7 +433,7 @@ static int transact(ctl_conn_t *c, const char *what, const char *req, bool is_en
                 return CTL_EXIT_FAIL;
             }
             if (is_end)
-                wait_gone(c);
+                wait_gone(c, strtol(line + 2, NULL, 10));
             return CTL_EXIT_OK;
         } else if (strncmp(line, "err ", 4) == 0) {
             char *text;

@@ -88,7 +88,7 @@ typedef struct server {
     double rate, timeout;
     int lock_fd, listen_fd, ready_fd;
     bool req_pending;
-    int req_owner;
+    uint32_t req_waiters; /* conns waiting for the request (bit per conn index) */
     pa10_op_t req_op;
     bool ending, quit;
     int signo;
@@ -151,19 +151,21 @@ static void reply(server_t *s, int ci, const char *fmt, ...)
 static void reply_err(server_t *s, int ci, int rc, const char *what)
 {
     char msg[512];
-    if (rc == PA10_ESTATE) {
+    pa10_state_t state = pa10_get_state(&s->arm);
+    if (rc == PA10_ESTATE && state != PA10_STATE_FAULT) {
         snprintf(msg, sizeof msg, "%s: %s (the arm is '%s')", what, pa10_strerror(rc),
-                 pa10_state_name(pa10_get_state(&s->arm)));
+                 pa10_state_name(state));
     } else if (rc == PA10_EBUSY && s->req_pending) {
         snprintf(msg, sizeof msg, "%s: %s ('%s' in progress)", what, pa10_strerror(rc),
                  ctl_op_name(s->req_op));
-    } else if (rc == PA10_EFAULT || pa10_get_state(&s->arm) == PA10_STATE_FAULT) {
+    } else if (rc == PA10_EFAULT || state == PA10_STATE_FAULT) {
         pa10_fault_info_t f;
         pa10_get_fault(&s->arm, &f);
         strbuf_t b;
         sb_init(&b);
         ctl_out_fault(&b, &f);
-        snprintf(msg, sizeof msg, "%s: %s: %s", what, pa10_strerror(rc), b.p);
+        snprintf(msg, sizeof msg, "%s: %s: the arm is in fault: %s (`pa10ctl reset` recovers)",
+                 what, pa10_strerror(rc), b.p);
         sb_free(&b);
     } else if (rc == PA10_EIO || rc == PA10_ELINK || rc == PA10_ECONFIRM) {
         char m[256];
@@ -217,21 +219,50 @@ static void snapshot(server_t *s, ctl_status_t *st)
 
 /* ---- service requests ------------------------------------------------------ */
 
+/* Reply to every client waiting for the request, and forget them. */
+static void reply_waiters(server_t *s, int rc, const char *text)
+{
+    for (int i = 0; i < MAX_CONNS; i++) {
+        if (!(s->req_waiters & (1u << i)))
+            continue;
+        if (rc == 0)
+            reply(s, i, "ok %s", text);
+        else if (rc == PA10_ECANCELED)
+            reply(s, i, "err %d %s: %s", rc, ctl_op_name(s->req_op), text);
+        else
+            reply_err(s, i, rc, ctl_op_name(s->req_op));
+    }
+    s->req_waiters = 0;
+}
+
+/*
+ * A multi-cycle service call as a request the cycle progresses. The same
+ * call asked again while it runs (two `reset`s at once) joins it; reset,
+ * init and end supersede another request (whose clients are told so).
+ */
 static void start_request(server_t *s, int ci, pa10_op_t op, const double *arg)
 {
+    if (s->req_pending && s->req_op == op && op != PA10_OP_MOVE_TO) {
+        s->req_waiters |= 1u << ci;
+        return;
+    }
+    if (s->req_pending && s->req_op == PA10_OP_END) {
+        reply(s, ci, "err %d %s: the session is ending", PA10_EBUSY, ctl_op_name(op));
+        return;
+    }
     bool preempt = op == PA10_OP_END || op == PA10_OP_RESET || op == PA10_OP_INIT;
-    int prev_owner = s->req_pending && preempt ? s->req_owner : -1;
-    pa10_op_t prev_op = s->req_op;
     int rc = pa10_request(&s->arm, op, arg);
     if (rc) {
         reply_err(s, ci, rc, ctl_op_name(op));
         return;
     }
-    if (prev_owner >= 0 && prev_owner != ci)
-        reply(s, prev_owner, "err %d %s: superseded by %s", PA10_ECANCELED, ctl_op_name(prev_op),
-              ctl_op_name(op));
+    if (s->req_pending && preempt) {
+        char why[64];
+        snprintf(why, sizeof why, "superseded by %s", ctl_op_name(op));
+        reply_waiters(s, PA10_ECANCELED, why);
+    }
     s->req_pending = true;
-    s->req_owner = ci;
+    s->req_waiters = 1u << ci;
     s->req_op = op;
     slog("%s started", ctl_op_name(op));
 }
@@ -244,14 +275,13 @@ static void check_request(server_t *s)
     if (st == 1)
         return;
     s->req_pending = false;
-    if (st == 0) {
-        reply(s, s->req_owner, "ok");
+    char pid[32];
+    snprintf(pid, sizeof pid, "%ld", (long)getpid()); /* `end` waits for this pid to go */
+    if (st == 0)
         slog("%s done: %s", ctl_op_name(s->req_op), pa10_state_name(pa10_get_state(&s->arm)));
-    } else {
-        reply_err(s, s->req_owner, st, ctl_op_name(s->req_op));
+    else
         slog("%s failed: %s", ctl_op_name(s->req_op), pa10_strerror(st));
-    }
-    s->req_owner = -1;
+    reply_waiters(s, st, pid);
     if (s->req_op == PA10_OP_END || pa10_get_state(&s->arm) == PA10_STATE_ENDED)
         s->quit = true;
 }
@@ -637,8 +667,7 @@ static void close_conn(server_t *s, int ci)
         slog("streaming client gone: no more setpoints (the setpoint watchdog holds the arm)");
         stream_clear(s);
     }
-    if (s->req_owner == ci)
-        s->req_owner = -1;
+    s->req_waiters &= ~(1u << ci);
     close(c->fd);
     c->fd = -1;
     c->in_len = 0;
@@ -920,9 +949,11 @@ static void begin_end(server_t *s, int sig)
     slog("signal %d: ending", sig);
     if (s->req_pending && s->req_op == PA10_OP_END)
         return;
-    if (s->req_pending)
-        reply(s, s->req_owner, "err %d %s: the session is ending (signal %d)", PA10_ECANCELED,
-              ctl_op_name(s->req_op), sig);
+    if (s->req_pending) {
+        char why[64];
+        snprintf(why, sizeof why, "the session is ending (signal %d)", sig);
+        reply_waiters(s, PA10_ECANCELED, why);
+    }
     if (s->st.owner >= 0)
         stream_fail(s, PA10_ECANCELED, "the session is ending");
     int rc = pa10_request(&s->arm, PA10_OP_END, NULL);
@@ -931,7 +962,7 @@ static void begin_end(server_t *s, int sig)
         return;
     }
     s->req_pending = true;
-    s->req_owner = -1;
+    s->req_waiters = 0;
     s->req_op = PA10_OP_END;
 }
 
@@ -945,7 +976,6 @@ int ctl_serve(const ctl_opts_t *o)
     s->o = o;
     s->lock_fd = s->listen_fd = -1;
     s->ready_fd = o->ready_fd;
-    s->req_owner = -1;
     s->t0 = ctl_now();
     for (int i = 0; i < MAX_CONNS; i++)
         s->conn[i].fd = -1;
