@@ -7,7 +7,9 @@
 # tests/it_pa10sim_host.c against $O/libpa10.a, stops it by its PID with
 # SIGTERM and reads the state file it writes on exit. Real-time runs use
 # --watchdog 50ms (a loaded machine must not trip the model); one test
-# shows the default 6 ms watchdog trips when the host stops cycling.
+# shows the default 6 ms watchdog trips when the host stops cycling. The
+# daemons ask for SCHED_FIFO (--priority; only a warning without the right)
+# so that a busy machine does not delay their replies.
 set -u
 
 O=${O:-build}
@@ -81,7 +83,8 @@ start_sim() {
     local name=$1
     shift
     rm -f "$TMP/$name.ready" "$TMP/$name.state"
-    "$SIM" --ready-file "$TMP/$name.ready" --state-file "$TMP/$name.state" --duration 120 "$@" \
+    "$SIM" --ready-file "$TMP/$name.ready" --state-file "$TMP/$name.state" --duration 120 \
+        --priority 10 "$@" \
         >"$TMP/$name.out" 2>"$TMP/$name.err" &
     SIM_PID=$!
     pids+=("$SIM_PID")
@@ -374,18 +377,19 @@ if [ -x "$CTL" ]; then
     if start_sim $name --listen udp://127.0.0.1:0 --watchdog 50ms; then
         export XDG_RUNTIME_DIR=$TMP/xdg
         mkdir -p -m 700 "$XDG_RUNTIME_DIR"
-        ctl() { timeout 60 "$CTL" -d "$SIM_URI" --log "$TMP/$name.log" "$@"; }
+        # 500 Hz: one record per cycle, so 500 records are one second.
+        ctl() { timeout 60 "$CTL" -d "$SIM_URI" --rate 500 --log "$TMP/$name.log" "$@"; }
         rc=0
         ctl reset >"$TMP/$name.ctl" 2>&1 || rc=1
         ctl init >>"$TMP/$name.ctl" 2>&1 || rc=1
         ctl on >>"$TMP/$name.ctl" 2>&1 || rc=1
-        awk 'BEGIN { for (i = 0; i < 1000; i++) print "0.2 0 0 0 0 0 0" }' |
+        awk 'BEGIN { for (i = 0; i < 500; i++) print "0.2 0 0 0 0 0 0" }' |
             ctl stream - >"$TMP/$name.angles" 2>>"$TMP/$name.ctl" || rc=1
         ctl off >>"$TMP/$name.ctl" 2>&1 || rc=1
         ctl end >>"$TMP/$name.ctl" 2>&1 || rc=1
         check "$name: reset, init, on, stream, off, end succeed" "rc == 0" "$TMP/$name.ctl" "$TMP/$name.log"
         last=$(tail -n 1 "$TMP/$name.angles" | tr ',' ' ' | awk '{print $1}')
-        if near "${last:-0}" 0.2 0.03; then ok "$name: S1 = $last rad after 1000 records of 0.2 rad/s"; else
+        if near "${last:-0}" 0.2 0.03; then ok "$name: S1 = $last rad after 1 s (500 records) of 0.2 rad/s"; else
             bad "$name: S1 = ${last:-?}, want about 0.2"; fi
         stop_sim $name
         check "$name: the model's watchdog never tripped" "${d_watchdog_trips:-1} == 0"

@@ -15,6 +15,7 @@
 #include <netdb.h>
 #include <netinet/in.h>
 #include <poll.h>
+#include <sched.h>
 #include <signal.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -59,6 +60,7 @@ typedef struct config {
     pa10_variant_t variant;
     bool has_watchdog, has_lag, extended, has_axis_base;
     double watchdog, lag, duration;
+    unsigned long priority;
     unsigned long axis_base;
     pa10_sim_start_t start;
     bool sw[4];
@@ -91,6 +93,7 @@ static void usage(FILE *f)
             "                          teaching switch closed, limit switch tripped\n"
             "      --pin AXIS          the joint cannot move (1..7)\n"
             "      --duration DUR      exit after DUR (default: run until SIGTERM/SIGINT)\n"
+            "      --priority N        run with SCHED_FIFO priority N (1..99; default: normal)\n"
             "  -q, --quiet             no status lines\n"
             "  -h, --help, -V, --version\n\n"
             "Durations take ns, us, ms or s (bare numbers are seconds). Output: one line\n"
@@ -178,7 +181,8 @@ enum {
     OPT_TEACH,
     OPT_LIMIT,
     OPT_PIN,
-    OPT_DURATION
+    OPT_DURATION,
+    OPT_PRIORITY
 };
 
 static int parse_args(int argc, char **argv, config_t *c)
@@ -203,6 +207,7 @@ static int parse_args(int argc, char **argv, config_t *c)
         {"limit-switch", no_argument, NULL, OPT_LIMIT},
         {"pin", required_argument, NULL, OPT_PIN},
         {"duration", required_argument, NULL, OPT_DURATION},
+        {"priority", required_argument, NULL, OPT_PRIORITY},
         {"quiet", no_argument, NULL, 'q'},
         {"help", no_argument, NULL, 'h'},
         {"version", no_argument, NULL, 'V'},
@@ -311,6 +316,10 @@ static int parse_args(int argc, char **argv, config_t *c)
         case OPT_DURATION:
             if (parse_duration(optarg, &c->duration) || c->duration <= 0)
                 return fail_usage("--duration: '%s' is not a positive duration", optarg);
+            break;
+        case OPT_PRIORITY:
+            if (parse_uint(optarg, 1, 99, &c->priority))
+                return fail_usage("--priority: '%s' is not a priority 1..99", optarg);
             break;
         default:
             fprintf(stderr, "Try '" PROG " --help'.\n");
@@ -775,6 +784,16 @@ int main(int argc, char **argv)
         return rc;
     }
 
+    if (d->cfg.priority) {
+        /* A host at 1 kHz expects its reply within 0.8 ms: on a busy machine
+         * the daemon must not wait behind other work. Not fatal: without the
+         * privilege it runs at normal priority and says so. */
+        struct sched_param sp = {.sched_priority = (int)d->cfg.priority};
+        if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0)
+            fprintf(stderr, PROG ": warning: --priority %lu: %s (running at normal priority)\n",
+                    d->cfg.priority, strerror(errno));
+    }
+
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_stop;
@@ -812,11 +831,17 @@ int main(int argc, char **argv)
         struct timespec ts = {0, 1000000};
         int pr = ppoll(&pfd, 1, &ts, NULL);
         advance_model(d);
-        if (pr > 0 && (pfd.revents & POLLIN)) {
+        if (pr > 0) {
+            /* Read on any event: recvfrom() also clears a pending socket error. */
             if (pty)
                 serve_pty(d);
             else
                 serve_udp(d);
+            if (!(pfd.revents & POLLIN)) {
+                /* An error or hang-up without data: do not spin on it. */
+                struct timespec nap = {0, 1000000};
+                nanosleep(&nap, NULL);
+            }
         }
         drain_replies(d);
     }
