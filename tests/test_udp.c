@@ -25,6 +25,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <pa10/fault.h>
 #include <pa10/pa10.h>
 #include <pa10/udp.h>
 
@@ -446,6 +447,50 @@ static void test_registry_rate_check(void **state)
     close(peer);
 }
 
+static void test_fault_wrap(void **state)
+{
+    (void)state;
+    /* pa10_fault_wrap around a transport opened by hand (here a udp link):
+     * drop=1 swallows every reply; the stats say so; closing the wrapper
+     * closes the inner link. */
+    static pa10_t arm2;
+    static _Alignas(16) unsigned char fst[8192];
+    link_t l;
+    link_up(&l, AF_INET, NULL);
+    const pa10_transport_ops_t *fops;
+    memset(&arm2, 0, sizeof arm2);
+    assert_int_equal(pa10_fault_wrap(&arm2, fst, sizeof fst, "bogus=1", l.ops, storage, &fops),
+                     PA10_EURI);
+    assert_non_null(strstr(arm2.detail, "bogus"));
+    assert_int_equal(pa10_fault_wrap(&arm2, fst, sizeof fst, "drop=2", l.ops, storage, &fops),
+                     PA10_ERANGE);
+    assert_int_equal(pa10_fault_wrap(&arm2, fst, sizeof fst, "", NULL, storage, &fops),
+                     PA10_EINVAL);
+    assert_int_equal(pa10_fault_wrap(&arm2, fst, 16, "", l.ops, storage, &fops), PA10_ENOSPC);
+    assert_int_equal(pa10_fault_wrap(&arm2, fst, sizeof fst, "drop=1&seed=2", l.ops, storage,
+                                     &fops),
+                     0);
+    assert_string_equal(fops->name, "fault");
+    pa10_options_t o;
+    pa10_options_default(&o);
+    assert_int_equal(pa10_attach(&arm2, fops, fst, NULL, &o), 0);
+    const uint8_t cmd[] = {0x08, 'S'};
+    assert_int_equal(fops->send(fst, cmd, sizeof cmd), 0);
+    peer_expect(&l, cmd, sizeof cmd);
+    peer_send(&l, cmd, sizeof cmd);
+    uint8_t got[256];
+    assert_int_equal(fops->recv(fst, got, sizeof got, now_ns() + 50000000u), PA10_ETIMEDOUT);
+    pa10_fault_stats_t fs;
+    assert_int_equal(pa10_fault_get_stats(&arm2, &fs), 0);
+    assert_int_equal(fs.commands, 1);
+    assert_int_equal(fs.replies, 1);
+    assert_int_equal(fs.dropped, 1);
+    assert_int_equal(fops->poll_fd(fst), l.ops->poll_fd(storage));
+    pa10_close(&arm2);
+    assert_int_equal(l.ops->poll_fd(storage), -1); /* the inner link was closed */
+    close(l.peer);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -463,6 +508,7 @@ int main(void)
         cmocka_unit_test(test_ipv6),
         cmocka_unit_test(test_host_name),
         cmocka_unit_test(test_registry_rate_check),
+        cmocka_unit_test(test_fault_wrap),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
