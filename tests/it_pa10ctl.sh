@@ -327,6 +327,19 @@ O="$O" sh examples/demo.sh >"$T/demo.out" 2>&1; rc=$?
 check "examples/demo.sh exits 0 and prints angles" \
     bash -c "[ $rc -eq 0 ] && grep -q '^\\$ pa10ctl angles' '$T/demo.out'"
 
+# ---- signals: serve and monitor end the arm cleanly, exit 128+signal ------------------
+
+"$P" -d "$D3" --log "$T/session3b.log" serve & spid=$!; PIDS+=("$spid")
+answers() { "$P" -d "$D3" status >/dev/null 2>&1; }
+check "serve in the foreground answers" wait_for 5 answers
+kill -TERM "$spid"; wait "$spid"; rc=$?
+check "serve stopped by SIGTERM ends the arm and exits 143" \
+    bash -c "[ $rc -eq 143 ] && grep -q 'signal 15: ending' '$T/session3b.log' && grep -q 'end done' '$T/session3b.log'"
+"$P" -d "$D3" monitor --every 20 >"$T/mon2.out" 2>/dev/null & mpid=$!; PIDS+=("$mpid")
+check "monitor prints records until stopped" wait_for 5 bash -c "[ \$(wc -l <'$T/mon2.out') -ge 3 ]"
+kill -INT "$mpid"; wait "$mpid"; rc=$?
+check "monitor stopped by SIGINT exits 130" [ $rc -eq 130 ]
+
 # ---- limits and reduced speed -----------------------------------------------------
 
 pa -d "$D4" --log "$T/session4.log" --speed-scale 0.5 --setpoint-timeout 0.5 reset; rc=$?

@@ -90,7 +90,7 @@ static void usage(FILE *f)
         "      --deg               angles in degrees, speeds in deg/s (input and output)\n"
         "      --json              status and limits as JSON\n"
         "      --trace FILE        log every frame of a new session (or monitor) to FILE\n"
-        "      --log FILE          a new background session's messages go to FILE\n"
+        "      --log FILE          messages of a new session (or serve) go to FILE\n"
         "      --priority N        SCHED_FIFO priority of a new session or monitor (20; 0: none)\n"
         "      --pace HZ           stream: one record every rate/HZ cycles\n"
         "      --timed             stream: the first column is a time in seconds\n"
@@ -359,6 +359,8 @@ int main(int argc, char **argv)
     case K_CHECK:
         return ctl_check(&o, args[0]);
     case K_SERVE:
+        if (o.log && !freopen(o.log, "a", stderr))
+            return CTL_EXIT_FAIL;
         return ctl_serve(&o);
     case K_MONITOR:
         return ctl_monitor(&o);

@@ -338,6 +338,10 @@ static void stream_begin(server_t *s, int ci, char **tok, int ntok)
         reply(s, ci, "err %d %s in progress: wait for it", PA10_EBUSY, ctl_op_name(s->req_op));
         return;
     }
+    if (state == PA10_STATE_FAULT) {
+        reply_err(s, ci, PA10_EFAULT, "stream");
+        return;
+    }
     if (state != PA10_STATE_ACTIVE) {
         reply(s, ci, "err %d the arm is '%s', not 'active': run `pa10ctl on` first", PA10_ESTATE,
               pa10_state_name(state));
