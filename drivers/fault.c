@@ -264,8 +264,8 @@ static int fault_init(pa10_t *arm, fault_t *f, const char *opts)
                         delayp_set = true;
                 }
             }
-            unsigned long u;
-            double d;
+            unsigned long u = 0;
+            double d = 0.0;
             if (known) {
                 /* handled */
             } else if (pa10_uri_key_is(&o, "delay")) {

@@ -376,8 +376,8 @@ int pa10_serial_open(pa10_t *arm, void *storage, size_t size, const char *rest,
     int r;
     while ((r = pa10_uri_next_opt(&cur, NULL, &o)) == 1) {
         int e;
-        double d;
-        unsigned long u;
+        double d = 0.0;
+        unsigned long u = 0;
         if (pa10_uri_key_is(&o, "baud")) {
             e = pa10_uri_uint(&o, 1, 100000000ul, &u);
             s->baud = u;

@@ -242,7 +242,7 @@ int pa10_udp_open(pa10_t *arm, void *storage, size_t size, const char *rest,
     int r;
     while ((r = pa10_uri_next_opt(&cur, NULL, &o)) == 1) {
         int e;
-        double d;
+        double d = 0.0;
         if (pa10_uri_key_is(&o, "timeout")) {
             e = pa10_uri_duration(&o, 0.0, 10.0, &d);
             u->timeout_ns = (uint64_t)(d * 1e9 + 0.5);

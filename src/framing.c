@@ -14,13 +14,14 @@ PA10_API uint16_t pa10_crc16_update(uint16_t crc, const uint8_t *buf, size_t len
 {
     if (!buf)
         return crc;
+    uint32_t c = crc;
     for (size_t i = 0; i < len; i++) {
-        crc = (uint16_t)(crc ^ (uint16_t)((unsigned)buf[i] << 8));
+        c ^= (uint32_t)buf[i] << 8;
         for (int b = 0; b < 8; b++)
-            crc = (crc & 0x8000u) ? (uint16_t)((unsigned)(crc << 1) ^ 0x1021u)
-                                  : (uint16_t)(crc << 1);
+            c = (c & 0x8000u) ? ((c << 1) ^ 0x1021u) : (c << 1);
+        c &= 0xFFFFu;
     }
-    return crc;
+    return (uint16_t)c;
 }
 
 PA10_API uint16_t pa10_crc16(const uint8_t *buf, size_t len)

@@ -71,7 +71,10 @@ if [ ! -x "$SIM" ]; then
     exit 1
 fi
 HOST=$TMP/host
-if ! $CC -std=c11 -D_GNU_SOURCE -Iinclude tests/it_pa10sim_host.c "$O/libpa10.a" -lm -o "$HOST"; then
+# Built with the same CFLAGS/LDFLAGS as the library (a sanitizer build needs them).
+# shellcheck disable=SC2086
+if ! $CC -std=c11 -D_GNU_SOURCE -Iinclude ${CFLAGS:-} tests/it_pa10sim_host.c "$O/libpa10.a" \
+    ${LDFLAGS:-} -lm -o "$HOST"; then
     echo "pa10-sim: cannot build the host program"
     echo "pa10-sim: 0 passed, 1 failed"
     exit 1
