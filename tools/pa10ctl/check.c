@@ -41,9 +41,11 @@ typedef struct checker {
     axis_acc_t ax[PA10_AXES];
 } checker_t;
 
+/* In the units of the report; rounding noise below the printed digits shows as 0. */
 static double unit(const checker_t *c, double v)
 {
-    return c->o->deg ? v * (180.0 / CTL_PI) : v;
+    v = c->o->deg ? v * (180.0 / CTL_PI) : v;
+    return fabs(v) < 5e-7 ? 0.0 : v;
 }
 
 static void problem(checker_t *c, const char *fmt, ...) __attribute__((format(printf, 2, 3)));

@@ -184,9 +184,20 @@ static void exec_session(const ctl_opts_t *o, int ready, const char *trace, cons
             _exit(127);
     argv[n] = NULL;
 
-    int nul = open("/dev/null", O_RDWR);
-    int errfd = log ? open(log, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0600) : nul;
-    if (errfd < 0) {
+    if (ready <= STDERR_FILENO) {
+        /* the client ran with stdio closed: keep the pipe clear of 0..2 */
+        int moved = fcntl(ready, F_DUPFD_CLOEXEC, STDERR_FILENO + 1);
+        if (moved < 0)
+            _exit(127);
+        ready = moved;
+        snprintf(fd, sizeof fd, "%d", ready);
+        free(argv[n - 1]);
+        if (!(argv[n - 1] = strdup(fd)))
+            _exit(127);
+    }
+    int nul = open("/dev/null", O_RDWR | O_CLOEXEC);
+    int errfd = nul;
+    if (log && (errfd = open(log, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0600)) < 0) {
         dprintf(ready, "err %d --log %s: %s\n", PA10_EIO, log, strerror(errno));
         _exit(127);
     }
@@ -194,7 +205,8 @@ static void exec_session(const ctl_opts_t *o, int ready, const char *trace, cons
         dup2(nul, STDIN_FILENO);
         dup2(nul, STDOUT_FILENO);
     }
-    dup2(errfd, STDERR_FILENO);
+    if (errfd >= 0)
+        dup2(errfd, STDERR_FILENO);
     ctl_set_cloexec(ready, false);
     if (chdir("/") != 0) {
         /* stays where it is */
@@ -340,6 +352,10 @@ static int session(const ctl_opts_t *o, bool may_start, ctl_conn_t *c, bool *sta
         return CTL_EXIT_FAIL;
     }
     rc = spawn_session(o, err, sizeof err);
+    if (ctl_signal) {
+        ctl_err("interrupted while the session for '%s' was starting", o->device);
+        return 128 + (int)ctl_signal;
+    }
     if (rc == 0 || rc == PA10_EBUSY) {
         /* ready (or another client's session is starting: it may answer soon) */
         if (connect_until(o, c, ctl_now() + CTL_START_TIMEOUT) == 0) {

@@ -130,21 +130,27 @@ static void reply(server_t *s, int ci, const char *fmt, ...)
     if (ci < 0 || s->conn[ci].fd < 0)
         return;
     conn_t *c = &s->conn[ci];
-    char line[1024];
     va_list ap;
     va_start(ap, fmt);
-    int n = vsnprintf(line, sizeof line, fmt, ap);
+    int n = vsnprintf(NULL, 0, fmt, ap);
     va_end(ap);
     if (n < 0)
         return;
-    if ((size_t)n >= sizeof line - 1)
-        n = (int)sizeof line - 2;
-    line[n++] = '\n';
-    if (c->out.len + (size_t)n > OUT_MAX) {
+    if (c->out.len + (size_t)n + 1 > OUT_MAX) {
         c->dropped++;
         return;
     }
-    sb_add(&c->out, line, (size_t)n);
+    char *line = malloc((size_t)n + 2);
+    if (!line) {
+        c->dropped++;
+        return;
+    }
+    va_start(ap, fmt);
+    vsnprintf(line, (size_t)n + 1, fmt, ap);
+    va_end(ap);
+    line[n] = '\n';
+    sb_add(&c->out, line, (size_t)n + 1);
+    free(line);
 }
 
 /* An error: "err CODE message" with the state or the detail that explains it. */
