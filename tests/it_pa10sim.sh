@@ -11,6 +11,7 @@
 # daemons ask for SCHED_FIFO (--priority; only a warning without the right)
 # so that a busy machine does not delay their replies.
 set -u
+cd "$(dirname "$0")/.." || exit 1
 
 O=${O:-build}
 SIM=$O/pa10-sim
