@@ -16,6 +16,8 @@
 set -u
 # Build the copies independently of any make that runs this script.
 unset MAKEFLAGS MFLAGS MAKELEVEL MAKEOVERRIDES
+# A mutant may leave a variable unused: warnings must not stop its build.
+export WERROR=0
 
 root=$(cd "$(dirname "$0")/../.." && pwd)
 table="$root/tests/mutation/mutants.txt"
