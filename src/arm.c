@@ -669,8 +669,10 @@ static int start_request(pa10_t *a, pa10_op_t op, const double *arg)
     pa10_state_t st = a->state;
     if (st == PA10_STATE_CLOSED)
         return PA10_ESTATE;
-    if (a->req.op != PA10_OP_NONE && op != PA10_OP_END && op != PA10_OP_RESET &&
-        op != PA10_OP_INIT)
+    /* reset, init and end may replace a running request; nothing replaces end */
+    if (a->req.op == PA10_OP_END ||
+        (a->req.op != PA10_OP_NONE && op != PA10_OP_END && op != PA10_OP_RESET &&
+         op != PA10_OP_INIT))
         return PA10_EBUSY;
 
     script_t s = {{0}, 0};
@@ -1095,6 +1097,11 @@ int pa10_request_status(const pa10_t *a)
     return a->req.op != PA10_OP_NONE ? 1 : a->req.result;
 }
 
+pa10_op_t pa10_request_op(const pa10_t *a)
+{
+    return valid(a) ? a->req.op : PA10_OP_NONE;
+}
+
 int pa10_reset(pa10_t *a)
 {
     return blocking(a, PA10_OP_RESET, NULL);
@@ -1142,7 +1149,7 @@ int pa10_brake_release(pa10_t *a, uint32_t confirm)
         script_add(&s, PH_REOPEN);
     script_add(&s, PH_BRAKE_FREE);
     memset(&a->req, 0, sizeof a->req);
-    a->req.op = PA10_OP_RESET; /* any op: the script decides */
+    a->req.op = PA10_OP_BRAKE_RELEASE;
     a->req.result = 1;
     priv(a)->script = s;
     priv(a)->phase_started = false;

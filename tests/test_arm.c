@@ -1401,13 +1401,29 @@ static void test_request_errors(void **unused)
     assert_int_equal(pa10_on(&A), PA10_EBUSY);
     assert_int_equal(pa10_move_here(&A), PA10_EBUSY);
     assert_int_equal(pa10_request_status(&A), 1);
+    assert_int_equal(pa10_request_op(&A), PA10_OP_MOVE_TO);
     ok(pa10_request(&A, PA10_OP_RESET, NULL));
+    assert_int_equal(pa10_request_op(&A), PA10_OP_RESET);
     while (pa10_request_status(&A) == 1)
         assert_int_equal(pa10_cycle(&A), 0);
     assert_int_equal(pa10_request_status(&A), 0);
+    assert_int_equal(pa10_request_op(&A), PA10_OP_NONE);
     assert_int_equal(pa10_get_state(&A), PA10_STATE_HOLD);
     /* the move was abandoned where it was: S1 short of 0.5 */
     assert_true(true_angle(&A, S1) < 0.45);
+    /* brake release is a call of its own, never a request */
+    assert_int_equal(pa10_request(&A, PA10_OP_BRAKE_RELEASE, NULL), PA10_EINVAL);
+    /* nothing replaces a running end: reset and init are busy until it is done */
+    ok(pa10_request(&A, PA10_OP_END, NULL));
+    cycles(&A, 3);
+    assert_int_equal(pa10_request(&A, PA10_OP_RESET, NULL), PA10_EBUSY);
+    assert_int_equal(pa10_request(&A, PA10_OP_INIT, NULL), PA10_EBUSY);
+    assert_int_equal(pa10_reset(&A), PA10_EBUSY);
+    assert_int_equal(pa10_request_op(&A), PA10_OP_END);
+    while (pa10_request_status(&A) == 1)
+        assert_int_equal(pa10_cycle(&A), 0);
+    assert_int_equal(pa10_request_status(&A), 0);
+    assert_int_equal(pa10_get_state(&A), PA10_STATE_ENDED);
     pa10_close(&A);
 }
 

@@ -164,7 +164,8 @@ typedef enum pa10_op {
     PA10_OP_OFF,
     PA10_OP_END,
     PA10_OP_MOVE_TO,
-    PA10_OP_MONITOR
+    PA10_OP_MONITOR,
+    PA10_OP_BRAKE_RELEASE /**< only through pa10_brake_release (pa10_request: PA10_EINVAL) */
 } pa10_op_t;
 
 /** Internal: progress of a service request. */
@@ -330,13 +331,18 @@ PA10_API int pa10_brake_release(pa10_t *arm, uint32_t confirm);
 /**
  * Start a service request (reset, init, off, end, move_to with `arg` = 7
  * target angles, monitor) and return at once; each pa10_cycle() then
- * progresses it. Returns 0, PA10_ESTATE, PA10_EINVAL, PA10_ERANGE, or
- * PA10_EBUSY when another request is in progress.
+ * progresses it. reset, init and end replace a request in progress (other
+ * than end); otherwise a running request gives PA10_EBUSY, and nothing
+ * replaces a running end. Returns 0, PA10_ESTATE, PA10_EINVAL,
+ * PA10_ERANGE, PA10_ENONFINITE or PA10_EBUSY.
  */
 PA10_API int pa10_request(pa10_t *arm, pa10_op_t op, const double *arg);
 
 /** Progress of the request: 1 in progress, 0 done, or its negative error. */
 PA10_API int pa10_request_status(const pa10_t *arm);
+
+/** The request in progress, PA10_OP_NONE when there is none. */
+PA10_API pa10_op_t pa10_request_op(const pa10_t *arm);
 
 /* ---- readback ----------------------------------------------------------- */
 
