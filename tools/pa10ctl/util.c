@@ -183,6 +183,8 @@ const char *ctl_op_name(pa10_op_t op)
         return "move-to";
     case PA10_OP_MONITOR:
         return "monitor";
+    case PA10_OP_BRAKE_RELEASE:
+        return "brake-release";
     }
     return "?";
 }
