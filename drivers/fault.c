@@ -377,7 +377,7 @@ int pa10_fault_get_stats(pa10_t *arm, pa10_fault_stats_t *out)
             *out = ((fault_t *)st)->stats;
             return PA10_OK;
         }
-        void *in;
+        void *in = NULL;
         ops = pa10_fault_inner(ops, st, &in);
         st = in;
     }

@@ -103,7 +103,7 @@ pa10_sim_t *pa10_sim_link_model(pa10_t *arm)
         pa10_sim_t *m = pa10_sim_link_model_of(ops, st);
         if (m)
             return m;
-        void *in;
+        void *in = NULL;
         ops = pa10_fault_inner(ops, st, &in);
         st = in;
     }
