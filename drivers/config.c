@@ -26,8 +26,15 @@ enum type {
     T_SERVO_OFF, /* a command word with the brake bit and without the servo bit */
     T_AXIS_SPEED, /* > 0 and at most the built-in table's speed of the axis */
     T_AXIS_ACCEL, /* > 0 and at most the built-in table's acceleration of the axis */
-    T_SIGN     /* 1 or -1 */
+    T_SIGN,    /* 1 or -1 */
+    T_BAUD,    /* one of the serial line rates of docs/transports.md */
+    T_LISTEN   /* pa10-sim's udp://HOST:PORT, pty or serial:pty */
 };
+
+/* The line rates docs/transports.md lists for serial: (baud=N). */
+static const unsigned long bauds[] = {9600,    19200,   38400,   57600,   115200,  230400,
+                                      460800,  500000,  576000,  921600,  1000000, 1152000,
+                                      1500000, 2000000, 2500000, 3000000, 3500000, 4000000};
 
 typedef struct key {
     const char *section;
@@ -75,7 +82,26 @@ static const cfg_key_t keys[] = {
     {"sim", "axis_base", T_INTEGER, 0, 1, V(sim_axis_base), -1, ""},
     {"session", "runtime_dir", T_STRING, 0, 0, V(runtime_dir), -1, "path"},
     {"session", "trace", T_STRING, 0, 0, V(trace), -1, "path"},
+    {"session", "priority", T_INTEGER, 0, 99, V(session_priority), -1, ""},
+    {"udp", "timeout", T_NUMBER, 0, 10, V(udp_timeout), -1, "s"},
+    {"udp", "max_rate", T_NUMBER, 0, 1e6, V(udp_max_rate), -1, "Hz"},
+    {"serial", "baud", T_BAUD, 9600, 4000000, V(serial_baud), -1, "baud"},
+    {"serial", "timeout", T_NUMBER, 0, 10, V(serial_timeout), -1, "s"},
+    {"serial", "low_latency", T_BOOL, 0, 1, V(serial_low_latency), -1, ""},
+    {"pa10-sim", "listen", T_LISTEN, 0, 0, V(pa10sim_listen), -1, "URI"},
+    {"pa10-sim", "ready_file", T_STRING, 0, 0, V(pa10sim_ready_file), -1, "path"},
+    {"pa10-sim", "state_file", T_STRING, 0, 0, V(pa10sim_state_file), -1, "path"},
+    {"pa10-sim", "fault", T_STRING, 0, 0, V(pa10sim_fault), -1, ""},
+    {"pa10-sim", "priority", T_INTEGER, 0, 99, V(pa10sim_priority), -1, ""},
+    {"pa10-sim", "duration", T_NUMBER, 0, 1e6, V(pa10sim_duration), -1, "s"},
+    {"pa10-sim", "quiet", T_BOOL, 0, 1, V(pa10sim_quiet), -1, ""},
 };
+
+/* Keys whose value is text (the others are doubles, or the int variant/params). */
+static bool is_text(const cfg_key_t *k)
+{
+    return k->type == T_STRING || k->type == T_LISTEN;
+}
 
 #define NKEYS (sizeof keys / sizeof keys[0])
 _Static_assert(NKEYS <= PA10_CONFIG_KEYS, "the origin table must hold every key");
@@ -146,6 +172,10 @@ int pa10_config_init(pa10_config_t *c)
     v->sim_brake_engage_delay = sp.brake_engage_delay;
     v->sim_brake_release_delay = sp.brake_release_delay;
     v->sim_axis_base = sp.axis_base;
+    v->session_priority = 20;
+    v->serial_baud = 3000000;
+    v->serial_low_latency = 1;
+    strcpy(v->pa10sim_listen, "udp://127.0.0.1:7010");
     return PA10_OK;
 }
 
@@ -216,12 +246,34 @@ static bool parse_value(const cfg_key_t *k, const char *value, pa10_config_value
     const char *end;
     switch (k->type) {
     case T_STRING:
+    case T_LISTEN:
         if (!*value || strlen(value) >= PA10_CONFIG_PATH_MAX) {
             msg(why, cap, "must be 1 to %d characters", PA10_CONFIG_PATH_MAX - 1);
             return false;
         }
+        if (k->type == T_LISTEN && strcmp(value, "pty") && strcmp(value, "serial:pty") &&
+            (strncmp(value, "udp://", 6) || !strchr(value + 6, ':') || value[6] == ':')) {
+            msg(why, cap, "must be udp://HOST:PORT, pty or serial:pty");
+            return false;
+        }
         strcpy(str(v, k), value);
         return true;
+    case T_BAUD:
+        if (!parse_whole(value, false, &d)) {
+            msg(why, cap, "must be a whole number");
+            return false;
+        }
+        for (size_t i = 0; i < sizeof bauds / sizeof bauds[0]; i++) {
+            if (d == (double)bauds[i]) {
+                *num(v, k) = d;
+                return true;
+            }
+        }
+        msg(why, cap, "%g is not a standard line rate (9600, 19200, 38400, 57600, 115200, "
+                      "230400, 460800, 500000, 576000, 921600, 1000000, 1152000, 1500000, "
+                      "2000000, 2500000, 3000000, 3500000, 4000000)",
+            d);
+        return false;
     case T_VARIANT:
         if (!strcasecmp(value, "7c") || !strcasecmp(value, "6c")) {
             *(int *)(void *)((char *)v + k->off) = value[0] - '0';
@@ -468,7 +520,8 @@ static int handler(void *user, const char *section, const char *name, const char
     /* The command line is over every file, whichever is read first: a value
      * set from it is kept (the file's is still checked). */
     pa10_config_values_t scratch, *dst = &l->c->v;
-    const bool keep = l->c->set[i] && l->c->origin[i].source == PA10_CONFIG_COMMAND_LINE;
+    const bool keep = l->c->set[i] && (l->c->origin[i].source == PA10_CONFIG_COMMAND_LINE ||
+                                       l->c->origin[i].source == PA10_CONFIG_ENVIRONMENT);
     if (keep) {
         scratch = l->c->v;
         dst = &scratch;
@@ -597,6 +650,11 @@ int pa10_config_set(pa10_config_t *c, const char *key, const char *value,
         msg(err, cap, "%s.%s: %s", k->section, k->name, why);
         return PA10_ECONFIG;
     }
+    /* The environment is under the command line: checked, but not taken
+     * over a value the command line set. */
+    if (source == PA10_CONFIG_ENVIRONMENT && c->set[i] &&
+        c->origin[i].source == PA10_CONFIG_COMMAND_LINE)
+        return PA10_OK;
     c->v = v;
     c->set[i] = true;
     c->origin[i].source = source;
@@ -614,6 +672,8 @@ static void where(const pa10_config_t *c, unsigned i, char *buf, size_t cap)
         snprintf(buf, cap, "default");
     else if (o->source == PA10_CONFIG_COMMAND_LINE)
         snprintf(buf, cap, "command line");
+    else if (o->source == PA10_CONFIG_ENVIRONMENT)
+        snprintf(buf, cap, "environment");
     else
         snprintf(buf, cap, "%s:%u", c->files[o->file], o->line);
 }
@@ -698,7 +758,17 @@ int pa10_config_options(const pa10_config_t *c, pa10_options_t *o, char *err, si
         }
     }
 
-    pa10_sim_params_t *sp = &o->sim_params;
+    pa10_config_sim_params(c, &o->sim_params);
+    o->sim_params_set = true;
+    return PA10_OK;
+}
+
+int pa10_config_sim_params(const pa10_config_t *c, pa10_sim_params_t *sp)
+{
+    if (!c || !sp)
+        return PA10_EINVAL;
+    const pa10_config_values_t *v = &c->v;
+    pa10_variant_t variant = v->variant == 6 ? PA10_VARIANT_6C : PA10_VARIANT_7C;
     if (v->sim_params)
         pa10_sim_params_worst(sp, variant);
     else
@@ -716,7 +786,134 @@ int pa10_config_options(const pa10_config_t *c, pa10_options_t *o, char *err, si
         sp->extended_reply = v->sim_extended_reply != 0.0;
     if (c->set[index_of("sim", "axis_base")])
         sp->axis_base = (unsigned)v->sim_axis_base;
-    o->sim_params_set = true;
+    return PA10_OK;
+}
+
+/* ---- the device URI ----------------------------------------------------------- */
+
+#define URI_MAX 255
+
+/* The shortest decimal text that reads back as exactly d. */
+static void shortest(char *buf, size_t cap, double d)
+{
+    for (int prec = 1; prec <= 17; prec++) {
+        snprintf(buf, cap, "%.*g", prec, d);
+        if (strtod(buf, NULL) == d)
+            return;
+    }
+}
+
+/* Does the option list [p, end) ("k=v&k=v") give `key`? */
+static bool has_option(const char *p, const char *end, const char *key)
+{
+    const size_t n = strlen(key);
+    while (p < end) {
+        const char *stop = memchr(p, '&', (size_t)(end - p));
+        if (!stop)
+            stop = end;
+        const char *eq = memchr(p, '=', (size_t)(stop - p));
+        const char *kend = eq ? eq : stop;
+        if ((size_t)(kend - p) == n && !memcmp(p, key, n))
+            return true;
+        p = stop + 1;
+    }
+    return false;
+}
+
+typedef struct outbuf {
+    char *p;
+    size_t len, cap;
+    bool overflow;
+} outbuf_t;
+
+static void put(outbuf_t *o, const char *s, size_t n)
+{
+    if (o->len + n >= o->cap) {
+        o->overflow = true;
+        return;
+    }
+    memcpy(o->p + o->len, s, n);
+    o->len += n;
+    o->p[o->len] = '\0';
+}
+
+static void puts_(outbuf_t *o, const char *s)
+{
+    put(o, s, strlen(s));
+}
+
+/* Append the URI [src, src+len) with its transport section's keys; *section names it. */
+static void expand_uri(const pa10_config_t *c, const char *src, size_t len, outbuf_t *o,
+                       int depth, const char **section)
+{
+    const char *colon = memchr(src, ':', len);
+    const size_t slen = colon ? (size_t)(colon - src) : 0;
+    if (colon && slen == 5 && !memcmp(src, "fault", 5) && depth < 4) {
+        /* fault:INNER#options: the wrapper's options follow the last '#' */
+        const char *hash = NULL;
+        for (const char *p = colon + 1; p < src + len; p++)
+            if (*p == '#')
+                hash = p;
+        const char *inner_end = hash ? hash : src + len;
+        put(o, src, slen + 1);
+        expand_uri(c, colon + 1, (size_t)(inner_end - (colon + 1)), o, depth + 1, section);
+        put(o, inner_end, (size_t)(src + len - inner_end));
+        return;
+    }
+    const char *sec = NULL;
+    if (colon && slen == 3 && !memcmp(src, "udp", 3))
+        sec = "udp";
+    else if (colon && slen == 6 && !memcmp(src, "serial", 6))
+        sec = "serial";
+    put(o, src, len);
+    if (!sec)
+        return;
+    const char *q = memchr(src, '?', len);
+    const char *sep = q ? (q + 1 == src + len ? "" : "&") : "?";
+    for (unsigned i = 0; i < NKEYS; i++) {
+        const cfg_key_t *k = &keys[i];
+        if (strcmp(k->section, sec) || !c->set[i] || (q && has_option(q + 1, src + len, k->name)))
+            continue;
+        char val[40];
+        const double d = *(const double *)field(&c->v, k);
+        if (k->type == T_BOOL)
+            snprintf(val, sizeof val, "%d", d != 0.0);
+        else if (k->type == T_BAUD)
+            snprintf(val, sizeof val, "%.0f", d);
+        else
+            shortest(val, sizeof val, d);
+        puts_(o, sep);
+        puts_(o, k->name);
+        puts_(o, "=");
+        puts_(o, val);
+        sep = "&";
+        *section = sec;
+    }
+}
+
+int pa10_config_device(const pa10_config_t *c, char *uri, size_t cap, char *err, size_t errcap)
+{
+    if (!c || !uri || !cap)
+        return PA10_EINVAL;
+    char buf[2 * PA10_CONFIG_PATH_MAX];
+    outbuf_t o = {buf, 0, sizeof buf, false};
+    buf[0] = '\0';
+    const char *section = NULL;
+    expand_uri(c, c->v.device, strlen(c->v.device), &o, 0, &section);
+    if (o.overflow || o.len > URI_MAX) {
+        char at[PA10_CONFIG_PATH_MAX + 16];
+        where(c, index_of("arm", "device"), at, sizeof at);
+        msg(err, errcap,
+            "%s: arm.device with the options of [%s] appended is longer than a URI's %d "
+            "characters",
+            at, section ? section : "?", URI_MAX);
+        return PA10_ECONFIG;
+    }
+    if (o.len >= cap) {
+        msg(err, errcap, "the device URI needs %zu bytes, the buffer has %zu", o.len + 1, cap);
+        return PA10_ECONFIG;
+    }
+    memcpy(uri, buf, o.len + 1);
     return PA10_OK;
 }
 
@@ -728,11 +925,11 @@ int pa10_config_describe(const pa10_config_t *c, unsigned i, char *name, size_t 
     const cfg_key_t *k = &keys[i];
     snprintf(name, ncap, "%s.%s", k->section, k->name);
     const void *f = field(&c->v, k);
-    const double d = (k->type == T_STRING || k->type == T_VARIANT || k->type == T_PARAMS)
-                         ? 0.0
-                         : *(const double *)f;
+    const double d =
+        (is_text(k) || k->type == T_VARIANT || k->type == T_PARAMS) ? 0.0 : *(const double *)f;
     switch (k->type) {
     case T_STRING:
+    case T_LISTEN:
         snprintf(value, vcap, "%s", (const char *)f);
         break;
     case T_VARIANT:

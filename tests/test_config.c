@@ -364,11 +364,16 @@ static void test_key_list_matches_doc(void **state)
         "arm.speed_scale", "arm.servo_off_word", "arm.trailer_word", "arm.axis_base",
         "sim.params", "sim.watchdog", "sim.lag", "sim.brake_engage_delay",
         "sim.brake_release_delay", "sim.extended_reply", "sim.axis_base", "session.runtime_dir",
-        "session.trace"};
+        "session.trace", "session.priority", "udp.timeout", "udp.max_rate", "serial.baud",
+        "serial.timeout", "serial.low_latency", "pa10-sim.listen", "pa10-sim.ready_file",
+        "pa10-sim.state_file", "pa10-sim.fault", "pa10-sim.priority", "pa10-sim.duration",
+        "pa10-sim.quiet"};
     const unsigned ndoc = (unsigned)(sizeof doc / sizeof doc[0]);
-    /* 17 [arm] + 4 per axis x 7 + 7 [sim] + 2 [session] = 54 */
-    assert_int_equal(ndoc + 4 * PA10_AXES, 54);
-    assert_int_equal(pa10_config_key_count(), 54);
+    /* 17 [arm] + 4 per axis x 7 + 7 [sim] + 3 [session] + 2 [udp] + 3 [serial]
+     * + 7 [pa10-sim] = 67 */
+    assert_int_equal(ndoc + 4 * PA10_AXES, 67);
+    assert_int_equal(pa10_config_key_count(), 67);
+    assert_true(pa10_config_key_count() <= PA10_CONFIG_KEYS);
     pa10_config_t c;
     assert_int_equal(pa10_config_init(&c), 0);
     char v[300], o[300], name[64];
@@ -386,7 +391,7 @@ static void test_key_list_matches_doc(void **state)
             assert_string_equal(o, "default");
         }
     }
-    assert_int_equal(pa10_config_describe(&c, 54, name, sizeof name, v, sizeof v, o, sizeof o),
+    assert_int_equal(pa10_config_describe(&c, 67, name, sizeof name, v, sizeof v, o, sizeof o),
                      PA10_EINVAL);
     assert_int_equal(pa10_config_describe(NULL, 0, name, sizeof name, v, sizeof v, o, sizeof o),
                      PA10_EINVAL);

@@ -9,9 +9,12 @@
  * Sources, later over earlier: the defaults; the system file
  * (PA10_CONFIG_SYSTEM, /etc/pa10/pa10.conf); the user's file
  * ($XDG_CONFIG_HOME/pa10/pa10.conf, or ~/.config/pa10/pa10.conf); files
- * loaded explicitly (pa10ctl --config FILE); single settings such as
+ * loaded explicitly (pa10ctl --config FILE); an environment variable
+ * (PA10_DEVICE, set as PA10_CONFIG_ENVIRONMENT); single settings such as
  * command-line options (pa10_config_set). Every value remembers where it
- * came from.
+ * came from. The options of the udp: and serial: transports come from
+ * their sections through pa10_config_device, pa10-sim's from [pa10-sim]
+ * and [sim].
  *
  * Errors name the file and line: unknown sections or keys, a key given
  * twice in one file, values that do not parse or are out of range, a speed
@@ -43,7 +46,11 @@ extern "C" {
 typedef enum pa10_config_source {
     PA10_CONFIG_DEFAULT = 0,
     PA10_CONFIG_FILE,
-    PA10_CONFIG_COMMAND_LINE
+    PA10_CONFIG_COMMAND_LINE,
+    /** An environment variable (pa10ctl's PA10_DEVICE): over every file,
+     *  under the command line (a file read later keeps it, and a setting
+     *  from this source does not replace one from the command line). */
+    PA10_CONFIG_ENVIRONMENT
 } pa10_config_source_t;
 
 typedef struct pa10_config_origin {
@@ -69,10 +76,21 @@ typedef struct pa10_config_values {
     double sim_extended_reply, sim_axis_base;
     char runtime_dir[PA10_CONFIG_PATH_MAX];
     char trace[PA10_CONFIG_PATH_MAX];
+    /* [udp] and [serial]: options of those transports (pa10_config_device) */
+    double udp_timeout, udp_max_rate;
+    double serial_baud, serial_timeout, serial_low_latency;
+    /* [pa10-sim]: the daemon's own settings */
+    char pa10sim_listen[PA10_CONFIG_PATH_MAX];
+    char pa10sim_ready_file[PA10_CONFIG_PATH_MAX];
+    char pa10sim_state_file[PA10_CONFIG_PATH_MAX];
+    char pa10sim_fault[PA10_CONFIG_PATH_MAX];
+    double pa10sim_priority, pa10sim_duration, pa10sim_quiet;
+    /* [session]: SCHED_FIFO priority of a pa10ctl session (0: normal) */
+    double session_priority;
 } pa10_config_values_t;
 
-/** Number of keys (the size of the origin table). */
-#define PA10_CONFIG_KEYS 64
+/** Room in the origin table (at least the number of keys). */
+#define PA10_CONFIG_KEYS 96
 
 /** A configuration: values, their origins and the files read. */
 typedef struct pa10_config {
@@ -102,7 +120,9 @@ PA10_API int pa10_config_load_default(pa10_config_t *c, char *err, size_t cap);
 /**
  * Set one key ("section.key", e.g. "arm.rate", "S1.max_speed",
  * "sim.watchdog") from a string, as coming from `source` (normally
- * PA10_CONFIG_COMMAND_LINE). Returns 0 or PA10_ECONFIG with a message.
+ * PA10_CONFIG_COMMAND_LINE). A value from PA10_CONFIG_ENVIRONMENT is
+ * checked but does not replace one from the command line. Returns 0 or
+ * PA10_ECONFIG with a message.
  */
 PA10_API int pa10_config_set(pa10_config_t *c, const char *key, const char *value,
                              pa10_config_source_t source, char *err, size_t cap);
@@ -116,13 +136,37 @@ PA10_API int pa10_config_set(pa10_config_t *c, const char *key, const char *valu
 PA10_API int pa10_config_options(const pa10_config_t *c, pa10_options_t *o, char *err,
                                  size_t cap);
 
+/**
+ * The device URI to open: arm.device with the keys of the matching
+ * transport section that a file, the environment or the command line set
+ * ([udp] timeout, max_rate for udp://; [serial] baud, timeout, low_latency
+ * for serial:) appended as URI options, "?key=value&...", except those the
+ * URI already gives (an option written in the URI wins over the file). A
+ * fault: URI gets them on its inner URI (before the last '#'); sim: and
+ * other schemes are returned unchanged ([sim] goes through
+ * pa10_config_options). Durations are written in seconds. Writes at most
+ * cap bytes (a URI is at most 255 characters). Returns 0, PA10_EINVAL, or
+ * PA10_ECONFIG with a message in err (e.g. the URI would be too long).
+ * Reads only the configuration; no I/O.
+ */
+PA10_API int pa10_config_device(const pa10_config_t *c, char *uri, size_t cap, char *err,
+                                size_t errcap);
+
+/**
+ * The simulator's parameters from the configuration: arm.variant's
+ * default set, or the worst plausible one (sim.params), then every [sim]
+ * key that was set (pa10-sim uses it; pa10_config_options puts the same
+ * into o->sim_params). Returns 0 or PA10_EINVAL.
+ */
+PA10_API int pa10_config_sim_params(const pa10_config_t *c, pa10_sim_params_t *p);
+
 /** Number of keys (for listing). */
 PA10_API unsigned pa10_config_key_count(void);
 
 /**
  * Describe key i (0..count-1) into caller buffers: its "section.key" name,
  * its value as text and where it came from ("default", "FILE:LINE",
- * "command line"). Returns 0 or PA10_EINVAL.
+ * "command line", "environment"). Returns 0 or PA10_EINVAL.
  */
 PA10_API int pa10_config_describe(const pa10_config_t *c, unsigned i, char *name, size_t ncap,
                                   char *value, size_t vcap, char *origin, size_t ocap);
