@@ -793,9 +793,13 @@ int pa10_config_sim_params(const pa10_config_t *c, pa10_sim_params_t *sp)
 
 #define URI_MAX 255
 
-/* The shortest decimal text that reads back as exactly d. */
+/* The shortest decimal text that reads back as exactly d (whole numbers without exponent). */
 static void shortest(char *buf, size_t cap, double d)
 {
+    if (d == floor(d) && fabs(d) < 1e15) {
+        snprintf(buf, cap, "%.0f", d);
+        return;
+    }
     for (int prec = 1; prec <= 17; prec++) {
         snprintf(buf, cap, "%.*g", prec, d);
         if (strtod(buf, NULL) == d)

@@ -21,13 +21,16 @@
 #include <setjmp.h>
 #include <cmocka.h>
 
+#include <arpa/inet.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <ftw.h>
 #include <math.h>
 #include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -1247,6 +1250,467 @@ static void test_end_to_end(void **state)
     assert_int_equal(pa10_close(&arm), 0);
 }
 
+/* ---- [udp], [serial]: transport options in the device URI ------------------- */
+
+/* The device URI made from c; asserts success. */
+static const char *device_uri(const pa10_config_t *c, int srcline)
+{
+    static char uri[300];
+    char err[512] = "";
+    int rc = pa10_config_device(c, uri, sizeof uri, err, sizeof err);
+    if (rc)
+        fail_msg("line %d: pa10_config_device: %d %s", srcline, rc, err);
+    return uri;
+}
+#define DEVICE_URI(c) device_uri((c), __LINE__)
+
+/* Load `text` into a fresh configuration (asserting success). */
+static void load_text(pa10_config_t *c, const char *text, char *path, size_t cap)
+{
+    char err[512] = "";
+    assert_int_equal(pa10_config_init(c), 0);
+    write_file(NULL, text, path, cap);
+    int rc = pa10_config_load(c, path, err, sizeof err);
+    if (rc)
+        fail_msg("load of <<%s>>: %d %s", text, rc, err);
+}
+
+/*
+ * docs/configuration.md, the numeric keys that do not go into
+ * pa10_options_t: [udp], [serial] timeout, [session] priority, [pa10-sim]
+ * priority and duration. Range, default, and where the value lands: the
+ * field of the values, and for a transport key the URI option of that name
+ * on a device of its scheme.
+ */
+static const struct otherkey {
+    const char *section, *key;
+    kind_t kind;
+    double lo, hi, def;
+    size_t off;
+    const char *device; /* a device of the key's scheme, or NULL */
+} OTHERKEYS[] = {
+    {"udp", "timeout", K_REAL, 0, 10, 0, offsetof(pa10_config_values_t, udp_timeout),
+     "udp://127.0.0.1:7010"},
+    {"udp", "max_rate", K_REAL, 0, 1e6, 0, offsetof(pa10_config_values_t, udp_max_rate),
+     "udp://127.0.0.1:7010"},
+    {"serial", "timeout", K_REAL, 0, 10, 0, offsetof(pa10_config_values_t, serial_timeout),
+     "serial:/dev/ttyUSB0"},
+    {"session", "priority", K_INT, 0, 99, 20, offsetof(pa10_config_values_t, session_priority),
+     NULL},
+    {"pa10-sim", "priority", K_INT, 0, 99, 0, offsetof(pa10_config_values_t, pa10sim_priority),
+     NULL},
+    {"pa10-sim", "duration", K_REAL, 0, 1e6, 0, offsetof(pa10_config_values_t, pa10sim_duration),
+     NULL},
+};
+#define N_OTHERKEYS (sizeof OTHERKEYS / sizeof OTHERKEYS[0])
+
+static double value_of(const pa10_config_t *c, const struct otherkey *k)
+{
+    double d;
+    memcpy(&d, (const char *)&c->v + k->off, sizeof d);
+    return d;
+}
+
+static void test_other_numeric_keys(void **state)
+{
+    (void)state;
+    pa10_config_t c;
+    char path[256];
+    assert_int_equal(pa10_config_init(&c), 0);
+    for (size_t n = 0; n < N_OTHERKEYS; n++)
+        assert_true(value_of(&c, &OTHERKEYS[n]) == OTHERKEYS[n].def);
+    for (size_t n = 0; n < N_OTHERKEYS; n++) {
+        const struct otherkey *k = &OTHERKEYS[n];
+        const double ends[2] = {k->lo, k->hi};
+        for (int e = 0; e < 2; e++) {
+            accept_kv(&c, NULL, k->section, k->key, num(ends[e]), __LINE__);
+            assert_true(value_of(&c, k) == ends[e]);
+            if (k->device) {
+                /* "[udp]\ntimeout = 10" on device udp://... -> ...?timeout=10; the value
+                 * read back from the URI is the value of the file. */
+                char text[300], want[64];
+                snprintf(text, sizeof text, "[arm]\ndevice = %s\n[%s]\n%s = %s\n", k->device,
+                         k->section, k->key, num(ends[e]));
+                load_text(&c, text, path, sizeof path);
+                const char *uri = DEVICE_URI(&c);
+                snprintf(want, sizeof want, "?%s=", k->key);
+                const char *opt = strstr(uri, want);
+                if (!opt || strncmp(uri, k->device, strlen(k->device)) ||
+                    opt != uri + strlen(k->device))
+                    fail_msg("%s.%s = %g: URI %s", k->section, k->key, ends[e], uri);
+                assert_true(strtod(opt + strlen(want), NULL) == ends[e]);
+            }
+        }
+        if (k->kind == K_REAL) {
+            reject_kv(k->section, k->key, num(nextafter(k->lo, -INFINITY)), k->key, __LINE__);
+            reject_kv(k->section, k->key, num(nextafter(k->hi, INFINITY)), k->key, __LINE__);
+            reject_kv(k->section, k->key, num(k->hi * 2 + 1), k->key, __LINE__);
+        } else {
+            reject_kv(k->section, k->key, num(k->lo - 1), k->key, __LINE__);
+            reject_kv(k->section, k->key, num(k->hi + 1), k->key, __LINE__);
+            reject_kv(k->section, k->key, "0.5", k->key, __LINE__);
+            reject_kv(k->section, k->key, "0x10", k->key, __LINE__);
+        }
+        reject_not_numbers(k->section, k->key, __LINE__);
+        /* durations in a file are seconds: no unit */
+        if (!strcmp(k->key, "timeout"))
+            reject_kv(k->section, k->key, "5ms", k->key, __LINE__);
+    }
+}
+
+/* serial.baud: exactly the rates of docs/transports.md. */
+static void test_serial_baud(void **state)
+{
+    (void)state;
+    static const char *const rates[] = {"9600",    "19200",   "38400",   "57600",   "115200",
+                                        "230400",  "460800",  "500000",  "576000",  "921600",
+                                        "1000000", "1152000", "1500000", "2000000", "2500000",
+                                        "3000000", "3500000", "4000000"};
+    pa10_config_t c;
+    char path[256], v[300], or[300];
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_true(c.v.serial_baud == 3000000);
+    assert_true(describe(&c, "serial.baud", v, sizeof v, or, sizeof or));
+    assert_string_equal(v, "3000000");
+    for (size_t i = 0; i < sizeof rates / sizeof rates[0]; i++) {
+        accept_kv(&c, NULL, "serial", "baud", rates[i], __LINE__);
+        assert_true(c.v.serial_baud == strtod(rates[i], NULL));
+        char text[200], want[200];
+        snprintf(text, sizeof text, "[arm]\ndevice = serial:/dev/ttyS0\n[serial]\nbaud = %s\n",
+                 rates[i]);
+        load_text(&c, text, path, sizeof path);
+        snprintf(want, sizeof want, "serial:/dev/ttyS0?baud=%s", rates[i]);
+        assert_string_equal(DEVICE_URI(&c), want);
+    }
+    static const char *const bad[] = {"9601",  "0",      "-9600", "4000001", "1200",
+                                      "96000", "115200.0", "0x2580", "1e6",   "fast", ""};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++)
+        reject_kv("serial", "baud", bad[i], "baud", __LINE__);
+}
+
+/* Booleans: serial.low_latency (default 1), pa10-sim.quiet (default 0). */
+static void test_transport_booleans(void **state)
+{
+    (void)state;
+    pa10_config_t c;
+    char path[256];
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_true(c.v.serial_low_latency == 1);
+    assert_true(c.v.pa10sim_quiet == 0);
+    static const struct {
+        const char *text;
+        int want;
+    } b[] = {{"true", 1}, {"false", 0}, {"1", 1}, {"0", 0}, {"yes", 1},
+             {"no", 0},   {"on", 1},    {"off", 0}};
+    for (size_t i = 0; i < sizeof b / sizeof b[0]; i++) {
+        accept_kv(&c, NULL, "pa10-sim", "quiet", b[i].text, __LINE__);
+        assert_true(c.v.pa10sim_quiet == b[i].want);
+        char text[200], want[200];
+        snprintf(text, sizeof text, "[arm]\ndevice = serial:/dev/ttyS0\n[serial]\nlow_latency = %s\n",
+                 b[i].text);
+        load_text(&c, text, path, sizeof path);
+        assert_true(c.v.serial_low_latency == b[i].want);
+        snprintf(want, sizeof want, "serial:/dev/ttyS0?low_latency=%d", b[i].want);
+        assert_string_equal(DEVICE_URI(&c), want);
+    }
+    static const char *const bad[] = {"", "2", "-1", "maybe", "truee", "0x1"};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        reject_kv("serial", "low_latency", bad[i], "low_latency", __LINE__);
+        reject_kv("pa10-sim", "quiet", bad[i], "quiet", __LINE__);
+    }
+}
+
+/* Which keys go into which URI, and a URI's own options win. */
+static void test_device_uri(void **state)
+{
+    (void)state;
+    pa10_config_t c;
+    char path[256], err[512], uri[300];
+    static const char sections[] =
+        "[udp]\ntimeout = 0.005\nmax_rate = 500\n"
+        "[serial]\nbaud = 115200\ntimeout = 0.002\nlow_latency = off\n";
+    char text[600];
+
+    /* Nothing set: every URI as written (the drivers' defaults are the keys'). */
+    static const char *const plain[] = {"sim:", "sim:?lag=5ms", "udp://127.0.0.1:7010",
+                                        "serial:/dev/ttyUSB0", "fault:sim:#drop=0.1"};
+    for (size_t i = 0; i < sizeof plain / sizeof plain[0]; i++) {
+        assert_int_equal(pa10_config_init(&c), 0);
+        assert_int_equal(pa10_config_set(&c, "arm.device", plain[i], PA10_CONFIG_COMMAND_LINE,
+                                         err, sizeof err),
+                         0);
+        assert_string_equal(DEVICE_URI(&c), plain[i]);
+    }
+    /* A key set to its default value is still written (the file said so). */
+    load_text(&c, "[arm]\ndevice = udp://h:1\n[udp]\ntimeout = 0\n", path, sizeof path);
+    assert_string_equal(DEVICE_URI(&c), "udp://h:1?timeout=0");
+
+    static const struct {
+        const char *device, *want;
+    } cases[] = {
+        /* each scheme takes its own section's keys, in the table's order */
+        {"udp://127.0.0.1:7010", "udp://127.0.0.1:7010?timeout=0.005&max_rate=500"},
+        {"udp://[::1]:7010", "udp://[::1]:7010?timeout=0.005&max_rate=500"},
+        {"serial:/dev/ttyUSB0", "serial:/dev/ttyUSB0?baud=115200&timeout=0.002&low_latency=0"},
+        /* the URI's own option wins; the others are added after it */
+        {"udp://h:1?timeout=2ms", "udp://h:1?timeout=2ms&max_rate=500"},
+        {"udp://h:1?max_rate=100&timeout=1ms", "udp://h:1?max_rate=100&timeout=1ms"},
+        {"serial:/dev/ttyS0?baud=3000000",
+         "serial:/dev/ttyS0?baud=3000000&timeout=0.002&low_latency=0"},
+        /* an empty option list, and a key that only starts like one */
+        {"udp://h:1?", "udp://h:1?timeout=0.005&max_rate=500"},
+        {"udp://h:1?xtimeout=1", "udp://h:1?xtimeout=1&timeout=0.005&max_rate=500"},
+        /* fault: the inner URI gets them, the wrapper's options stay after the last '#' */
+        {"fault:udp://h:1#drop=0.1", "fault:udp://h:1?timeout=0.005&max_rate=500#drop=0.1"},
+        {"fault:udp://h:1?max_rate=100#drop=0.1&seed=3",
+         "fault:udp://h:1?max_rate=100&timeout=0.005#drop=0.1&seed=3"},
+        {"fault:serial:/dev/ttyS1", "fault:serial:/dev/ttyS1?baud=115200&timeout=0.002&low_latency=0"},
+        {"fault:fault:udp://h:1#seed=1#drop=0.5",
+         "fault:fault:udp://h:1?timeout=0.005&max_rate=500#seed=1#drop=0.5"},
+        /* sim: and unknown schemes are left alone */
+        {"sim:", "sim:"},
+        {"sim:?watchdog=100ms", "sim:?watchdog=100ms"},
+        {"fault:sim:#drop=0.1", "fault:sim:#drop=0.1"},
+        {"tcp://h:1", "tcp://h:1"},
+        {"udpx://h:1", "udpx://h:1"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        snprintf(text, sizeof text, "[arm]\ndevice = %s\n%s", cases[i].device, sections);
+        load_text(&c, text, path, sizeof path);
+        const char *got = DEVICE_URI(&c);
+        if (strcmp(got, cases[i].want))
+            fail_msg("device %s: got %s, want %s", cases[i].device, got, cases[i].want);
+    }
+    /* From the command line and the environment too. */
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(pa10_config_set(&c, "arm.device", "udp://h:2", PA10_CONFIG_ENVIRONMENT, err,
+                                     sizeof err),
+                     0);
+    assert_int_equal(pa10_config_set(&c, "udp.max_rate", "250", PA10_CONFIG_COMMAND_LINE, err,
+                                     sizeof err),
+                     0);
+    assert_string_equal(DEVICE_URI(&c), "udp://h:2?max_rate=250");
+
+    /* A URI that would grow beyond 255 characters: refused, naming the device's line. */
+    char dev[300];
+    memset(dev, 'x', sizeof dev);
+    memcpy(dev, "udp://", 6);
+    dev[180] = '\0';
+    snprintf(text, sizeof text, "[udp]\nmax_rate = 500\ntimeout = 0.005\n[arm]\ndevice = %s\n",
+             dev);
+    load_text(&c, text, path, sizeof path);
+    assert_int_equal(strlen(c.v.device), 180);
+    /* 180 + "?max_rate=500&timeout=0.005" (27) = 207: fits */
+    assert_int_equal(pa10_config_device(&c, uri, sizeof uri, err, sizeof err), 0);
+    assert_int_equal(strlen(uri), 207);
+    /* 250 + 27 = 277 > 255 */
+    memset(dev + 180, 'y', 70);
+    dev[250] = '\0';
+    assert_int_equal(
+        pa10_config_set(&c, "arm.device", dev, PA10_CONFIG_COMMAND_LINE, err, sizeof err), 0);
+    err[0] = '\0';
+    assert_int_equal(pa10_config_device(&c, uri, sizeof uri, err, sizeof err), PA10_ECONFIG);
+    assert_non_null(strstr(err, "255"));
+    assert_non_null(strstr(err, "command line"));
+    assert_non_null(strstr(err, "[udp]"));
+    /* exactly 255: fits (228 + 27) */
+    dev[228] = '\0';
+    assert_int_equal(
+        pa10_config_set(&c, "arm.device", dev, PA10_CONFIG_COMMAND_LINE, err, sizeof err), 0);
+    assert_int_equal(pa10_config_device(&c, uri, sizeof uri, err, sizeof err), 0);
+    assert_int_equal(strlen(uri), 255);
+    /* a buffer too small for the result */
+    assert_int_equal(pa10_config_device(&c, uri, 255, err, sizeof err), PA10_ECONFIG);
+    assert_int_equal(pa10_config_device(NULL, uri, sizeof uri, err, sizeof err), PA10_EINVAL);
+    assert_int_equal(pa10_config_device(&c, NULL, sizeof uri, err, sizeof err), PA10_EINVAL);
+    assert_int_equal(pa10_config_device(&c, uri, 0, err, sizeof err), PA10_EINVAL);
+}
+
+/* The URI made from the file is what the driver opens: max_rate and baud decide pa10_open. */
+static void test_device_uri_opens(void **state)
+{
+    (void)state;
+    pa10_config_t c;
+    pa10_options_t o;
+    static pa10_t arm;
+    char path[256], err[512], text[400];
+    /* a UDP peer to connect to */
+    int peer = socket(AF_INET, SOCK_DGRAM, 0);
+    assert_true(peer >= 0);
+    struct sockaddr_in sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sin_family = AF_INET;
+    sa.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    assert_int_equal(bind(peer, (struct sockaddr *)&sa, sizeof sa), 0);
+    socklen_t sl = sizeof sa;
+    assert_int_equal(getsockname(peer, (struct sockaddr *)&sa, &sl), 0);
+    const unsigned port = ntohs(sa.sin_port);
+    /* max_rate 500 Hz from [udp]: 1000 Hz is refused (docs/transports.md) */
+    snprintf(text, sizeof text, "[arm]\ndevice = udp://127.0.0.1:%u\n[udp]\nmax_rate = 500\n",
+             port);
+    load_text(&c, text, path, sizeof path);
+    assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), 0);
+    assert_int_equal(pa10_open_opts(&arm, DEVICE_URI(&c), &o), PA10_ERATE);
+    /* ... 500 Hz is not */
+    assert_int_equal(
+        pa10_config_set(&c, "arm.rate", "500", PA10_CONFIG_COMMAND_LINE, err, sizeof err), 0);
+    assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), 0);
+    assert_int_equal(pa10_open_opts(&arm, DEVICE_URI(&c), &o), 0);
+    assert_int_equal(pa10_close(&arm), 0);
+    /* the URI's own max_rate=2000 wins over the file's 500: 1000 Hz opens */
+    snprintf(text, sizeof text,
+             "[arm]\ndevice = udp://127.0.0.1:%u?max_rate=2000\n[udp]\nmax_rate = 500\n", port);
+    load_text(&c, text, path, sizeof path);
+    assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), 0);
+    assert_int_equal(pa10_open_opts(&arm, DEVICE_URI(&c), &o), 0);
+    assert_int_equal(pa10_close(&arm), 0);
+    close(peer);
+
+    /* serial: a pseudo-terminal; 115200 baud allows 115200 / 1400 = 82 Hz < 1000 */
+    int m = posix_openpt(O_RDWR | O_NOCTTY | O_CLOEXEC);
+    assert_true(m >= 0);
+    char slave[128];
+    assert_int_equal(grantpt(m), 0);
+    assert_int_equal(unlockpt(m), 0);
+    assert_int_equal(ptsname_r(m, slave, sizeof slave), 0);
+    snprintf(text, sizeof text, "[arm]\ndevice = serial:%s\n[serial]\nbaud = 115200\n", slave);
+    load_text(&c, text, path, sizeof path);
+    assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), 0);
+    assert_int_equal(pa10_open_opts(&arm, DEVICE_URI(&c), &o), PA10_ERATE);
+    /* 3000000 / 1400 = 2142 Hz: opens */
+    assert_int_equal(
+        pa10_config_set(&c, "serial.baud", "3000000", PA10_CONFIG_COMMAND_LINE, err, sizeof err),
+        0);
+    assert_int_equal(pa10_open_opts(&arm, DEVICE_URI(&c), &o), 0);
+    assert_int_equal(pa10_close(&arm), 0);
+    close(m);
+}
+
+/* ---- [pa10-sim] and the simulator's parameters ----------------------------------- */
+
+static void test_pa10sim_keys(void **state)
+{
+    (void)state;
+    pa10_config_t c;
+    char v[300], or[300];
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_true(describe(&c, "pa10-sim.listen", v, sizeof v, or, sizeof or));
+    assert_string_equal(v, "udp://127.0.0.1:7010");
+    assert_string_equal(or, "default");
+    static const char *const ok[] = {"udp://127.0.0.1:0", "udp://[::1]:7010", "udp://localhost:7010",
+                                     "pty", "serial:pty"};
+    for (size_t i = 0; i < sizeof ok / sizeof ok[0]; i++) {
+        accept_kv(&c, NULL, "pa10-sim", "listen", ok[i], __LINE__);
+        assert_string_equal(c.v.pa10sim_listen, ok[i]);
+    }
+    static const char *const bad[] = {"",     "udp://", "udp://host", "udp://:7010",
+                                      "tcp://127.0.0.1:7010", "pty0", "serial:/dev/ttyS0",
+                                      "PTY"};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++)
+        reject_kv("pa10-sim", "listen", bad[i], "listen", __LINE__);
+    /* text keys: any 1..255 characters; a fault option list with '&' */
+    static const char *const text[] = {"ready_file", "state_file", "fault"};
+    for (size_t i = 0; i < 3; i++) {
+        char full[64];
+        snprintf(full, sizeof full, "pa10-sim.%s", text[i]);
+        assert_int_equal(pa10_config_init(&c), 0);
+        assert_true(describe(&c, full, v, sizeof v, or, sizeof or));
+        assert_string_equal(v, "");
+        accept_kv(&c, NULL, "pa10-sim", text[i], "drop=0.1&seed=3", __LINE__);
+        assert_true(describe(&c, full, v, sizeof v, or, sizeof or));
+        assert_string_equal(v, "drop=0.1&seed=3");
+        reject_kv("pa10-sim", text[i], "", text[i], __LINE__);
+    }
+    /* the section name is case-insensitive, like the others */
+    char path[256], err[512];
+    assert_int_equal(load_kv(&c, "PA10-SIM", "priority", "10", path, sizeof path, err, sizeof err),
+                     0);
+    EXPECT_ORIGIN(&c, "pa10-sim.priority", at(path, 4));
+    EXPECT_LOAD_ERROR("[pa10-sim]\nwatchdog = 0.1\n", 2, "watchdog");
+    EXPECT_LOAD_ERROR("[pa10sim]\nlisten = pty\n", 1, "pa10sim");
+}
+
+/* pa10_config_sim_params: arm.variant and every [sim] key; the same as the options'. */
+static void test_sim_params(void **state)
+{
+    (void)state;
+    pa10_config_t c;
+    pa10_options_t o;
+    pa10_sim_params_t p, ref;
+    char path[256], err[512];
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(pa10_config_sim_params(&c, &p), 0);
+    assert_int_equal(pa10_sim_params_default(&ref, PA10_VARIANT_7C), 0);
+    assert_memory_equal(&p, &ref, sizeof p);
+    load_text(&c,
+              "[arm]\nvariant = 6c\n[sim]\nparams = worst\nwatchdog = 0.1\nlag = 0.002\n"
+              "brake_engage_delay = 0.02\nbrake_release_delay = 0.04\nextended_reply = yes\n"
+              "axis_base = 0\n",
+              path, sizeof path);
+    assert_int_equal(pa10_config_sim_params(&c, &p), 0);
+    assert_int_equal(pa10_sim_params_worst(&ref, PA10_VARIANT_6C), 0);
+    assert_false(p.joints.joint[2].used);
+    assert_true(p.watchdog == 0.1);
+    for (int i = 0; i < PA10_AXES; i++)
+        assert_true(p.lag[i] == 0.002);
+    assert_true(p.brake_engage_delay == 0.02);
+    assert_true(p.brake_release_delay == 0.04);
+    assert_true(p.extended_reply);
+    assert_int_equal(p.axis_base, 0);
+    /* what no key sets stays the worst set's */
+    assert_true(p.friction == ref.friction);
+    assert_memory_equal(p.brake_decel, ref.brake_decel, sizeof p.brake_decel);
+    assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), 0);
+    assert_memory_equal(&o.sim_params, &p, sizeof p);
+    assert_int_equal(pa10_config_sim_params(NULL, &p), PA10_EINVAL);
+    assert_int_equal(pa10_config_sim_params(&c, NULL), PA10_EINVAL);
+}
+
+/* ---- the environment: over the files, under the command line --------------------- */
+
+static void test_environment_source(void **state)
+{
+    (void)state;
+    pa10_config_t c, before;
+    char file[256], err[512], v[300], or[300];
+    write_file(NULL, "[arm]\ndevice = udp://10.0.0.1:7010\nrate = 800\n", file, sizeof file);
+    /* environment, then a file: the environment stays */
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(pa10_config_set(&c, "arm.device", "sim:?lag=1ms", PA10_CONFIG_ENVIRONMENT,
+                                     err, sizeof err),
+                     0);
+    assert_int_equal(pa10_config_load(&c, file, err, sizeof err), 0);
+    assert_string_equal(c.v.device, "sim:?lag=1ms");
+    EXPECT_ORIGIN(&c, "arm.device", "environment");
+    EXPECT_ORIGIN(&c, "arm.rate", at(file, 3));
+    /* a file, then the environment: the environment wins */
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(pa10_config_load(&c, file, err, sizeof err), 0);
+    assert_int_equal(pa10_config_set(&c, "arm.device", "sim:?lag=1ms", PA10_CONFIG_ENVIRONMENT,
+                                     err, sizeof err),
+                     0);
+    assert_true(describe(&c, "arm.device", v, sizeof v, or, sizeof or));
+    assert_string_equal(v, "sim:?lag=1ms");
+    assert_string_equal(or, "environment");
+    /* the command line over the environment, in either order */
+    assert_int_equal(pa10_config_set(&c, "arm.device", "sim:", PA10_CONFIG_COMMAND_LINE, err,
+                                     sizeof err),
+                     0);
+    EXPECT_ORIGIN(&c, "arm.device", "command line");
+    memcpy(&before, &c, sizeof c);
+    assert_int_equal(pa10_config_set(&c, "arm.device", "sim:?lag=2ms", PA10_CONFIG_ENVIRONMENT,
+                                     err, sizeof err),
+                     0);
+    assert_memory_equal(&before, &c, sizeof c);
+    assert_string_equal(c.v.device, "sim:");
+    /* ... but the environment's value is still checked */
+    assert_int_equal(pa10_config_set(&c, "arm.rate", "0", PA10_CONFIG_ENVIRONMENT, err,
+                                     sizeof err),
+                     PA10_ECONFIG);
+    assert_non_null(strstr(err, "rate"));
+    assert_memory_equal(&before, &c, sizeof c);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1270,6 +1734,14 @@ int main(void)
         cmocka_unit_test_setup(test_set_errors, test_setup),
         cmocka_unit_test_setup(test_standby_beyond_limit, test_setup),
         cmocka_unit_test_setup(test_end_to_end, test_setup),
+        cmocka_unit_test_setup(test_other_numeric_keys, test_setup),
+        cmocka_unit_test_setup(test_serial_baud, test_setup),
+        cmocka_unit_test_setup(test_transport_booleans, test_setup),
+        cmocka_unit_test_setup(test_device_uri, test_setup),
+        cmocka_unit_test_setup(test_device_uri_opens, test_setup),
+        cmocka_unit_test_setup(test_pa10sim_keys, test_setup),
+        cmocka_unit_test_setup(test_sim_params, test_setup),
+        cmocka_unit_test_setup(test_environment_source, test_setup),
     };
     return cmocka_run_group_tests(tests, group_setup, group_teardown);
 }
