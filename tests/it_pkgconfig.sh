@@ -78,8 +78,11 @@ int main(void)
     return pa10_end(&arm) || pa10_close(&arm);
 }
 EOF
-# shellcheck disable=SC2086 # $flags is a list of words
-if "$CC" -std=c11 -Wall -Werror -o "$work/stream" "$work/stream.c" $flags 2>"$work/cc.log"; then
+# The make that runs this passes its CFLAGS/LDFLAGS: a sanitizer build of the
+# library needs the same runtime in the program that loads it.
+# shellcheck disable=SC2086 # $flags, CFLAGS and LDFLAGS are lists of words
+if "$CC" -std=c11 -Wall -Werror ${CFLAGS:-} -o "$work/stream" "$work/stream.c" $flags ${LDFLAGS:-} \
+    2>"$work/cc.log"; then
     ok "cc stream.c \$(pkg-config --cflags --libs libpa10)"
 else
     bad "cc stream.c \$(pkg-config --cflags --libs libpa10)"
