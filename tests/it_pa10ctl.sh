@@ -17,6 +17,9 @@ T=$(mktemp -d "${TMPDIR:-/tmp}/it_pa10ctl.XXXXXX")
 export XDG_RUNTIME_DIR="$T/run"
 mkdir -m 700 "$XDG_RUNTIME_DIR"
 unset PA10_DEVICE
+# No configuration file of this machine or user may change what is tested.
+export XDG_CONFIG_HOME="$T/config"
+export PA10_CONFIG_SYSTEM="$T/no-system.conf"
 
 # The simulator's cabinet watchdog (6 ms by default) trips when the host
 # stalls a session for a few ms (a loaded or virtual machine): give the

@@ -219,9 +219,10 @@ int ctl_check(const ctl_opts_t *o, const char *path)
     c->timeout = o->setpoint_timeout;
     c->hold = 1;
     pa10_options_t po;
-    int rc = ctl_arm_options(o, &po);
+    char err[1024];
+    int rc = ctl_arm_options(o, &po, err, sizeof err);
     if (rc) {
-        ctl_err("check: %s", pa10_strerror(rc));
+        ctl_err("check: %s", err);
         free(c);
         free(in);
         return CTL_EXIT_FAIL;

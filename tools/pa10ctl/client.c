@@ -4,10 +4,15 @@
  *
  * `reset`, `init` and `brake-release` start a session when none answers:
  * the same binary runs `serve` detached (fork, setsid, fork; stdio on
- * /dev/null or --log FILE; working directory /), and reports over a pipe
- * (--ready-fd) once its socket listens, or why it could not start. The
- * client waits for that report (at most CTL_START_TIMEOUT), then pings the
- * socket. Every other command needs a running session.
+ * /dev/null or --log FILE), with this command's --config files and
+ * command-line settings (as --set KEY=VALUE) and the same environment, so
+ * it resolves the same configuration; it reads its files in the client's
+ * working directory, then moves to /. It reports over a pipe (--ready-fd)
+ * once its socket listens, or why it could not start. The client waits
+ * for that report (at most CTL_START_TIMEOUT), then pings the socket.
+ * Every other command needs a running session. A session keeps the
+ * settings it was started with: a client whose configuration differs is
+ * told so (ctl_compare_session).
  */
 #include <errno.h>
 #include <fcntl.h>
@@ -32,7 +37,7 @@ int ctl_conn_open(const ctl_opts_t *o, ctl_conn_t *c, char *err, size_t cap)
     c->fd = -1;
     c->len = 0;
     ctl_paths_t p;
-    if (ctl_paths_get(o->device, false, &p, err, cap) != 0)
+    if (ctl_paths_get(o->runtime_dir, o->device, false, &p, err, cap) != 0)
         return -EACCES;
     int fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
     if (fd < 0) {
@@ -122,7 +127,7 @@ void ctl_no_session(const ctl_opts_t *o)
 
 /* ---- starting a session ----------------------------------------------- */
 
-/* An absolute path for the session, which runs in "/". */
+/* An absolute path, for a file the session opens after it moved to "/". */
 static char *absolute(const char *path)
 {
     if (!path)
@@ -139,48 +144,36 @@ static char *absolute(const char *path)
     return p;
 }
 
-/* The shortest decimal that reads back as exactly v. */
-static void number(char *buf, size_t cap, double v)
+static void exec_session(const ctl_opts_t *o, int ready, const char *log)
 {
-    for (int prec = 6; prec <= 17; prec++) {
-        snprintf(buf, cap, "%.*g", prec, v);
-        if (strtod(buf, NULL) == v)
-            return;
-    }
-}
-
-static void exec_session(const ctl_opts_t *o, int ready, const char *trace, const char *log)
-{
-    char rate[40], scale[40], timeout[40], fd[16], prio[16];
-    number(rate, sizeof rate, o->rate);
-    number(scale, sizeof scale, o->speed_scale);
-    number(timeout, sizeof timeout, o->setpoint_timeout);
+    /* pa10ctl [--config F]... [--set KEY=VALUE]... serve --ready-fd N:
+     * the session resolves the configuration as this command did (the same
+     * files, PA10_DEVICE, the same settings, in the same order). */
+    char fd[16];
     snprintf(fd, sizeof fd, "%d", ready);
-    snprintf(prio, sizeof prio, "%d", o->priority);
-    /* exec wants char *const []: copies (this process execs or exits) */
-    const char *words[20];
-    int n = 0;
-    words[n++] = "pa10ctl";
-    words[n++] = "--device";
-    words[n++] = o->device;
-    words[n++] = "--rate";
-    words[n++] = rate;
-    words[n++] = "--speed-scale";
-    words[n++] = scale;
-    words[n++] = "--setpoint-timeout";
-    words[n++] = timeout;
-    words[n++] = "--priority";
-    words[n++] = prio;
-    if (trace) {
-        words[n++] = "--trace";
-        words[n++] = trace;
+    size_t max = 4 + 2 * (size_t)o->nconfig + 2 * (size_t)o->nset + 4;
+    char **argv = calloc(max, sizeof *argv);
+    if (!argv)
+        _exit(127);
+    size_t n = 0;
+    argv[n++] = strdup("pa10ctl");
+    for (unsigned k = 0; k < o->nconfig; k++) {
+        argv[n++] = strdup("--config");
+        argv[n++] = strdup(o->config_files[k]);
     }
-    words[n++] = "serve";
-    words[n++] = "--ready-fd";
-    words[n++] = fd;
-    char *argv[20];
-    for (int i = 0; i < n; i++)
-        if (!(argv[i] = strdup(words[i])))
+    for (unsigned k = 0; k < o->nset; k++) {
+        size_t len = strlen(o->set[k].key) + strlen(o->set[k].value) + 2;
+        char *kv = malloc(len);
+        if (kv)
+            snprintf(kv, len, "%s=%s", o->set[k].key, o->set[k].value);
+        argv[n++] = strdup("--set");
+        argv[n++] = kv;
+    }
+    argv[n++] = strdup("serve");
+    argv[n++] = strdup("--ready-fd");
+    argv[n++] = strdup(fd);
+    for (size_t i = 0; i < n; i++)
+        if (!argv[i])
             _exit(127);
     argv[n] = NULL;
 
@@ -208,9 +201,6 @@ static void exec_session(const ctl_opts_t *o, int ready, const char *trace, cons
     if (errfd >= 0)
         dup2(errfd, STDERR_FILENO);
     ctl_set_cloexec(ready, false);
-    if (chdir("/") != 0) {
-        /* stays where it is */
-    }
     execv("/proc/self/exe", argv);
     if (strchr(o->argv0, '/'))
         execv(o->argv0, argv);
@@ -226,11 +216,10 @@ static void exec_session(const ctl_opts_t *o, int ready, const char *trace, cons
  */
 static int spawn_session(const ctl_opts_t *o, char *msg, size_t cap)
 {
-    char *trace = absolute(o->trace), *log = absolute(o->log);
+    char *log = absolute(o->log);
     int p[2];
     if (pipe2(p, O_CLOEXEC) != 0) {
         snprintf(msg, cap, "pipe: %s", strerror(errno));
-        free(trace);
         free(log);
         return -1;
     }
@@ -240,7 +229,6 @@ static int spawn_session(const ctl_opts_t *o, char *msg, size_t cap)
         snprintf(msg, cap, "fork: %s", strerror(errno));
         close(p[0]);
         close(p[1]);
-        free(trace);
         free(log);
         return -1;
     }
@@ -250,10 +238,9 @@ static int spawn_session(const ctl_opts_t *o, char *msg, size_t cap)
         pid_t g = fork();
         if (g != 0)
             _exit(g < 0 ? 1 : 0);
-        exec_session(o, p[1], trace, log);
+        exec_session(o, p[1], log);
     }
     close(p[1]);
-    free(trace);
     free(log);
     while (waitpid(pid, NULL, 0) < 0 && errno == EINTR)
         ;
@@ -369,19 +356,47 @@ static int session(const ctl_opts_t *o, bool may_start, ctl_conn_t *c, bool *sta
     return CTL_EXIT_FAIL;
 }
 
-/* Options that only a new session takes. */
-static void warn_ignored(const ctl_opts_t *o)
+int ctl_compare_session(const ctl_opts_t *o, ctl_conn_t *c, bool all)
 {
-    if (o->rate_set)
-        ctl_warn("--rate ignored: a session already runs for '%s' (end it to change)", o->device);
-    if (o->speed_scale_set)
-        ctl_warn("--speed-scale ignored: a session already runs for '%s'", o->device);
-    if (o->timeout_set)
-        ctl_warn("--setpoint-timeout ignored: a session already runs for '%s'", o->device);
-    if (o->priority_set)
-        ctl_warn("--priority ignored: a session already runs for '%s'", o->device);
-    if (o->trace)
-        ctl_warn("--trace ignored: a session already runs for '%s'", o->device);
+    if (conn_send(c, "config\n") != 0)
+        return -1;
+    int diffs = 0;
+    char line[8192];
+    for (;;) {
+        if (ctl_conn_line(c, line, sizeof line, CTL_START_TIMEOUT) != 1)
+            return -1;
+        if (strncmp(line, "ok", 2) == 0)
+            return diffs;
+        if (strncmp(line, "err", 3) == 0)
+            return -1; /* a session that cannot say */
+        /* "d NAME<TAB>VALUE<TAB>ORIGIN" */
+        if (line[0] != 'd' || line[1] != ' ')
+            continue;
+        char *name = line + 2, *value = strchr(name, '\t');
+        if (!value)
+            continue;
+        *value++ = '\0';
+        char *origin = strchr(value, '\t');
+        if (origin)
+            *origin++ = '\0';
+        int i = ctl_config_index(&o->cfg, name);
+        if (i < 0)
+            continue;
+        char n[64], mine[PA10_CONFIG_PATH_MAX + 8], where[PA10_CONFIG_PATH_MAX + 32];
+        pa10_config_describe(&o->cfg, (unsigned)i, n, sizeof n, mine, sizeof mine, where,
+                             sizeof where);
+        ctl_sanitize(mine);
+        if (strcmp(mine, value) == 0 || (!all && !o->cfg.set[i]))
+            continue;
+        if (diffs++ == 0)
+            ctl_warn("the session for '%s' keeps the settings it was started with until "
+                     "`pa10ctl end`; these differ from this command's:",
+                     o->device);
+        ctl_config_origin(o, (unsigned)i, where, sizeof where);
+        ctl_warn("  %s: the session's %s (%s), this command's %s (%s)", name,
+                 *value ? value : "(none)", origin ? origin : "?", *mine ? mine : "(none)",
+                 where);
+    }
 }
 
 /* ---- one request, its answer --------------------------------------------- */
@@ -470,9 +485,9 @@ static int transact(ctl_conn_t *c, const char *what, const char *req, bool is_en
 static int local_limits(const ctl_opts_t *o)
 {
     pa10_options_t po;
-    int rc = ctl_arm_options(o, &po);
-    if (rc) {
-        ctl_err("limits: %s", pa10_strerror(rc));
+    char err[1024];
+    if (ctl_arm_options(o, &po, err, sizeof err) != 0) {
+        ctl_err("%s", err);
         return CTL_EXIT_FAIL;
     }
     strbuf_t b;
@@ -539,7 +554,7 @@ int ctl_client_cmd(const ctl_opts_t *o, const char *cmd, char **args, int nargs)
             return ex;
     }
     if (!started && (may_start || strcmp(cmd, "limits") == 0))
-        warn_ignored(o);
+        ctl_compare_session(o, &c, false);
     int ex = transact(&c, cmd, req, is_end);
     ctl_conn_close(&c);
     return ex;

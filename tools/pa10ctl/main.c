@@ -31,7 +31,9 @@ enum {
     OPT_CONFIRM,
     OPT_STRICT,
     OPT_READY_FD,
-    OPT_PRIORITY
+    OPT_PRIORITY,
+    OPT_CONFIG,
+    OPT_SET
 };
 
 static const struct option long_opts[] = {
@@ -51,6 +53,8 @@ static const struct option long_opts[] = {
     {"strict", no_argument, NULL, OPT_STRICT},
     {"ready-fd", required_argument, NULL, OPT_READY_FD},
     {"priority", required_argument, NULL, OPT_PRIORITY},
+    {"config", required_argument, NULL, OPT_CONFIG},
+    {"set", required_argument, NULL, OPT_SET},
     {"help", no_argument, NULL, 'h'},
     {"version", no_argument, NULL, 'V'},
     {NULL, 0, NULL, 0},
@@ -81,17 +85,24 @@ static void usage(FILE *f)
         "  serve              run the session in the foreground\n"
         "  monitor            read-only session in the foreground: angles, no motion\n"
         "  check FILE         validate a stream file offline (speeds, accelerations, limits)\n"
+        "  config             every configuration key, its value and where it came from\n"
         "\n"
-        "Options:\n"
-        "  -d, --device URI        device (default $PA10_DEVICE, else sim:)\n"
-        "      --rate HZ           cycle rate of a new session (default 1000)\n"
-        "      --speed-scale F     reduced speed: max speeds and accelerations times F, 0<F<=1\n"
-        "      --setpoint-timeout S  a new session's setpoint watchdog (default 0.1 s)\n"
+        "Options (the configuration files hold the same settings; see pa10ctl(1)):\n"
+        "      --config FILE       read FILE after the system's and the user's (repeatable)\n"
+        "      --set KEY=VALUE     any configuration key, e.g. --set S1.max_speed=0.5\n"
+        "  -d, --device URI        device: arm.device (default $PA10_DEVICE, else sim:)\n"
+        "      --rate HZ           cycle rate of a new session: arm.rate (default 1000)\n"
+        "      --speed-scale F     reduced speed: max speeds and accelerations times F,\n"
+        "                          0.001..1: arm.speed_scale\n"
+        "      --setpoint-timeout S  a new session's setpoint watchdog: arm.setpoint_timeout\n"
+        "                          (default 0.1 s)\n"
         "      --deg               angles in degrees, speeds in deg/s (input and output)\n"
-        "      --json              status and limits as JSON\n"
-        "      --trace FILE        log every frame of a new session (or monitor) to FILE\n"
+        "      --json              status, limits and config as JSON\n"
+        "      --trace FILE        log every frame of a new session (or monitor) to FILE:\n"
+        "                          session.trace\n"
         "      --log FILE          messages of a new session (or serve) go to FILE\n"
-        "      --priority N        SCHED_FIFO priority of a new session or monitor (20; 0: none)\n"
+        "      --priority N        SCHED_FIFO priority of a new session or monitor (20; 0: none):\n"
+        "                          session.priority\n"
         "      --pace HZ           stream: one record every rate/HZ cycles\n"
         "      --timed             stream: the first column is a time in seconds\n"
         "      --every N           stream/monitor: print angles every N cycles\n"
@@ -113,6 +124,7 @@ static void usage(FILE *f)
         "  pa10ctl --deg move-to 10 0 0 0 0 0 -20    (after `pa10ctl off`)\n"
         "  pa10ctl status --json | python3 -m json.tool\n"
         "  pa10ctl -d 'sim:?lag=5ms' --trace frames.log reset\n"
+        "  pa10ctl --config examples/pa10.conf config\n"
         "  pa10ctl end\n"
         "\n"
         "Exit status: 0 success, 1 failure, 2 usage error, 128+N killed by signal N.\n"
@@ -131,6 +143,34 @@ static int bad_usage(const char *fmt, ...)
     va_end(ap);
     ctl_err("%s (try --help)", msg);
     return CTL_EXIT_USAGE;
+}
+
+/* A command-line setting of configuration key `key` (checked when the configuration is made). */
+static int add_setting(ctl_opts_t *o, const char *opt, const char *key, const char *value,
+                       const char *arg)
+{
+    if (o->nset >= CTL_SETTINGS_MAX)
+        return bad_usage("more than %d settings on the command line", CTL_SETTINGS_MAX);
+    ctl_setting_t *s = &o->set[o->nset++];
+    s->opt = opt;
+    snprintf(s->key, sizeof s->key, "%s", key);
+    s->value = value;
+    s->arg = arg;
+    return 0;
+}
+
+/* --set KEY=VALUE */
+static int set_opt(ctl_opts_t *o, const char *arg)
+{
+    const char *eq = strchr(arg, '=');
+    if (!eq || eq == arg)
+        return bad_usage("--set %s: want KEY=VALUE, e.g. --set arm.rate=500", arg);
+    if ((size_t)(eq - arg) >= sizeof o->set[0].key)
+        return bad_usage("--set %s: no such key", arg);
+    char key[sizeof o->set[0].key];
+    memcpy(key, arg, (size_t)(eq - arg));
+    key[eq - arg] = '\0';
+    return add_setting(o, "--set", key, eq + 1, arg);
 }
 
 /* A number option: strict, finite, in (lo, hi] or [lo, hi]. */
@@ -175,23 +215,32 @@ static int parse_opts(int argc, char **argv, ctl_opts_t *o)
         case 'd':
             if (!*optarg)
                 return bad_usage("%s", "--device: empty URI");
-            o->device = optarg;
+            if (add_setting(o, "--device", "arm.device", optarg, NULL))
+                return CTL_EXIT_USAGE;
             o->device_set = true;
             break;
         case OPT_RATE:
-            if (number_opt("--rate", optarg, PA10_RATE_MIN, 100000.0, false, &o->rate))
+            if (add_setting(o, "--rate", "arm.rate", optarg, NULL))
                 return CTL_EXIT_USAGE;
-            o->rate_set = true;
             break;
         case OPT_SPEED_SCALE:
-            if (number_opt("--speed-scale", optarg, 0.0, 1.0, true, &o->speed_scale))
+            if (add_setting(o, "--speed-scale", "arm.speed_scale", optarg, NULL))
                 return CTL_EXIT_USAGE;
-            o->speed_scale_set = true;
             break;
         case OPT_TIMEOUT:
-            if (number_opt("--setpoint-timeout", optarg, 0.0, 3600.0, true, &o->setpoint_timeout))
+            if (add_setting(o, "--setpoint-timeout", "arm.setpoint_timeout", optarg, NULL))
                 return CTL_EXIT_USAGE;
-            o->timeout_set = true;
+            break;
+        case OPT_CONFIG:
+            if (!*optarg)
+                return bad_usage("%s", "--config: empty file name");
+            if (o->nconfig >= PA10_CONFIG_FILES_MAX - 2)
+                return bad_usage("more than %d --config files", PA10_CONFIG_FILES_MAX - 2);
+            o->config_files[o->nconfig++] = optarg;
+            break;
+        case OPT_SET:
+            if (set_opt(o, optarg))
+                return CTL_EXIT_USAGE;
             break;
         case OPT_DEG:
             o->deg = true;
@@ -200,7 +249,8 @@ static int parse_opts(int argc, char **argv, ctl_opts_t *o)
             o->json = true;
             break;
         case OPT_TRACE:
-            o->trace = optarg;
+            if (add_setting(o, "--trace", "session.trace", optarg, NULL))
+                return CTL_EXIT_USAGE;
             break;
         case OPT_LOG:
             o->log = optarg;
@@ -230,8 +280,8 @@ static int parse_opts(int argc, char **argv, ctl_opts_t *o)
         case OPT_PRIORITY:
             if (ctl_parse_ulong(optarg, 0, 99, &u) != 0)
                 return bad_usage("--priority %s: want 0 (normal scheduling) to 99", optarg);
-            o->priority = (int)u;
-            o->priority_set = true;
+            if (add_setting(o, "--priority", "session.priority", optarg, NULL))
+                return CTL_EXIT_USAGE;
             break;
         case OPT_READY_FD:
             if (ctl_parse_ulong(optarg, 3, 1023, &u) != 0)
@@ -257,7 +307,7 @@ static int parse_opts(int argc, char **argv, ctl_opts_t *o)
     return -1;
 }
 
-typedef enum kind { K_CLIENT, K_STREAM, K_CHECK, K_SERVE, K_MONITOR } kind_t;
+typedef enum kind { K_CLIENT, K_STREAM, K_CHECK, K_SERVE, K_MONITOR, K_CONFIG } kind_t;
 
 static const struct command {
     const char *name;
@@ -273,6 +323,7 @@ static const struct command {
     {"brake-release", 0, 0, K_CLIENT},
     {"stream", 0, 1, K_STREAM},      {"check", 1, 1, K_CHECK},
     {"serve", 0, 0, K_SERVE},        {"monitor", 0, 0, K_MONITOR},
+    {"config", 0, 0, K_CONFIG},
 };
 
 /* Arguments of a command, checked before anything else happens. */
@@ -312,13 +363,8 @@ int main(int argc, char **argv)
     ctl_opts_t o;
     memset(&o, 0, sizeof o);
     o.argv0 = argv[0];
-    o.rate = 1000.0;
-    o.speed_scale = 1.0;
-    o.setpoint_timeout = 0.1;
     o.ready_fd = -1;
-    o.priority = 20;
-    const char *env = getenv("PA10_DEVICE");
-    o.device = env && *env ? env : CTL_DEFAULT_DEVICE;
+    o.device = CTL_DEFAULT_DEVICE;
 
     opterr = 0;
     int ex = parse_opts(argc, argv, &o);
@@ -347,10 +393,15 @@ int main(int argc, char **argv)
     ex = check_args(cmd, args, nargs, &o);
     if (ex >= 0)
         return ex;
-    if (o.setpoint_timeout < 1.0 / o.rate)
-        return bad_usage("%s", "--setpoint-timeout is shorter than one cycle");
     if (o.ready_fd >= 0 && cmd->kind != K_SERVE)
         return bad_usage("%s", "--ready-fd is for serve only");
+    /* The configuration: files, PA10_DEVICE, then the options above. */
+    unsigned flags = cmd->kind == K_CONFIG ? CTL_CONFIG_NO_OPTIONS : 0;
+    if (strcmp(cmd->name, "end") == 0)
+        flags |= CTL_CONFIG_TOLERANT; /* a broken file must not keep an arm on */
+    ex = ctl_config_resolve(&o, flags);
+    if (ex >= 0)
+        return ex;
 
     ctl_catch_signals();
     switch (cmd->kind) {
@@ -364,6 +415,8 @@ int main(int argc, char **argv)
         return ctl_serve(&o);
     case K_MONITOR:
         return ctl_monitor(&o);
+    case K_CONFIG:
+        return ctl_config_cmd(&o);
     case K_CLIENT:
         break;
     }

@@ -26,7 +26,7 @@ int ctl_monitor(const ctl_opts_t *o)
 {
     char err[512];
     ctl_paths_t paths;
-    if (ctl_paths_get(o->device, true, &paths, err, sizeof err) != 0) {
+    if (ctl_paths_get(o->runtime_dir, o->device, true, &paths, err, sizeof err) != 0) {
         ctl_err("%s", err);
         return CTL_EXIT_FAIL;
     }
@@ -36,13 +36,16 @@ int ctl_monitor(const ctl_opts_t *o)
         return CTL_EXIT_FAIL;
     }
     pa10_options_t po;
-    int rc = ctl_arm_options(o, &po);
     static pa10_t arm;
-    if (rc == 0)
-        rc = pa10_open_opts(&arm, o->device, &po);
+    if (ctl_arm_options(o, &po, err, sizeof err) != 0) {
+        ctl_err("%s", err);
+        close(lock);
+        return CTL_EXIT_FAIL;
+    }
+    int rc = pa10_open_opts(&arm, o->uri, &po);
     if (rc) {
         char m[300];
-        ctl_err("cannot open %s: %s", o->device, ctl_pa10_msg(&arm, rc, m, sizeof m));
+        ctl_err("cannot open %s: %s", o->uri, ctl_pa10_msg(&arm, rc, m, sizeof m));
         close(lock);
         return CTL_EXIT_FAIL;
     }

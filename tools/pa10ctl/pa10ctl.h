@@ -3,6 +3,7 @@
  *
  * Internal header shared by the tool's modules:
  *   main.c     options, command dispatch, --help
+ *   conf.c     the configuration (files, PA10_DEVICE, options), `config`
  *   util.c     string buffers, strict number parsing, messages, signals
  *   record.c   the stream-record parser (pure; also fuzzed)
  *   input.c    line-oriented reader of stream files
@@ -24,6 +25,7 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include <pa10/config.h>
 #include <pa10/pa10.h>
 
 /* Exit codes (128 + signal number when stopped by a signal). */
@@ -36,10 +38,34 @@
 /* How long a client waits for a session to start or to answer (s). */
 #define CTL_START_TIMEOUT 5.0
 
-/* Everything the command line sets. */
+/* Most settings one command line may give (options that map to keys, --set). */
+#define CTL_SETTINGS_MAX 64
+
+/* One command-line setting of a configuration key, in the order given. */
+typedef struct ctl_setting {
+    const char *opt;   /* the option as written, for messages ("--rate") */
+    char key[48];      /* "arm.rate" */
+    const char *value; /* points into argv */
+    const char *arg;   /* for --set: "KEY=VALUE" as given; NULL otherwise */
+} ctl_setting_t;
+
+/*
+ * Everything the command line sets, and the configuration resolved from
+ * the files, PA10_DEVICE and the options (conf.c). The fields device ..
+ * priority are copies of configuration keys, taken after resolving.
+ */
 typedef struct ctl_opts {
     const char *argv0;
-    const char *device;       /* URI: -d, $PA10_DEVICE, or sim: */
+    /* as given */
+    const char *config_files[PA10_CONFIG_FILES_MAX]; /* --config FILE, in order */
+    unsigned nconfig;
+    ctl_setting_t set[CTL_SETTINGS_MAX];
+    unsigned nset;
+    /* resolved */
+    pa10_config_t cfg;
+    char uri[PA10_CONFIG_PATH_MAX]; /* the URI to open: arm.device with [udp]/[serial] keys */
+    const char *runtime_dir;  /* session.runtime_dir, or NULL: the default */
+    const char *device;       /* arm.device: names the session (socket, lock, messages) */
     bool device_set;
     double rate;              /* Hz */
     bool rate_set;
@@ -49,7 +75,7 @@ typedef struct ctl_opts {
     bool timeout_set;
     bool deg;                 /* degrees for every angle and speed */
     bool json;                /* status/limits as JSON */
-    const char *trace;        /* --trace FILE */
+    const char *trace;        /* session.trace (--trace FILE), or NULL */
     const char *log;          /* --log FILE: background session's stderr */
     double pace;              /* stream --pace HZ (0 = one record per cycle) */
     bool timed;               /* stream --timed */
@@ -120,8 +146,36 @@ const char *ctl_op_name(pa10_op_t op);
  */
 int ctl_realtime(int priority, char *msg, size_t cap);
 
-/* Options of a new handle from the command line (rate, scale, timeout, realtime). */
-int ctl_arm_options(const ctl_opts_t *o, pa10_options_t *po);
+/*
+ * Options of a new handle from the configuration (pa10_config_options) and
+ * real-time pacing. Returns 0, or a negative pa10_err_t with the message
+ * in err.
+ */
+int ctl_arm_options(const ctl_opts_t *o, pa10_options_t *po, char *err, size_t cap);
+
+/* ---- conf.c ------------------------------------------------------------ */
+
+/* Flags of ctl_config_resolve. */
+#define CTL_CONFIG_TOLERANT 1u   /* end: an error in a file is a warning; the rest is used */
+#define CTL_CONFIG_NO_OPTIONS 2u /* config: the caller checks pa10_config_options itself */
+
+/*
+ * Resolve the configuration into o: the default files, each --config, the
+ * environment (PA10_DEVICE), the command-line settings; then copy the keys
+ * into o's fields and check that the options can be made. Returns -1 when
+ * done, or an exit code after printing why (1: a file, the environment or
+ * the options; 2: a value from the command line). A `serve` started by a
+ * client also reports the error on its ready pipe.
+ */
+int ctl_config_resolve(ctl_opts_t *o, unsigned flags);
+/* Index of "section.key" in the configuration's key table, or -1. */
+int ctl_config_index(const pa10_config_t *c, const char *name);
+/* Replace control characters (a tab, a newline) by '?': one line, one field. */
+void ctl_sanitize(char *s);
+/* `pa10ctl config [--json]`. */
+int ctl_config_cmd(const ctl_opts_t *o);
+/* Where key i came from, as `config` prints it. */
+void ctl_config_origin(const ctl_opts_t *o, unsigned i, char *buf, size_t cap);
 
 /* ---- paths.c ----------------------------------------------------------- */
 
@@ -132,8 +186,14 @@ typedef struct ctl_paths {
     char hash[17];  /* FNV-1a 64 of the device URI, hex */
 } ctl_paths_t;
 
-/* Paths for a device; with create, make the directory (0700) and check it is ours. */
-int ctl_paths_get(const char *uri, bool create, ctl_paths_t *p, char *err, size_t cap);
+/*
+ * Paths for a device in `runtime_dir` (session.runtime_dir; NULL: the
+ * default); with create, make the directory (0700) and check it is ours.
+ */
+int ctl_paths_get(const char *runtime_dir, const char *uri, bool create, ctl_paths_t *p,
+                  char *err, size_t cap);
+/* The default runtime directory ($XDG_RUNTIME_DIR/pa10 or /tmp/pa10-UID). */
+void ctl_paths_default_dir(char *buf, size_t cap);
 /*
  * Take the per-device lock (flock, non-blocking) and write "PID URI" into
  * it. Returns the lock fd, -2 when another process holds it (the message
@@ -244,5 +304,13 @@ void ctl_conn_close(ctl_conn_t *c);
 int ctl_conn_line(ctl_conn_t *c, char *line, size_t cap, double timeout);
 /* The message for "no session". */
 void ctl_no_session(const ctl_opts_t *o);
+/*
+ * Ask the session on c for its configuration and warn about every key
+ * whose value differs from o's (a session keeps the settings it was
+ * started with): with `all` every key, else only those this command's
+ * files, environment or options set. Returns the number of differences,
+ * or -1 if the session could not say.
+ */
+int ctl_compare_session(const ctl_opts_t *o, ctl_conn_t *c, bool all);
 
 #endif

@@ -2,7 +2,8 @@
  * pa10ctl runtime paths: one directory per user, one socket and one lock
  * file per device.
  *
- *   directory  $XDG_RUNTIME_DIR/pa10/   (when XDG_RUNTIME_DIR is an absolute path)
+ *   directory  session.runtime_dir      (when the configuration sets it)
+ *              $XDG_RUNTIME_DIR/pa10/   (when XDG_RUNTIME_DIR is an absolute path)
  *              /tmp/pa10-UID/           otherwise
  *              created mode 0700; refused unless it is a directory (not a
  *              symlink) owned by the user with no group/other access
@@ -53,12 +54,24 @@ static int private_dir(const char *dir, bool create, char *err, size_t cap)
     return 0;
 }
 
-int ctl_paths_get(const char *uri, bool create, ctl_paths_t *p, char *err, size_t cap)
+void ctl_paths_default_dir(char *buf, size_t cap)
+{
+    const char *xdg = getenv("XDG_RUNTIME_DIR");
+    if (xdg && xdg[0] == '/')
+        snprintf(buf, cap, "%s/pa10", xdg);
+    else
+        snprintf(buf, cap, "/tmp/pa10-%u", (unsigned)getuid());
+}
+
+int ctl_paths_get(const char *runtime_dir, const char *uri, bool create, ctl_paths_t *p,
+                  char *err, size_t cap)
 {
     memset(p, 0, sizeof *p);
-    const char *xdg = getenv("XDG_RUNTIME_DIR");
+    const char *xdg = runtime_dir ? NULL : getenv("XDG_RUNTIME_DIR");
     int n;
-    if (xdg && xdg[0] == '/')
+    if (runtime_dir)
+        n = snprintf(p->dir, sizeof p->dir, "%s", runtime_dir);
+    else if (xdg && xdg[0] == '/')
         n = snprintf(p->dir, sizeof p->dir, "%s/pa10", xdg);
     else
         n = snprintf(p->dir, sizeof p->dir, "/tmp/pa10-%u", (unsigned)getuid());

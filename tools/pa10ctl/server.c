@@ -10,7 +10,7 @@
  *
  * Socket protocol (one line each way, text; docs/pa10ctl.1 has the user's
  * view). Client to session:
- *   ping | status [json] [deg] | angles [deg] | limits [json] [deg]
+ *   ping | status [json] [deg] | angles [deg] | limits [json] [deg] | config
  *   reset | init | off | end | on | move-here | move-to A1..A7 (rad)
  *   flag 0|1|2 | brake-release CONFIRM
  *   stream every=N deg=0|1        then  r CYCLE V1..V7 ... and  fin CYCLE | abort
@@ -18,6 +18,8 @@
  * rest of what it sent is never read as requests.
  * Session to client:
  *   d TEXT   a line for stdout      w TEXT   a warning for stderr
+ *            (config: one "d NAME<TAB>VALUE<TAB>ORIGIN" per key, control
+ *            characters as '?')
  *   s rate=HZ timeout=S             the stream is accepted
  *   ok [TEXT]                       done      err CODE TEXT   failed (CODE: pa10_err)
  *
@@ -580,7 +582,7 @@ static void handle_line(server_t *s, int ci, char *line)
         {"ping", 1, 1},     {"status", 1, 3},   {"angles", 1, 2},    {"limits", 1, 3},
         {"on", 1, 1},       {"move-here", 1, 1}, {"flag", 2, 2},     {"reset", 1, 1},
         {"init", 1, 1},     {"off", 1, 1},      {"end", 1, 1},       {"move-to", 8, 8},
-        {"brake-release", 2, 2}, {"stream", 1, 3},
+        {"brake-release", 2, 2}, {"stream", 1, 3},  {"config", 1, 1},
     };
     bool known = false;
     for (size_t i = 0; i < sizeof words / sizeof words[0]; i++)
@@ -592,6 +594,18 @@ static void handle_line(server_t *s, int ci, char *line)
     }
     if (strcmp(cmd, "ping") == 0) {
         reply(s, ci, "ok %ld", (long)getpid());
+    } else if (strcmp(cmd, "config") == 0) {
+        /* the settings this session was started with */
+        for (unsigned i = 0; i < pa10_config_key_count(); i++) {
+            char name[64], value[PA10_CONFIG_PATH_MAX + 8], origin[PA10_CONFIG_PATH_MAX + 32];
+            pa10_config_describe(&s->o->cfg, i, name, sizeof name, value, sizeof value, origin,
+                                 sizeof origin);
+            ctl_config_origin(s->o, i, origin, sizeof origin);
+            ctl_sanitize(value);
+            ctl_sanitize(origin);
+            reply(s, ci, "d %s\t%s\t%s", name, value, origin);
+        }
+        reply(s, ci, "ok");
     } else if (strcmp(cmd, "status") == 0 || strcmp(cmd, "angles") == 0 ||
                strcmp(cmd, "limits") == 0) {
         bool json = has_word(tok, ntok, "json"), deg = has_word(tok, ntok, "deg");
@@ -890,22 +904,21 @@ static int listen_socket(server_t *s, char *err, size_t cap)
 static int serve_setup(server_t *s)
 {
     char err[512];
-    if (ctl_paths_get(s->o->device, true, &s->paths, err, sizeof err) != 0)
+    if (ctl_paths_get(s->o->runtime_dir, s->o->device, true, &s->paths, err, sizeof err) != 0)
         return startup_fail(s, PA10_EIO, err);
     s->lock_fd = ctl_lock_device(&s->paths, s->o->device, err, sizeof err);
     if (s->lock_fd < 0)
         return startup_fail(s, s->lock_fd == -2 ? PA10_EBUSY : PA10_EIO, err);
 
     pa10_options_t po;
-    int rc = ctl_arm_options(s->o, &po);
-    if (rc) {
-        snprintf(err, sizeof err, "options: %s", pa10_strerror(rc));
+    int rc = ctl_arm_options(s->o, &po, err, sizeof err);
+    if (rc)
         return startup_fail(s, rc, err);
-    }
-    rc = pa10_open_opts(&s->arm, s->o->device, &po);
+    /* the device with the [udp]/[serial] keys of the configuration */
+    rc = pa10_open_opts(&s->arm, s->o->uri, &po);
     if (rc) {
         char m[300];
-        snprintf(err, sizeof err, "cannot open %s: %s", s->o->device,
+        snprintf(err, sizeof err, "cannot open %s: %s", s->o->uri,
                  ctl_pa10_msg(&s->arm, rc, m, sizeof m));
         return startup_fail(s, rc, err);
     }
@@ -917,7 +930,14 @@ static int serve_setup(server_t *s)
     s->timeout = po.setpoint_timeout;
 
     if (s->o->trace) {
-        snprintf(s->trace_path, sizeof s->trace_path, "%s", s->o->trace);
+        /* as the status shows it: absolute (the session moves to "/") */
+        if (s->o->trace[0] != '/' && getcwd(s->trace_path, sizeof s->trace_path) &&
+            strlen(s->trace_path) + strlen(s->o->trace) + 2 <= sizeof s->trace_path) {
+            strcat(s->trace_path, "/");
+            strcat(s->trace_path, s->o->trace);
+        } else {
+            snprintf(s->trace_path, sizeof s->trace_path, "%s", s->o->trace);
+        }
         rc = ctl_trace_open(&s->trace, &s->arm, s->o->trace);
         if (rc) {
             snprintf(err, sizeof err, "--trace %s: %s", s->o->trace, strerror(-rc));
@@ -927,6 +947,11 @@ static int serve_setup(server_t *s)
     s->listen_fd = listen_socket(s, err, sizeof err);
     if (s->listen_fd < 0)
         return startup_fail(s, PA10_EIO, err);
+    /* A background session read its files and opened its trace in the
+     * client's directory; now it leaves it. */
+    if (s->o->ready_fd >= 0 && chdir("/") != 0) {
+        /* stays where it is */
+    }
     return CTL_EXIT_OK;
 }
 
@@ -1000,6 +1025,10 @@ int ctl_serve(const ctl_opts_t *o)
     }
     slog("session for %s on %s: %g Hz, setpoint timeout %g s, speed scale %g, priority %d",
          o->device, s->paths.sock, s->rate, s->timeout, o->speed_scale, o->priority);
+    if (strcmp(o->uri, o->device) != 0)
+        slog("device opened as %s (options from the configuration)", o->uri);
+    for (unsigned f = 0; f < o->cfg.nfiles; f++)
+        slog("configuration file %s", o->cfg.files[f]);
     ready_msg(s, "ok\n");
 
     double end_deadline = 0.0;

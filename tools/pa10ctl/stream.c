@@ -201,9 +201,9 @@ static int handshake(streamer_t *s)
             return s->exit_code;
     }
     if (s->o->timeout_set && fabs(s->o->setpoint_timeout - s->timeout) > 1e-12)
-        ctl_warn("--setpoint-timeout ignored: the session runs with %g s (set it when the "
-                 "session starts)",
-                 s->timeout);
+        ctl_warn("arm.setpoint_timeout %g s ignored: the session runs with %g s (a session "
+                 "keeps the settings it was started with)",
+                 s->o->setpoint_timeout, s->timeout);
     s->hold = 1;
     if (s->o->pace > 0) {
         if (s->o->pace > s->rate * (1 + 1e-9)) {

@@ -311,18 +311,14 @@ int ctl_realtime(int priority, char *msg, size_t cap)
 
 /* ---- handle options -------------------------------------------------------- */
 
-int ctl_arm_options(const ctl_opts_t *o, pa10_options_t *po)
+int ctl_arm_options(const ctl_opts_t *o, pa10_options_t *po, char *err, size_t cap)
 {
-    int rc = pa10_options_default(po);
+    /* Everything from the configuration: rate, speeds lowered per axis and
+     * by speed_scale, standby, offsets, timings, the simulator's
+     * parameters (docs/configuration.md). */
+    int rc = pa10_config_options(&o->cfg, po, err, cap);
     if (rc)
         return rc;
-    po->rate = o->rate;
     po->realtime = true; /* a session runs on the host clock, simulator included */
-    po->setpoint_timeout = o->setpoint_timeout;
-    if (o->speed_scale != 1.0) {
-        rc = pa10_joints_scale(&po->joints, o->speed_scale);
-        if (rc)
-            return rc;
-    }
-    return pa10_limit_params_default(&po->limits, 1.0 / o->rate);
+    return 0;
 }

@@ -1,0 +1,264 @@
+/*
+ * pa10ctl configuration (docs/configuration.md): every command resolves
+ * the same settings a program linking libpa10 reads, later over earlier:
+ *
+ *   the built-in defaults
+ *   the system file (PA10_CONFIG_SYSTEM, /etc/pa10/pa10.conf)
+ *   the user's file ($XDG_CONFIG_HOME/pa10/pa10.conf or ~/.config/pa10/pa10.conf)
+ *   each --config FILE, in order
+ *   PA10_DEVICE (arm.device only)
+ *   the command line: -d, --rate, --speed-scale, --setpoint-timeout,
+ *   --trace, --priority and --set KEY=VALUE, in order
+ *
+ * and `pa10ctl config` prints the result: every key, its value, where it
+ * came from.
+ */
+#include <errno.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "pa10ctl.h"
+
+#define VALUE_MAX (PA10_CONFIG_PATH_MAX + 8)
+#define ORIGIN_MAX (PA10_CONFIG_PATH_MAX + 32)
+
+int ctl_config_index(const pa10_config_t *c, const char *name)
+{
+    for (unsigned i = 0; i < pa10_config_key_count(); i++) {
+        char n[64], v[8], o[8];
+        if (pa10_config_describe(c, i, n, sizeof n, v, sizeof v, o, sizeof o) == 0 &&
+            strcmp(n, name) == 0)
+            return (int)i;
+    }
+    return -1;
+}
+
+void ctl_sanitize(char *s)
+{
+    for (; *s; s++)
+        if ((unsigned char)*s < 0x20 || *s == 0x7f)
+            *s = '?';
+}
+
+void ctl_config_origin(const ctl_opts_t *o, unsigned i, char *buf, size_t cap)
+{
+    char n[64], v[8];
+    pa10_config_describe(&o->cfg, i, n, sizeof n, v, sizeof v, buf, cap);
+    if (strcmp(buf, "environment") == 0 && strcmp(n, "arm.device") == 0)
+        snprintf(buf, cap, "environment (PA10_DEVICE)");
+}
+
+/* An error of the configuration: on stderr, and to the client that is starting this serve. */
+static void report(const ctl_opts_t *o, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+static void report(const ctl_opts_t *o, const char *fmt, ...)
+{
+    char msg[1200];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    ctl_err("%s", msg);
+    if (o->ready_fd >= 0) {
+        char line[1300];
+        int n = snprintf(line, sizeof line, "err %d %s\n", PA10_ECONFIG, msg);
+        if (n > 0 && ctl_write_all(o->ready_fd, line, strlen(line)) != 0) {
+            /* the starting client is gone */
+        }
+    }
+}
+
+/* Exit code for an error in key i: 2 when the command line gave it, else 1. */
+static int code_of(const pa10_config_t *c, int i)
+{
+    return i >= 0 && c->set[i] && c->origin[i].source == PA10_CONFIG_COMMAND_LINE
+               ? CTL_EXIT_USAGE
+               : CTL_EXIT_FAIL;
+}
+
+static bool is_set(const pa10_config_t *c, const char *name)
+{
+    int i = ctl_config_index(c, name);
+    return i >= 0 && c->set[i];
+}
+
+int ctl_config_resolve(ctl_opts_t *o, unsigned flags)
+{
+    char err[1024] = "";
+    pa10_config_t *c = &o->cfg;
+    const bool tolerant = flags & CTL_CONFIG_TOLERANT;
+    if (pa10_config_init(c) != 0) {
+        report(o, "configuration: cannot set the defaults");
+        return CTL_EXIT_FAIL;
+    }
+    /* Files: an error stops the command (end goes on without the file). */
+    int rc = pa10_config_load_default(c, err, sizeof err);
+    for (unsigned k = 0; k <= o->nconfig; k++) {
+        if (rc) {
+            if (!tolerant) {
+                report(o, "%s", err);
+                return CTL_EXIT_FAIL;
+            }
+            ctl_warn("%s (end goes on without it)", err);
+        }
+        if (k == o->nconfig)
+            break;
+        rc = pa10_config_load(c, o->config_files[k], err, sizeof err);
+    }
+    const char *env = getenv("PA10_DEVICE");
+    if (env && *env &&
+        pa10_config_set(c, "arm.device", env, PA10_CONFIG_ENVIRONMENT, err, sizeof err) != 0) {
+        report(o, "PA10_DEVICE: %s", err);
+        return CTL_EXIT_FAIL;
+    }
+    for (unsigned k = 0; k < o->nset; k++) {
+        const ctl_setting_t *s = &o->set[k];
+        if (pa10_config_set(c, s->key, s->value, PA10_CONFIG_COMMAND_LINE, err, sizeof err)) {
+            report(o, "%s %s: %s (try --help)", s->opt, s->arg ? s->arg : s->value, err);
+            return CTL_EXIT_USAGE;
+        }
+    }
+
+    /* The fields the commands use. */
+    const pa10_config_values_t *v = &c->v;
+    o->device = v->device;
+    o->rate = v->rate;
+    o->rate_set = is_set(c, "arm.rate");
+    o->speed_scale = v->speed_scale;
+    o->speed_scale_set = is_set(c, "arm.speed_scale");
+    o->setpoint_timeout = v->setpoint_timeout;
+    o->timeout_set = is_set(c, "arm.setpoint_timeout");
+    o->trace = is_set(c, "session.trace") ? v->trace : NULL;
+    o->priority = (int)v->session_priority;
+    o->priority_set = is_set(c, "session.priority");
+    o->runtime_dir = NULL;
+    char at[ORIGIN_MAX], at2[ORIGIN_MAX];
+    int i = ctl_config_index(c, "session.runtime_dir");
+    if (i >= 0 && c->set[i]) {
+        if (v->runtime_dir[0] != '/') {
+            ctl_config_origin(o, (unsigned)i, at, sizeof at);
+            report(o, "%s: session.runtime_dir: '%s' is not an absolute path", at,
+                   v->runtime_dir);
+            return code_of(c, i);
+        }
+        o->runtime_dir = v->runtime_dir;
+    }
+    if (pa10_config_device(c, o->uri, sizeof o->uri, err, sizeof err) != 0) {
+        report(o, "%s", err);
+        return code_of(c, ctl_config_index(c, "arm.device"));
+    }
+    if (v->setpoint_timeout < 1.0 / v->rate) {
+        int it = ctl_config_index(c, "arm.setpoint_timeout"), ir = ctl_config_index(c, "arm.rate");
+        ctl_config_origin(o, (unsigned)it, at, sizeof at);
+        ctl_config_origin(o, (unsigned)ir, at2, sizeof at2);
+        report(o,
+               "%s: arm.setpoint_timeout %g s is shorter than one cycle at arm.rate %g Hz "
+               "(%s)",
+               at, v->setpoint_timeout, v->rate, at2);
+        return code_of(c, it) == CTL_EXIT_USAGE || code_of(c, ir) == CTL_EXIT_USAGE
+                   ? CTL_EXIT_USAGE
+                   : CTL_EXIT_FAIL;
+    }
+    /* What the options refuse (a standby outside the limits) stops every
+     * command now, with its FILE:LINE, not only the one that opens the arm. */
+    if (!(flags & CTL_CONFIG_NO_OPTIONS)) {
+        pa10_options_t po;
+        if (pa10_config_options(c, &po, err, sizeof err) != 0) {
+            if (!tolerant) {
+                report(o, "%s", err);
+                return CTL_EXIT_FAIL;
+            }
+            ctl_warn("%s", err);
+        }
+    }
+    return -1;
+}
+
+/* ---- pa10ctl config ------------------------------------------------------------ */
+
+/* The value as `config` shows it: the effective runtime directory; NULL for none. */
+static const char *shown_value(const ctl_opts_t *o, unsigned i, const char *name, char *value,
+                               size_t cap)
+{
+    if (strcmp(name, "session.runtime_dir") == 0 && !o->cfg.set[i])
+        ctl_paths_default_dir(value, cap);
+    ctl_sanitize(value);
+    return *value ? value : NULL;
+}
+
+int ctl_config_cmd(const ctl_opts_t *o)
+{
+    const pa10_config_t *c = &o->cfg;
+    char perr[1024] = "";
+    pa10_options_t po;
+    int orc = pa10_config_options(c, &po, perr, sizeof perr);
+    strbuf_t b;
+    sb_init(&b);
+    if (o->json) {
+        sb_puts(&b, "{\n  \"device_uri\": ");
+        sb_json_str(&b, o->uri);
+        sb_puts(&b, ",\n  \"files\": [");
+        for (unsigned f = 0; f < c->nfiles; f++) {
+            sb_puts(&b, f ? ", " : "");
+            sb_json_str(&b, c->files[f]);
+        }
+        sb_puts(&b, "],\n  \"keys\": [\n");
+    }
+    for (unsigned i = 0; i < pa10_config_key_count(); i++) {
+        char name[64], value[VALUE_MAX], origin[ORIGIN_MAX];
+        pa10_config_describe(c, i, name, sizeof name, value, sizeof value, origin,
+                             sizeof origin);
+        ctl_config_origin(o, i, origin, sizeof origin);
+        ctl_sanitize(origin);
+        const char *shown = shown_value(o, i, name, value, sizeof value);
+        if (!o->json) {
+            sb_printf(&b, "%-24s %-22s %s\n", name, shown ? shown : "(none)", origin);
+            continue;
+        }
+        sb_puts(&b, "    {\"key\": ");
+        sb_json_str(&b, name);
+        sb_puts(&b, ", \"value\": ");
+        if (shown)
+            sb_json_str(&b, shown);
+        else
+            sb_puts(&b, "null");
+        sb_puts(&b, ", \"origin\": ");
+        sb_json_str(&b, origin);
+        const pa10_config_origin_t *at = &c->origin[i];
+        if (c->set[i] && at->source == PA10_CONFIG_FILE) {
+            sb_puts(&b, ", \"file\": ");
+            sb_json_str(&b, c->files[at->file]);
+            sb_printf(&b, ", \"line\": %u", at->line);
+        }
+        sb_printf(&b, "}%s\n", i + 1 < pa10_config_key_count() ? "," : "");
+    }
+    if (o->json) {
+        sb_puts(&b, "  ]\n}\n");
+    } else {
+        sb_puts(&b, "# files read:");
+        for (unsigned f = 0; f < c->nfiles; f++)
+            sb_printf(&b, "%s %s", f ? "," : "", c->files[f]);
+        sb_printf(&b, "%s\n# device URI: %s\n", c->nfiles ? "" : " none", o->uri);
+    }
+    fputs(b.p, stdout);
+    sb_free(&b);
+    if (fflush(stdout) != 0) {
+        ctl_err("stdout: %s", strerror(errno));
+        return CTL_EXIT_FAIL;
+    }
+    if (orc) {
+        ctl_err("%s", perr);
+        return CTL_EXIT_FAIL;
+    }
+    /* A session that runs already keeps its own settings: say where they differ. */
+    ctl_conn_t conn;
+    char err[512];
+    if (ctl_conn_open(o, &conn, err, sizeof err) == 0) {
+        ctl_compare_session(o, &conn, true);
+        ctl_conn_close(&conn);
+    }
+    return CTL_EXIT_OK;
+}
