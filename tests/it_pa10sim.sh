@@ -22,6 +22,9 @@ fail=0
 pids=()
 
 TMP=$(mktemp -d "${TMPDIR:-/tmp}/it_pa10sim.XXXXXX")
+# No configuration file of this machine or user may change what is tested.
+export XDG_CONFIG_HOME=$TMP/config
+export PA10_CONFIG_SYSTEM=$TMP/no-system.conf
 cleanup() {
     for p in "${pids[@]}"; do
         kill -TERM "$p" 2>/dev/null
@@ -373,6 +376,95 @@ check "usage: a watchdog beyond 10 s exits 2" "$? == 2"
 timeout 10 "$SIM" --listen udp://127.0.0.1 >/dev/null 2>&1
 check "usage: a listen URI without a port exits 2" "$? == 2"
 timeout 10 "$SIM" --help | grep -q -- '--ready-file' && ok "usage: --help lists the options" || bad "usage: --help"
+
+# ---- the configuration: [pa10-sim], [sim], the user's file, --config ------------
+# pa10-sim reads the files libpa10 reads (docs/configuration.md); its options
+# are command-line settings of the same keys, over every file.
+
+# [sim] watchdog from a --config file: 200 ms, so the host's 50 ms pause
+# does not trip it (with the default 6 ms it trips: watchdog_default above);
+# [pa10-sim] listen from the same file: a free UDP port, not 7010.
+cat >"$TMP/sim.conf" <<'EOF2'
+# pa10-sim, for the integration test
+[pa10-sim]
+listen = udp://127.0.0.1:0
+
+[sim]
+watchdog = 0.2   ; s
+EOF2
+name=config_file
+if start_sim $name --config "$TMP/sim.conf"; then
+    case $SIM_URI in
+    udp://127.0.0.1:7010 | "") bad "$name: listen from the file not used ($SIM_URI)" ;;
+    udp://127.0.0.1:*) ok "$name: [pa10-sim] listen from --config: $SIM_URI" ;;
+    *) bad "$name: unexpected URI $SIM_URI" ;;
+    esac
+    host $name watchdog "$SIM_URI" 1000 10
+    stop_sim $name
+    check "$name: [sim] watchdog = 0.2 from --config: the 50 ms pause does not trip it" \
+        "${d_watchdog_trips:-1} == 0" "$TMP/$name.host" "$TMP/$name.state"
+    check_str "$name: the host still holds" "${h_state:-}" hold
+fi
+
+# The user's file ($XDG_CONFIG_HOME/pa10/pa10.conf): listen = pty, quiet.
+mkdir -p "$XDG_CONFIG_HOME/pa10"
+printf '[pa10-sim]\nlisten = pty\nquiet = yes\n[sim]\nwatchdog = 0.05\n' \
+    >"$XDG_CONFIG_HOME/pa10/pa10.conf"
+name=config_user
+if start_sim $name; then
+    check_str "$name: [pa10-sim] listen = pty from the user's file" "${SIM_URI%%/pts/*}" serial:/dev
+    kill -USR1 "$SIM_PID"
+    for ((i = 0; i < 500; i++)); do [ -s "$TMP/$name.state" ] && break; sleep 0.01; done
+    stop_sim $name
+    check "$name: quiet = yes from the user's file: no status line on SIGUSR1" \
+        "$(grep -c '^status ' "$TMP/$name.out") == 0" "$TMP/$name.out"
+fi
+# The command line over the files: --listen udp beats the user's pty.
+name=config_cmdline
+if start_sim $name --listen udp://127.0.0.1:0; then
+    check_str "$name: --listen on the command line over the user's file" "${SIM_URI%%:*}" udp
+    stop_sim $name
+fi
+# --config over the user's file: sim.conf's UDP listen beats the user's pty.
+name=config_order
+if start_sim $name --config "$TMP/sim.conf"; then
+    check_str "$name: --config over the user's file" "${SIM_URI%%:*}" udp
+    stop_sim $name
+fi
+rm -f "$XDG_CONFIG_HOME/pa10/pa10.conf"
+
+# [pa10-sim] fault from a file: the host counts what the daemon drops.
+printf '[pa10-sim]\nlisten = udp://127.0.0.1:0\nfault = drop=0.1&seed=3\n[sim]\nwatchdog = 0.05\n' \
+    >"$TMP/fault.conf"
+name=config_fault
+if start_sim $name --config "$TMP/fault.conf"; then
+    host $name faults "$SIM_URI" 100 20
+    stop_sim $name
+    check "$name: [pa10-sim] fault from the file: replies dropped, each lost on the host" \
+        "${d_fault_dropped:-0} > 0 && ${h_lost:-0} == ${d_fault_dropped:-1}" \
+        "$TMP/$name.host" "$TMP/$name.state"
+fi
+
+# Errors in a file: exit 1 with FILE:LINE; a bad value on the command line: exit 2.
+printf '[pa10-sim]\nlisten = pty\n\n[sim]\nwatchdog = 20\n' >"$TMP/bad1.conf"
+timeout 10 "$SIM" --config "$TMP/bad1.conf" >/dev/null 2>"$TMP/bad1.err"
+check "config: a watchdog of 20 s in a file exits 1" "$? == 1"
+grep -q "^pa10-sim: $TMP/bad1.conf:5: sim.watchdog" "$TMP/bad1.err" &&
+    ok "config: ... naming FILE:LINE ($(head -c 120 "$TMP/bad1.err"))" ||
+    bad "config: message does not name $TMP/bad1.conf:5: $(cat "$TMP/bad1.err")"
+printf '[pa10-sim]\nlisten = pty\nbogus = 1\n' >"$TMP/bad2.conf"
+timeout 10 "$SIM" --config "$TMP/bad2.conf" >/dev/null 2>"$TMP/bad2.err"
+check "config: an unknown key exits 1" "$? == 1"
+grep -q "bad2.conf:3: unknown key 'bogus'" "$TMP/bad2.err" && ok "config: ... naming line 3" ||
+    bad "config: $(cat "$TMP/bad2.err")"
+timeout 10 "$SIM" --config "$TMP/no-such.conf" >/dev/null 2>&1
+check "config: a missing --config file exits 1" "$? == 1"
+printf '[pa10-sim]\nfault = bogus=1\nlisten = udp://127.0.0.1:0\n' >"$TMP/bad3.conf"
+timeout 10 "$SIM" --config "$TMP/bad3.conf" >/dev/null 2>"$TMP/bad3.err"
+check "config: bad fault options from a file exit 1" "$? == 1"
+grep -q "bogus" "$TMP/bad3.err" && ok "config: ... and name the option" || bad "config: $(cat "$TMP/bad3.err")"
+timeout 10 "$SIM" --config "$TMP/sim.conf" --watchdog 20s >/dev/null 2>&1
+check "config: a bad value on the command line is still a usage error (2)" "$? == 2"
 
 # ---- pa10ctl against pa10-sim (when pa10ctl is built) ---------------------------
 

@@ -7,6 +7,13 @@
  * <pa10/framing.h>). Faults are injected on the device side by the
  * library's fault wrapper (pa10_fault_wrap) around the daemon's link to
  * the model. docs/pa10-sim.1 is the manual.
+ *
+ * Settings come from the configuration files libpa10 reads (<pa10/config.h>,
+ * docs/configuration.md): the system's and the user's, then each --config
+ * FILE; the daemon's own keys are in [pa10-sim], the model's in [sim] (and
+ * arm.variant); a command-line option is a command-line setting of its key,
+ * over every file. The start state (--angles, --alarm, the switches, --pin)
+ * is command line only.
  */
 #include <errno.h>
 #include <fcntl.h>
@@ -26,6 +33,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <pa10/config.h>
 #include <pa10/fault.h>
 #include <pa10/framing.h>
 #include <pa10/pa10.h>
@@ -51,21 +59,35 @@ static void on_usr1(int sig)
 
 /* ---- options ---------------------------------------------------------------- */
 
+#define SETTINGS_MAX 64
+
 typedef struct config {
+    /* as given on the command line */
+    const char *files[PA10_CONFIG_FILES_MAX]; /* --config FILE */
+    unsigned nfiles;
+    struct {
+        const char *opt;
+        const char *key;
+        char value[64]; /* durations in seconds */
+        const char *text; /* the value as given (strings) */
+    } set[SETTINGS_MAX];
+    unsigned nset;
+    /* resolved (the configuration) */
+    pa10_config_t cf;
     const char *listen;
+    int listen_code; /* exit code of a bad listen URI: 2 from the command line, else 1 */
     const char *ready_file;
     const char *state_file;
     const char *fault;
-    bool worst;
-    pa10_variant_t variant;
-    bool has_watchdog, has_lag, extended, has_axis_base;
-    double watchdog, lag, duration;
+    int fault_code;
+    pa10_sim_params_t params;
+    double duration;
     unsigned long priority;
-    unsigned long axis_base;
+    bool quiet;
+    /* the start state: command line only */
     pa10_sim_start_t start;
     bool sw[4];
     bool pinned[PA10_AXES];
-    bool quiet;
 } config_t;
 
 static void usage(FILE *f)
@@ -73,6 +95,8 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: " PROG " [OPTIONS]\n"
             "Serve the simulated PA10 cabinet over UDP or a serial pseudo-terminal.\n\n"
+            "      --config FILE       read FILE after the system's and the user's\n"
+            "                          configuration (repeatable); options override files\n"
             "  -l, --listen URI        udp://HOST:PORT (default udp://127.0.0.1:7010; port 0 =\n"
             "                          any free port) or pty (a new pseudo-terminal)\n"
             "  -r, --ready-file PATH   once serving, write the URI a host opens (atomically)\n"
@@ -97,7 +121,10 @@ static void usage(FILE *f)
             "  -q, --quiet             no status lines\n"
             "  -h, --help, -V, --version\n\n"
             "Durations take ns, us, ms or s (bare numbers are seconds). Output: one line\n"
-            "'ready URI' when serving; 'status key=value ...' on SIGUSR1.\n");
+            "'ready URI' when serving; 'status key=value ...' on SIGUSR1.\n"
+            "Configuration keys: [pa10-sim] listen, ready_file, state_file, fault, priority,\n"
+            "duration, quiet; [sim] params, watchdog, lag, extended_reply, axis_base (and\n"
+            "the brake delays); [arm] variant. See pa10-sim(1).\n");
 }
 
 __attribute__((format(printf, 1, 2))) static int fail_usage(const char *fmt, ...)
@@ -182,8 +209,84 @@ enum {
     OPT_LIMIT,
     OPT_PIN,
     OPT_DURATION,
-    OPT_PRIORITY
+    OPT_PRIORITY,
+    OPT_CONFIG
 };
+
+/* A command-line setting of a configuration key; `value` is copied (at most 63 bytes)
+ * unless `text` is given, which is used as it is. */
+static int add_setting(config_t *c, const char *opt, const char *key, const char *value,
+                       const char *text)
+{
+    if (c->nset >= SETTINGS_MAX)
+        return fail_usage("too many options");
+    c->set[c->nset].opt = opt;
+    c->set[c->nset].key = key;
+    snprintf(c->set[c->nset].value, sizeof c->set[c->nset].value, "%s", value ? value : "");
+    c->set[c->nset].text = text;
+    c->nset++;
+    return 0;
+}
+
+/* A duration option as a setting of `key`, in seconds. */
+static int duration_setting(config_t *c, const char *opt, const char *key, const char *arg)
+{
+    double v;
+    if (parse_duration(arg, &v))
+        return fail_usage("%s: '%s' is not a duration (ns, us, ms or s)", opt, arg);
+    char num[64];
+    snprintf(num, sizeof num, "%.17g", v);
+    return add_setting(c, opt, key, num, NULL);
+}
+
+static int index_of(const pa10_config_t *cf, const char *name)
+{
+    for (unsigned i = 0; i < pa10_config_key_count(); i++) {
+        char n[64], v[8], o[8];
+        if (pa10_config_describe(cf, i, n, sizeof n, v, sizeof v, o, sizeof o) == 0 &&
+            !strcmp(n, name))
+            return (int)i;
+    }
+    return -1;
+}
+
+static bool from_command_line(const pa10_config_t *cf, const char *name)
+{
+    int i = index_of(cf, name);
+    return i >= 0 && cf->set[i] && cf->origin[i].source == PA10_CONFIG_COMMAND_LINE;
+}
+
+/* The configuration: files, then the options; then the daemon's settings from it. */
+static int resolve(config_t *c)
+{
+    char err[1024];
+    pa10_config_t *cf = &c->cf;
+    pa10_config_init(cf);
+    int rc = pa10_config_load_default(cf, err, sizeof err);
+    for (unsigned k = 0; !rc && k < c->nfiles; k++)
+        rc = pa10_config_load(cf, c->files[k], err, sizeof err);
+    if (rc) {
+        fprintf(stderr, PROG ": %s\n", err);
+        return 1;
+    }
+    for (unsigned k = 0; k < c->nset; k++) {
+        const char *v = c->set[k].text ? c->set[k].text : c->set[k].value;
+        if (pa10_config_set(cf, c->set[k].key, v, PA10_CONFIG_COMMAND_LINE, err, sizeof err))
+            return fail_usage("%s: %s", c->set[k].opt, err);
+    }
+    const pa10_config_values_t *v = &cf->v;
+    c->listen = v->pa10sim_listen;
+    c->listen_code = from_command_line(cf, "pa10-sim.listen") ? 2 : 1;
+    c->ready_file = v->pa10sim_ready_file[0] ? v->pa10sim_ready_file : NULL;
+    c->state_file = v->pa10sim_state_file[0] ? v->pa10sim_state_file : NULL;
+    c->fault = v->pa10sim_fault[0] ? v->pa10sim_fault : NULL;
+    c->fault_code = from_command_line(cf, "pa10-sim.fault") ? 2 : 1;
+    c->priority = (unsigned long)v->pa10sim_priority;
+    c->duration = v->pa10sim_duration;
+    c->quiet = v->pa10sim_quiet != 0.0;
+    pa10_config_sim_params(cf, &c->params);
+    return 0;
+}
 
 static int parse_args(int argc, char **argv, config_t *c)
 {
@@ -209,32 +312,36 @@ static int parse_args(int argc, char **argv, config_t *c)
         {"duration", required_argument, NULL, OPT_DURATION},
         {"priority", required_argument, NULL, OPT_PRIORITY},
         {"quiet", no_argument, NULL, 'q'},
+        {"config", required_argument, NULL, OPT_CONFIG},
         {"help", no_argument, NULL, 'h'},
         {"version", no_argument, NULL, 'V'},
         {NULL, 0, NULL, 0},
     };
     memset(c, 0, sizeof *c);
-    c->listen = "udp://127.0.0.1:7010";
-    c->variant = PA10_VARIANT_7C;
-    c->axis_base = 1;
     int ch;
     unsigned long u;
     while ((ch = getopt_long(argc, argv, "l:r:s:f:qhV", longs, NULL)) != -1) {
+        int e = 0;
         switch (ch) {
         case 'l':
-            c->listen = optarg;
+            e = add_setting(c, "--listen", "pa10-sim.listen", NULL, optarg);
             break;
         case 'r':
-            c->ready_file = optarg;
+            e = add_setting(c, "--ready-file", "pa10-sim.ready_file", NULL, optarg);
             break;
         case 's':
-            c->state_file = optarg;
+            e = add_setting(c, "--state-file", "pa10-sim.state_file", NULL, optarg);
             break;
         case 'f':
-            c->fault = optarg;
+            e = add_setting(c, "--fault", "pa10-sim.fault", NULL, optarg);
             break;
         case 'q':
-            c->quiet = true;
+            e = add_setting(c, "--quiet", "pa10-sim.quiet", "1", NULL);
+            break;
+        case OPT_CONFIG:
+            if (c->nfiles >= PA10_CONFIG_FILES_MAX - 2)
+                return fail_usage("more than %d --config files", PA10_CONFIG_FILES_MAX - 2);
+            c->files[c->nfiles++] = optarg;
             break;
         case 'h':
             usage(stdout);
@@ -243,38 +350,28 @@ static int parse_args(int argc, char **argv, config_t *c)
             printf(PROG " (libpa10) %s\n", pa10_version_string());
             exit(0);
         case OPT_PARAMS:
-            if (!strcmp(optarg, "worst"))
-                c->worst = true;
-            else if (!strcmp(optarg, "default"))
-                c->worst = false;
-            else
+            if (strcmp(optarg, "worst") && strcmp(optarg, "default"))
                 return fail_usage("--params: '%s' is not default or worst", optarg);
+            e = add_setting(c, "--params", "sim.params", NULL, optarg);
             break;
         case OPT_VARIANT:
-            if (!strcmp(optarg, "7c"))
-                c->variant = PA10_VARIANT_7C;
-            else if (!strcmp(optarg, "6c"))
-                c->variant = PA10_VARIANT_6C;
-            else
+            if (strcmp(optarg, "7c") && strcmp(optarg, "6c"))
                 return fail_usage("--variant: '%s' is not 7c or 6c", optarg);
+            e = add_setting(c, "--variant", "arm.variant", NULL, optarg);
             break;
         case OPT_WATCHDOG:
-            if (parse_duration(optarg, &c->watchdog) || c->watchdog < 0.001 || c->watchdog > 10)
-                return fail_usage("--watchdog: '%s' is not a duration in 1ms..10s", optarg);
-            c->has_watchdog = true;
+            e = duration_setting(c, "--watchdog", "sim.watchdog", optarg);
             break;
         case OPT_LAG:
-            if (parse_duration(optarg, &c->lag) || c->lag > 1)
-                return fail_usage("--lag: '%s' is not a duration in 0..1s", optarg);
-            c->has_lag = true;
+            e = duration_setting(c, "--lag", "sim.lag", optarg);
             break;
         case OPT_EXTENDED:
-            c->extended = true;
+            e = add_setting(c, "--extended", "sim.extended_reply", "1", NULL);
             break;
         case OPT_AXIS_BASE:
-            if (parse_uint(optarg, 0, 1, &c->axis_base))
+            if (parse_uint(optarg, 0, 1, &u))
                 return fail_usage("--axis-base: '%s' is not 0 or 1", optarg);
-            c->has_axis_base = true;
+            e = add_setting(c, "--axis-base", "sim.axis_base", NULL, optarg);
             break;
         case OPT_ANGLES:
             if (parse_angles(optarg, c->start.angle))
@@ -314,21 +411,23 @@ static int parse_args(int argc, char **argv, config_t *c)
             c->pinned[u - 1] = true;
             break;
         case OPT_DURATION:
-            if (parse_duration(optarg, &c->duration) || c->duration <= 0)
-                return fail_usage("--duration: '%s' is not a positive duration", optarg);
+            e = duration_setting(c, "--duration", "pa10-sim.duration", optarg);
             break;
         case OPT_PRIORITY:
-            if (parse_uint(optarg, 1, 99, &c->priority))
-                return fail_usage("--priority: '%s' is not a priority 1..99", optarg);
+            if (parse_uint(optarg, 0, 99, &u))
+                return fail_usage("--priority: '%s' is not a priority 1..99 (0: normal)", optarg);
+            e = add_setting(c, "--priority", "pa10-sim.priority", NULL, optarg);
             break;
         default:
             fprintf(stderr, "Try '" PROG " --help'.\n");
             return 2;
         }
+        if (e)
+            return e;
     }
     if (optind < argc)
         return fail_usage("unexpected argument '%s'", argv[optind]);
-    return 0;
+    return resolve(c);
 }
 
 /* ---- time --------------------------------------------------------------------- */
@@ -392,20 +491,7 @@ static void advance_model(daemon_t *d)
 static int setup_model(daemon_t *d)
 {
     const config_t *c = &d->cfg;
-    pa10_sim_params_t p;
-    if (c->worst)
-        pa10_sim_params_worst(&p, c->variant);
-    else
-        pa10_sim_params_default(&p, c->variant);
-    if (c->has_watchdog)
-        p.watchdog = c->watchdog;
-    if (c->has_lag)
-        for (int i = 0; i < PA10_AXES; i++)
-            p.lag[i] = c->lag;
-    p.extended_reply = c->extended;
-    if (c->has_axis_base)
-        p.axis_base = (unsigned)c->axis_base;
-    int rc = pa10_sim_init(&d->model, &p, &c->start);
+    int rc = pa10_sim_init(&d->model, &c->params, &c->start);
     if (rc) {
         fprintf(stderr, PROG ": the start state is not possible: %s\n", pa10_strerror(rc));
         return 1;
@@ -432,9 +518,10 @@ static int setup_link(daemon_t *d, bool crc)
         int rc = pa10_fault_wrap(&d->arm, storage, size, d->cfg.fault, &sim_devlink_ops, &d->dev,
                                  &d->ops);
         if (rc) {
-            fprintf(stderr, PROG ": --fault: %s (%s)\n", pa10_error_detail(&d->arm),
-                    pa10_strerror(rc));
-            return 2;
+            fprintf(stderr, PROG ": %s: %s (%s)\n",
+                    d->cfg.fault_code == 2 ? "--fault" : "pa10-sim.fault",
+                    pa10_error_detail(&d->arm), pa10_strerror(rc));
+            return d->cfg.fault_code;
         }
         d->st = storage;
         d->faults = true;
@@ -451,6 +538,15 @@ static int setup_link(daemon_t *d, bool crc)
     return 0;
 }
 
+/* A listen URI that cannot be served: a usage error from the command line, else 1. */
+static int bad_listen(const daemon_t *d, const char *spec, const char *what)
+{
+    if (d->cfg.listen_code == 2)
+        return fail_usage("--listen: '%s' %s", spec, what);
+    fprintf(stderr, PROG ": pa10-sim.listen: '%s' %s\n", spec, what);
+    return 1;
+}
+
 static int open_udp(daemon_t *d, const char *spec)
 {
     char host[128], port[16];
@@ -460,23 +556,23 @@ static int open_udp(daemon_t *d, const char *spec)
         hb = p + 1;
         he = strchr(hb, ']');
         if (!he || he[1] != ':')
-            return fail_usage("--listen: '%s' is not udp://[IPV6]:PORT", spec);
+            return bad_listen(d, spec, "is not udp://[IPV6]:PORT");
         colon = he + 1;
     } else {
         colon = strrchr(p, ':');
         he = colon;
         if (!colon)
-            return fail_usage("--listen: '%s' is not udp://HOST:PORT", spec);
+            return bad_listen(d, spec, "is not udp://HOST:PORT");
     }
     size_t hl = (size_t)(he - hb);
     if (hl == 0 || hl >= sizeof host || strlen(colon + 1) >= sizeof port || !colon[1])
-        return fail_usage("--listen: '%s' is not udp://HOST:PORT", spec);
+        return bad_listen(d, spec, "is not udp://HOST:PORT");
     memcpy(host, hb, hl);
     host[hl] = '\0';
     strcpy(port, colon + 1);
     unsigned long pn;
     if (parse_uint(port, 0, 65535, &pn))
-        return fail_usage("--listen: bad port in '%s'", spec);
+        return bad_listen(d, spec, "has a bad port");
 
     struct addrinfo hints, *res;
     memset(&hints, 0, sizeof hints);
@@ -774,8 +870,10 @@ int main(int argc, char **argv)
     setvbuf(stdout, NULL, _IOLBF, 0);
 
     bool pty = !strcmp(d->cfg.listen, "pty") || !strcmp(d->cfg.listen, "serial:pty");
-    if (!pty && strncmp(d->cfg.listen, "udp://", 6) != 0)
-        return fail_usage("--listen: '%s' is neither udp://HOST:PORT nor pty", d->cfg.listen);
+    if (!pty && strncmp(d->cfg.listen, "udp://", 6) != 0) {
+        fprintf(stderr, PROG ": listen '%s' is neither udp://HOST:PORT nor pty\n", d->cfg.listen);
+        return d->cfg.listen_code;
+    }
     if ((rc = setup_model(d)) != 0 || (rc = setup_link(d, pty)) != 0)
         return rc;
     rc = pty ? open_pty(d) : open_udp(d, d->cfg.listen);
