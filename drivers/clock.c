@@ -8,19 +8,29 @@
 
 #include "internal.h"
 
-static uint64_t mono_now(void *ctx)
+uint64_t pa10_mono_ns(void)
 {
-    (void)ctx;
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (uint64_t)ts.tv_sec * 1000000000u + (uint64_t)ts.tv_nsec;
 }
 
+struct timespec pa10_ns_to_timespec(uint64_t ns)
+{
+    struct timespec ts = {.tv_sec = (time_t)(ns / 1000000000u), .tv_nsec = (long)(ns % 1000000000u)};
+    return ts;
+}
+
+static uint64_t mono_now(void *ctx)
+{
+    (void)ctx;
+    return pa10_mono_ns();
+}
+
 static int mono_sleep_until(void *ctx, uint64_t t)
 {
     (void)ctx;
-    struct timespec ts = {.tv_sec = (time_t)(t / 1000000000u),
-                          .tv_nsec = (long)(t % 1000000000u)};
+    struct timespec ts = pa10_ns_to_timespec(t);
     int rc;
     do
         rc = clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL);

@@ -9,6 +9,7 @@
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <time.h>
 
 #include <pa10/pa10.h>
 #include <pa10/sim.h>
@@ -38,6 +39,10 @@ void pa10_uri_error(pa10_t *arm, const char *what, const pa10_uri_opt_t *o, cons
 
 /** The host's CLOCK_MONOTONIC clock (drivers/clock.c). */
 void pa10_host_clock(pa10_clock_t *clk);
+/** CLOCK_MONOTONIC now, in nanoseconds. */
+uint64_t pa10_mono_ns(void);
+/** Nanoseconds as a struct timespec (for ppoll and clock_nanosleep). */
+struct timespec pa10_ns_to_timespec(uint64_t ns);
 
 /**
  * Open a transport by URI into `storage` (used by pa10_open and by

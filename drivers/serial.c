@@ -84,19 +84,6 @@ static const struct rate {
 #endif
 };
 
-static uint64_t mono_ns(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (uint64_t)ts.tv_sec * 1000000000u + (uint64_t)ts.tv_nsec;
-}
-
-static struct timespec ns_to_ts(uint64_t ns)
-{
-    struct timespec ts = {.tv_sec = (time_t)(ns / 1000000000u), .tv_nsec = (long)(ns % 1000000000u)};
-    return ts;
-}
-
 /* Put the device back as open found it (best effort: close never fails). */
 static void serial_restore(serial_link_t *s, int fd)
 {
@@ -206,7 +193,7 @@ static int serial_send(void *st, const uint8_t *buf, size_t len)
     int n = pa10_frame_encode(buf, len, s->tx, sizeof s->tx);
     if (n < 0)
         return n;
-    s->t_send = mono_ns();
+    s->t_send = pa10_mono_ns();
     /* A full output queue waits at most the frame's own line time + 2 ms;
      * then the rest of the frame is given up (lost on the wire; the next
      * frame's leading delimiter resynchronises the receiver). */
@@ -224,12 +211,12 @@ static int serial_send(void *st, const uint8_t *buf, size_t len)
             s->err = errno;
             return PA10_EIO;
         }
-        uint64_t now = mono_ns();
+        uint64_t now = pa10_mono_ns();
         if (now >= limit) {
             s->err = EAGAIN;
             return PA10_OK;
         }
-        struct timespec ts = ns_to_ts(limit - now);
+        struct timespec ts = pa10_ns_to_timespec(limit - now);
         struct pollfd pfd = {.fd = s->fd, .events = POLLOUT};
         if (ppoll(&pfd, 1, &ts, NULL) < 0 && errno != EINTR) {
             s->err = errno;
@@ -262,8 +249,8 @@ static int serial_recv(void *st, uint8_t *buf, size_t cap, uint64_t deadline)
         }
         /* VMIN = VTIME = 0 makes read() return 0 when nothing is there, so
          * read only what poll() says is there: then 0 means hang-up. */
-        uint64_t now = mono_ns();
-        struct timespec ts = ns_to_ts(deadline > now ? deadline - now : 0);
+        uint64_t now = pa10_mono_ns();
+        struct timespec ts = pa10_ns_to_timespec(deadline > now ? deadline - now : 0);
         struct pollfd pfd = {.fd = s->fd, .events = POLLIN};
         int pr = ppoll(&pfd, 1, &ts, NULL);
         if (pr < 0) {
@@ -273,7 +260,7 @@ static int serial_recv(void *st, uint8_t *buf, size_t cap, uint64_t deadline)
             return PA10_EIO;
         }
         if (pr == 0) {
-            if (mono_ns() >= deadline)
+            if (pa10_mono_ns() >= deadline)
                 return PA10_ETIMEDOUT;
             continue;
         }

@@ -28,19 +28,12 @@ typedef struct udp_link {
     double max_rate;
 } udp_link_t;
 
-static uint64_t mono_ns(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (uint64_t)ts.tv_sec * 1000000000u + (uint64_t)ts.tv_nsec;
-}
-
 static int udp_send(void *st, const uint8_t *buf, size_t len)
 {
     udp_link_t *u = st;
     if (u->fd < 0)
         return PA10_ECLOSED;
-    u->t_send = mono_ns();
+    u->t_send = pa10_mono_ns();
     for (;;) {
         ssize_t n = send(u->fd, buf, len, 0);
         if (n >= 0) {
@@ -82,12 +75,11 @@ static int udp_recv(void *st, uint8_t *buf, size_t cap, uint64_t deadline)
             u->err = errno; /* ECONNREFUSED: the peer's port is closed */
             return PA10_EIO;
         }
-        uint64_t now = mono_ns();
+        uint64_t now = pa10_mono_ns();
         if (now >= deadline)
             return PA10_ETIMEDOUT;
         uint64_t left = deadline - now;
-        struct timespec ts = {.tv_sec = (time_t)(left / 1000000000u),
-                              .tv_nsec = (long)(left % 1000000000u)};
+        struct timespec ts = pa10_ns_to_timespec(left);
         struct pollfd pfd = {.fd = u->fd, .events = POLLIN};
         int r = ppoll(&pfd, 1, &ts, NULL);
         if (r < 0 && errno != EINTR) {
