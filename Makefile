@@ -79,6 +79,7 @@ SONAME := libpa10.so.$(MAJOR)
 
 PUBLIC_HEADERS := $(sort $(wildcard include/pa10/*.h))
 MAN1 := $(sort $(wildcard docs/*.1))
+MAN3 := $(sort $(wildcard docs/*.3))
 
 .PHONY: all lib tools tests examples bench check unit integration asan ubsan valgrind fuzz \
         cross install uninstall clean demo deps
@@ -236,7 +237,7 @@ export PC_FILE
 
 install: all
 	install -d $(DESTDIR)$(INCLUDEDIR)/pa10 $(DESTDIR)$(LIBDIR) $(DESTDIR)$(PKGCONFIGDIR) \
-	  $(DESTDIR)$(BINDIR) $(DESTDIR)$(MANDIR)/man1
+	  $(DESTDIR)$(BINDIR) $(DESTDIR)$(MANDIR)/man1 $(DESTDIR)$(MANDIR)/man3
 	install -m 644 $(PUBLIC_HEADERS) $(DESTDIR)$(INCLUDEDIR)/pa10/
 	install -m 644 $(STATIC_LIB) $(DESTDIR)$(LIBDIR)/
 	install -m 755 $(SHARED_LIB) $(DESTDIR)$(LIBDIR)/
@@ -245,6 +246,7 @@ install: all
 	printf '%s\n' "$$PC_FILE" > $(DESTDIR)$(PKGCONFIGDIR)/libpa10.pc
 	$(if $(TOOL_BIN),install -m 755 $(TOOL_BIN) $(DESTDIR)$(BINDIR)/)
 	$(if $(MAN1),install -m 644 $(MAN1) $(DESTDIR)$(MANDIR)/man1/)
+	$(if $(MAN3),install -m 644 $(MAN3) $(DESTDIR)$(MANDIR)/man3/)
 
 uninstall:
 	rm -f $(addprefix $(DESTDIR)$(INCLUDEDIR)/pa10/,$(notdir $(PUBLIC_HEADERS)))
@@ -254,6 +256,7 @@ uninstall:
 	  $(DESTDIR)$(PKGCONFIGDIR)/libpa10.pc
 	rm -f $(addprefix $(DESTDIR)$(BINDIR)/,$(TOOLS))
 	rm -f $(addprefix $(DESTDIR)$(MANDIR)/man1/,$(notdir $(MAN1)))
+	rm -f $(addprefix $(DESTDIR)$(MANDIR)/man3/,$(notdir $(MAN3)))
 
 clean:
 	rm -rf $(O) $(O)-asan $(O)-ubsan
