@@ -147,7 +147,8 @@ PA10_API int pa10_config_options(const pa10_config_t *c, pa10_options_t *o, char
  * pa10_config_options). Durations are written in seconds. Writes at most
  * cap bytes (a URI is at most 255 characters). Returns 0, PA10_EINVAL, or
  * PA10_ECONFIG with a message in err (e.g. the URI would be too long).
- * Reads only the configuration; no I/O.
+ * The buffers are the caller's. Reads only the configuration: no I/O, no
+ * allocation, never blocks; may run concurrently with other readers.
  */
 PA10_API int pa10_config_device(const pa10_config_t *c, char *uri, size_t cap, char *err,
                                 size_t errcap);
@@ -156,7 +157,8 @@ PA10_API int pa10_config_device(const pa10_config_t *c, char *uri, size_t cap, c
  * The simulator's parameters from the configuration: arm.variant's
  * default set, or the worst plausible one (sim.params), then every [sim]
  * key that was set (pa10-sim uses it; pa10_config_options puts the same
- * into o->sim_params). Returns 0 or PA10_EINVAL.
+ * into o->sim_params). Returns 0 or PA10_EINVAL. Writes only *p (the
+ * caller's); never blocks; may run concurrently with other readers.
  */
 PA10_API int pa10_config_sim_params(const pa10_config_t *c, pa10_sim_params_t *p);
 
