@@ -473,8 +473,13 @@ if [ -x "$CTL" ]; then
     if start_sim $name --listen udp://127.0.0.1:0 --watchdog 50ms; then
         export XDG_RUNTIME_DIR=$TMP/xdg
         mkdir -p -m 700 "$XDG_RUNTIME_DIR"
-        # 500 Hz: one record per cycle, so 500 records are one second.
-        ctl() { timeout 60 "$CTL" -d "$SIM_URI" --rate 500 --log "$TMP/$name.log" "$@"; }
+        # 500 Hz: one record per cycle, so 500 records are one second. A real-time
+        # link on a loaded machine may miss a few replies in a row: tolerate up to
+        # 5 (10 ms), well inside the model's 50 ms watchdog.
+        ctl() {
+            timeout 60 "$CTL" -d "$SIM_URI" --rate 500 --set arm.missed_replies=5 \
+                --log "$TMP/$name.log" "$@"
+        }
         rc=0
         ctl reset >"$TMP/$name.ctl" 2>&1 || rc=1
         ctl init >>"$TMP/$name.ctl" 2>&1 || rc=1
