@@ -29,6 +29,16 @@ typedef struct axis_acc {
     unsigned long vline, aline, clamped;
 } axis_acc_t;
 
+/* Integrate one held record's motion and keep the extremes of the angle. */
+static void move(axis_acc_t *a, double d)
+{
+    a->pos += d;
+    if (a->pos < a->tmin)
+        a->tmin = a->pos;
+    if (a->pos > a->tmax)
+        a->tmax = a->pos;
+}
+
 typedef struct checker {
     const ctl_opts_t *o;
     pa10_joint_table_t t;
@@ -106,11 +116,7 @@ static void record(checker_t *c, const ctl_input_t *in, const ctl_rec_t *r)
     for (int i = 0; i < PA10_AXES; i++) {
         const pa10_joint_t *j = &c->t.joint[i];
         axis_acc_t *a = &c->ax[i];
-        a->pos += c->prev_v[i] * held;
-        if (a->pos < a->tmin)
-            a->tmin = a->pos;
-        if (a->pos > a->tmax)
-            a->tmax = a->pos;
+        move(a, c->prev_v[i] * held);
         double v = fabs(r->v[i]);
         double acc = fabs(r->v[i] - c->prev_v[i]) * c->rate;
         if (v > a->vmax) {
@@ -154,11 +160,7 @@ static void report(checker_t *c, const ctl_input_t *in)
     uint64_t cycles = c->any ? c->last_c + (c->o->timed ? 1 : c->hold) : 0;
     for (int i = 0; i < PA10_AXES; i++) {
         axis_acc_t *a = &c->ax[i];
-        a->pos += c->prev_v[i] * held;
-        if (a->pos < a->tmin)
-            a->tmin = a->pos;
-        if (a->pos > a->tmax)
-            a->tmax = a->pos;
+        move(a, c->prev_v[i] * held);
     }
     const char *au = c->o->deg ? "deg" : "rad";
     printf("%s: %lu records, %lu lines (%lu blank or comment), %.6g s at %g Hz (%s)\n", in->name,
