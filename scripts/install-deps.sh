@@ -9,7 +9,7 @@
 set -eu
 
 PACKAGES="build-essential pkg-config libcmocka-dev libinih-dev gcc-arm-none-eabi
-libnewlib-arm-none-eabi valgrind socat man-db groff-base"
+libnewlib-arm-none-eabi valgrind man-db groff-base python3"
 
 case "${1:-}" in
 --list) echo $PACKAGES; exit 0 ;;
