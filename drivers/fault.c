@@ -163,6 +163,8 @@ static int fault_recv(void *st, uint8_t *buf, size_t cap, uint64_t deadline)
         }
         if (n <= 0)
             return n;
+        if (n > PA10_LEN_MAX)
+            return PA10_EPROTO; /* longer than any payload: malformed */
         f->stats.replies++;
         if (f->stats.cut)
             continue; /* nothing passes a cut cable */
@@ -314,7 +316,7 @@ int pa10_fault_open(pa10_t *arm, void *storage, size_t size, const char *rest,
 
     const char *hash = strrchr(rest, '#');
     size_t inner_len = hash ? (size_t)(hash - rest) : strlen(rest);
-    char inner[sizeof arm->uri];
+    char inner[PA10_URI_MAX];
     if (inner_len == 0 || inner_len >= sizeof inner) {
         pa10_uri_error(arm, "missing or too long inner URI (fault:URI#options)", NULL, "fault");
         return PA10_EURI;

@@ -14,6 +14,9 @@
 #include <pa10/pa10.h>
 #include <pa10/sim.h>
 
+/** The longest URI accepted, with its terminating NUL. */
+#define PA10_URI_MAX 256
+
 /** One key=value option; strings point into the URI, not terminated. */
 typedef struct pa10_uri_opt {
     const char *key;

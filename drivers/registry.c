@@ -45,18 +45,6 @@ int pa10_transport_open_uri(pa10_t *arm, void *storage, size_t size, const char 
     return PA10_EURI;
 }
 
-/* Re-open a transport without its own reopen: open the URI anew. */
-static int reopen_uri(pa10_t *arm)
-{
-    size_t size;
-    void *st = pa10_transport_storage(arm, &size);
-    const pa10_transport_ops_t *ops;
-    int rc = pa10_transport_open_uri(arm, st, size, arm->uri, &ops);
-    if (rc == PA10_OK)
-        arm->ops = ops;
-    return rc;
-}
-
 int pa10_open_opts(pa10_t *arm, const char *uri, const pa10_options_t *opts)
 {
     if (!arm || !uri)
@@ -66,13 +54,10 @@ int pa10_open_opts(pa10_t *arm, const char *uri, const pa10_options_t *opts)
         arm->opt = *opts;
     else
         pa10_options_default(&arm->opt);
-    size_t len = strlen(uri);
-    if (len >= sizeof arm->uri) {
-        snprintf(arm->detail, sizeof arm->detail, "URI longer than %zu bytes",
-                 sizeof arm->uri - 1);
+    if (strlen(uri) >= PA10_URI_MAX) {
+        snprintf(arm->detail, sizeof arm->detail, "URI longer than %d bytes", PA10_URI_MAX - 1);
         return PA10_EURI;
     }
-    memcpy(arm->uri, uri, len + 1);
 
     size_t size;
     void *st = pa10_transport_storage(arm, &size);
@@ -83,7 +68,6 @@ int pa10_open_opts(pa10_t *arm, const char *uri, const pa10_options_t *opts)
     pa10_clock_t clk;
     if (!ops->clock || ops->clock(st, &clk) != PA10_OK)
         pa10_host_clock(&clk);
-    arm->reopen = reopen_uri;
     rc = pa10_attach(arm, ops, st, &clk, &arm->opt);
     if (rc)
         ops->close(st);

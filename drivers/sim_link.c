@@ -162,7 +162,7 @@ int pa10_sim_link_open(pa10_t *arm, void *storage, size_t size, const char *rest
 
     pa10_sim_params_t p;
     pa10_variant_t variant = arm->opt.joints.variant ? arm->opt.joints.variant : PA10_VARIANT_7C;
-    bool worst = false, has_params = false, has_wd = false, has_lag = false, has_ext = false, has_base = false;
+    bool worst = false, has_params = false, has_variant = false, has_wd = false, has_lag = false, has_ext = false, has_base = false;
     bool ext = false;
     double wd = 0, lag = 0;
     unsigned long base = 1;
@@ -187,6 +187,7 @@ int pa10_sim_link_open(pa10_t *arm, void *storage, size_t size, const char *rest
             else
                 e = PA10_EURI;
         } else if (pa10_uri_key_is(&o, "variant")) {
+            has_variant = true;
             if (o.vlen == 2 && !memcmp(o.val, "7c", 2))
                 variant = PA10_VARIANT_7C;
             else if (o.vlen == 2 && !memcmp(o.val, "6c", 2))
@@ -227,6 +228,12 @@ int pa10_sim_link_open(pa10_t *arm, void *storage, size_t size, const char *rest
         p = arm->opt.sim_params;
     else
         pa10_sim_params_default(&p, variant);
+    if (has_variant) {
+        /* the URI's variant wins over the options' parameters too */
+        pa10_sim_params_t v;
+        pa10_sim_params_default(&v, variant);
+        p.joints = v.joints;
+    }
     if (has_wd)
         p.watchdog = wd;
     if (has_lag)

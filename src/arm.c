@@ -37,7 +37,7 @@ enum phase {
 #define SETTLE_TOL 0.0005 /* rad */
 #define SETTLE_MAX 0.25   /* s */
 
-/* The request's script lives in req.q0..: keep it in a private side array. */
+/* A request is a short script of phases. */
 typedef struct script {
     uint8_t ph[SCRIPT_MAX];
     unsigned n;
@@ -48,9 +48,7 @@ typedef struct script {
 typedef struct arm_private {
     script_t script;
     double hold_timer;     /* s of zero command while waiting to capture hold */
-    double phase_t0;       /* s, start of the current phase (clock) */
     bool phase_started;
-    pa10_op_t last_op;
 } arm_private_t;
 
 _Static_assert(sizeof(arm_private_t) <= sizeof(((pa10_t *)0)->reserved),
@@ -125,6 +123,10 @@ static int check_options(const pa10_options_t *o)
     int rc = pa10_joints_validate(&o->joints);
     if (rc)
         return rc;
+    pa10_limit_params_t lp = o->limits;
+    lp.period = 1.0 / o->rate;
+    if (pa10_limit_params_validate(&lp))
+        return PA10_ERANGE;
     for (int i = 0; i < PA10_AXES; i++) {
         if (o->sign[i] != 1 && o->sign[i] != -1)
             return PA10_ERANGE;
@@ -188,7 +190,7 @@ static void window_push(pa10_t *a, bool ok)
 
 /* ---- entering FAULT -------------------------------------------------------- */
 
-static int send_short(pa10_t *a, char cmd, int tries);
+static int send_short(pa10_t *a, char cmd);
 
 static void enter_fault(pa10_t *a, pa10_fault_kind_t kind, int axis, unsigned code)
 {
@@ -207,7 +209,7 @@ static void enter_fault(pa10_t *a, pa10_fault_kind_t kind, int axis, unsigned co
     /* Stop the cabinet now: E brakes and leaves control mode. On a lost
      * link the cabinet's own watchdog does it. */
     if (a->control_mode && kind != PA10_FAULT_LINK_LOST && kind != PA10_FAULT_IO)
-        (void)send_short(a, PA10_CMD_END, 1);
+        (void)send_short(a, PA10_CMD_END);
     a->control_mode = false;
 }
 
@@ -314,18 +316,12 @@ static int exchange(pa10_t *a, const uint8_t *out, size_t n, pa10_reply_c_t *rep
     return PA10_ETIMEDOUT;
 }
 
-/* A short command (S, E, T, A-less) with up to `tries` attempts. */
-static int send_short(pa10_t *a, char cmd, int tries)
+/* One exchange of a two-byte command (S, E, T). */
+static int send_short(pa10_t *a, char cmd)
 {
-    int rc = PA10_ETIMEDOUT;
-    for (int t = 0; t < tries; t++) {
-        uint8_t out[PA10_LEN_SHORT];
-        pa10_encode_short(out, sizeof out, a->seq, cmd);
-        rc = exchange(a, out, sizeof out, NULL);
-        if (rc != PA10_ETIMEDOUT)
-            break;
-    }
-    return rc;
+    uint8_t out[PA10_LEN_SHORT];
+    pa10_encode_short(out, sizeof out, a->seq, cmd);
+    return exchange(a, out, sizeof out, NULL);
 }
 
 /* ---- supervision ----------------------------------------------------------- */
@@ -744,6 +740,8 @@ static int start_request(pa10_t *a, pa10_op_t op, const double *arg)
 
     if (!in_control_state(st))
         a->next_deadline = 0; /* restart the cycle grid after an idle state */
+    if (st == PA10_STATE_FAULT)
+        a->link.consecutive_missing = 0; /* recovery starts with a clean count */
     memset(&a->req, 0, sizeof a->req);
     a->req.op = op;
     a->req.result = 1;
@@ -751,7 +749,6 @@ static int start_request(pa10_t *a, pa10_op_t op, const double *arg)
         memcpy(a->req.target, target, sizeof target);
     priv(a)->script = s;
     priv(a)->phase_started = false;
-    priv(a)->last_op = op;
     return PA10_OK;
 }
 
@@ -765,7 +762,6 @@ static void next_phase(pa10_t *a)
 {
     a->req.phase++;
     a->req.step = 0;
-    a->req.tries = 0;
     priv(a)->phase_started = false;
     priv(a)->hold_timer = 0.0;
 }
@@ -785,7 +781,7 @@ static int dwell(pa10_t *a, uint16_t word, double d, bool servo_expected, bool *
 
 static int short_phase(pa10_t *a, char cmd, bool *done)
 {
-    int rc = send_short(a, cmd, 1);
+    int rc = send_short(a, cmd);
     *done = false;
     if (rc == PA10_OK) {
         *done = true;
@@ -804,7 +800,7 @@ static int short_phase(pa10_t *a, char cmd, bool *done)
 
 static int do_reopen(pa10_t *a)
 {
-    int rc = a->ops->reopen ? a->ops->reopen(a->tstate) : a->reopen ? a->reopen(a) : PA10_ENOTSUP;
+    int rc = a->ops->reopen ? a->ops->reopen(a->tstate) : PA10_ENOTSUP;
     if (rc == PA10_OK) {
         a->state = PA10_STATE_OPEN;
         a->link.consecutive_missing = 0;
@@ -839,6 +835,8 @@ static void quick_phase(pa10_t *a, enum phase p)
         a->state = PA10_STATE_MONITOR;
         a->sp_valid = false;
         a->holding = false;
+        memset(&a->fault, 0, sizeof a->fault);
+        a->fault.axis = -1;
         break;
     default:
         break;
@@ -1051,6 +1049,34 @@ int pa10_cycle(pa10_t *a)
 
 /* ---- blocking calls ------------------------------------------------------ */
 
+/*
+ * A cancelled request stops safely. During a motion of an arm that is
+ * already holding (init's trajectory, move_to, off) it decelerates and
+ * holds there: HOLD. Anywhere else in a sequence (between S and the
+ * captured hold target, in a dwell, before E) the servo state and the
+ * feedback may not be fresh, so the cabinet is sent E (brakes on, stop
+ * mode) and the arm is OPEN: reset again.
+ */
+static void cancel(pa10_t *a)
+{
+    enum phase p = (enum phase)priv(a)->script.ph[a->req.phase];
+    a->req.op = PA10_OP_NONE;
+    a->req.result = PA10_ECANCELED;
+    a->sp_valid = false;
+    a->holding = false;
+    if ((p == PH_TRAJ || p == PH_SETTLE || p == PH_WAIT_HOLD) &&
+        (a->state == PA10_STATE_HOLD || a->state == PA10_STATE_ACTIVE)) {
+        a->state = PA10_STATE_HOLD;
+        return;
+    }
+    if (a->control_mode) {
+        (void)send_short(a, PA10_CMD_END);
+        a->control_mode = false;
+    }
+    if (in_control_state(a->state))
+        a->state = PA10_STATE_OPEN;
+}
+
 static int run_request(pa10_t *a)
 {
     for (;;) {
@@ -1064,14 +1090,7 @@ static int run_request(pa10_t *a)
          * still in progress can be cancelled */
         bool stop = a->cycle_fn && a->cycle_fn(a, a->cycle_ctx);
         if (stop && a->req.op != PA10_OP_NONE) {
-            /* cancelled: stop safely where we are */
-            a->req.op = PA10_OP_NONE;
-            a->req.result = PA10_ECANCELED;
-            if (a->control_mode && a->state != PA10_STATE_MONITOR) {
-                a->state = PA10_STATE_HOLD;
-                a->holding = false;
-                a->sp_valid = false;
-            }
+            cancel(a);
             return PA10_ECANCELED;
         }
     }
@@ -1396,19 +1415,13 @@ int pa10_attach(pa10_t *a, const pa10_transport_ops_t *ops, void *state,
         }
     }
 
-    char detail[sizeof a->detail];
-    memcpy(detail, a->detail, sizeof detail);
-    int (*reopen)(pa10_t *) = a->reopen;
-    char uri[sizeof a->uri];
-    memcpy(uri, a->uri, sizeof uri);
-    memset(a, 0, offsetof(pa10_t, transport));
-    memcpy(a->detail, detail, sizeof detail);
-    memcpy(a->uri, uri, sizeof uri);
-    a->reopen = reopen;
+    memset(a, 0, offsetof(pa10_t, transport)); /* all but the transport's own state */
 
     a->magic = ARM_MAGIC;
     a->opt = o;
     a->opt.limits.period = 1.0 / o.rate;
+    if (props.virtual_time)
+        a->opt.pacing = true; /* simulated time only advances by pacing; it costs nothing */
     a->ops = ops;
     a->tstate = state;
     a->clock = clk;

@@ -60,6 +60,15 @@ int pa10_limit_params_default(pa10_limit_params_t *p, double period)
 }
 
 /* Parameters the checker can work with: finite, positive where needed. */
+static bool params_ok(const pa10_limit_params_t *p);
+
+int pa10_limit_params_validate(const pa10_limit_params_t *p)
+{
+    if (p == NULL)
+        return PA10_EINVAL;
+    return params_ok(p) ? PA10_OK : PA10_ERANGE;
+}
+
 static bool params_ok(const pa10_limit_params_t *p)
 {
     if (!(isfinite(p->period) && p->period > 0.0))

@@ -1435,6 +1435,116 @@ static int cancel_cb(pa10_t *a, void *ctx)
     return ++*n >= cancel_after;
 }
 
+/* Cancelled in the middle of a reset (after S, before the hold target is
+ * captured): the arm must not move, the cabinet gets E, the arm is OPEN. */
+static void test_cancel_mid_reset_is_safe(void **unused)
+{
+    (void)unused;
+    open_uri(&A, "sim:?angles=30,20,10,20,10,10,10");
+    int calls = 0;
+    cancel_after = 9; /* 7 A, then S, then the first servo-on dwell cycle */
+    ok(pa10_set_cycle_callback(&A, cancel_cb, &calls));
+    assert_int_equal(pa10_reset(&A), PA10_ECANCELED);
+    ok(pa10_set_cycle_callback(&A, NULL, NULL));
+    assert_int_equal(pa10_get_state(&A), PA10_STATE_OPEN);
+    assert_int_equal(mstate(&A).mode, PA10_SIM_STOP);
+    double s1 = true_angle(&A, S1), e1 = true_angle(&A, E1);
+    assert_int_equal(pa10_on(&A), PA10_ESTATE);
+    cycles(&A, 3000);
+    assert_true(fabs(true_angle(&A, S1) - s1) < 1e-3);
+    assert_true(fabs(true_angle(&A, E1) - e1) < 1e-3);
+    /* a new reset recovers and holds where the arm is */
+    ok(pa10_reset(&A));
+    cycles(&A, 500);
+    assert_true(fabs(true_angle(&A, S1) - s1) < 1e-3);
+    pa10_close(&A);
+}
+
+/* Opening over a handle full of garbage leaves nothing of it behind. */
+static void test_open_over_garbage(void **unused)
+{
+    (void)unused;
+    memset(&B, 0xAA, sizeof B);
+    ok(pa10_open(&B, "sim:"));
+    assert_string_equal(pa10_error_detail(&B), "");
+    ok(pa10_reset(&B));
+    ok(pa10_end(&B));
+    ok(pa10_reset(&B)); /* reopens the simulated link */
+    ok(pa10_end(&B));
+    pa10_close(&B);
+}
+
+/* On a simulated clock pacing cannot be switched off: time would stand still. */
+static void test_pacing_off_on_virtual_time(void **unused)
+{
+    (void)unused;
+    pa10_options_t o;
+    ok(pa10_options_default(&o));
+    o.pacing = false;
+    ok(pa10_open_opts(&A, "sim:", &o));
+    ok(pa10_reset(&A));
+    assert_int_equal(pa10_get_state(&A), PA10_STATE_HOLD);
+    pa10_close(&A);
+}
+
+/* The limit checker's parameters are checked when the arm is opened. */
+static void test_bad_limit_params_refused(void **unused)
+{
+    (void)unused;
+    pa10_options_t o;
+    ok(pa10_options_default(&o));
+    o.limits.lag = -1.0;
+    assert_int_equal(pa10_open_opts(&A, "sim:", &o), PA10_ERANGE);
+    ok(pa10_options_default(&o));
+    o.limits.brake_decel[W2] = 0.0;
+    assert_int_equal(pa10_open_opts(&A, "sim:", &o), PA10_ERANGE);
+    ok(pa10_options_default(&o));
+    o.limits.return_fraction = NAN;
+    assert_int_equal(pa10_open_opts(&A, "sim:", &o), PA10_ERANGE);
+}
+
+/* The URI's variant wins over simulator parameters carried by the options. */
+static void test_uri_variant_over_option_params(void **unused)
+{
+    (void)unused;
+    pa10_options_t o;
+    ok(pa10_options_default(&o));
+    o.sim_params_set = true;
+    ok(pa10_sim_params_default(&o.sim_params, PA10_VARIANT_7C));
+    ok(pa10_open_opts(&A, "sim:?variant=6c", &o));
+    pa10_sim_t *m = model(&A);
+    double v[7] = {0, 0, 0.5, 0, 0, 0, 0};
+    ok(pa10_init(&A));
+    ok(pa10_on(&A));
+    (void)m;
+    stream(&A, v, 500);
+    /* S3 is frozen on the model: it never moves, whatever is asked */
+    assert_true(fabs(true_angle(&A, S3)) < 1e-9);
+    pa10_close(&A);
+}
+
+/* monitor out of FAULT: the old fault is no longer reported. */
+static void test_monitor_clears_fault_report(void **unused)
+{
+    (void)unused;
+    arm_in(&A, PA10_STATE_HOLD);
+    ok(pa10_sim_raise_alarm(model(&A), E2, PA10_ALARM_OVER_CURRENT));
+    pa10_cycle(&A);
+    assert_int_equal(pa10_get_state(&A), PA10_STATE_FAULT);
+    pa10_fault_info_t f;
+    ok(pa10_get_fault(&A, &f));
+    assert_int_equal(f.kind, PA10_FAULT_AXIS_ALARM);
+    /* clear the cause on the model, as an operator would at the cabinet */
+    uint8_t a_cmd[PA10_LEN_A], rep[PA10_LEN_C_REPLY_EXT];
+    pa10_encode_a(a_cmd, sizeof a_cmd, 0, (uint16_t)(E2 + 1));
+    pa10_sim_handle(model(&A), a_cmd, sizeof a_cmd, rep, sizeof rep);
+    ok(pa10_monitor(&A));
+    assert_int_equal(pa10_get_state(&A), PA10_STATE_MONITOR);
+    ok(pa10_get_fault(&A, &f));
+    assert_int_equal(f.kind, PA10_FAULT_NONE);
+    pa10_close(&A);
+}
+
 static void test_callback_called_and_cancels(void **unused)
 {
     (void)unused;
@@ -1665,6 +1775,12 @@ int main(void)
         cmocka_unit_test(test_request_matches_blocking),
         cmocka_unit_test(test_request_errors),
         cmocka_unit_test(test_callback_called_and_cancels),
+        cmocka_unit_test(test_cancel_mid_reset_is_safe),
+        cmocka_unit_test(test_open_over_garbage),
+        cmocka_unit_test(test_pacing_off_on_virtual_time),
+        cmocka_unit_test(test_bad_limit_params_refused),
+        cmocka_unit_test(test_uri_variant_over_option_params),
+        cmocka_unit_test(test_monitor_clears_fault_report),
         cmocka_unit_test(test_feedback_and_stats),
         cmocka_unit_test(test_pacing_grid_and_overrun),
         cmocka_unit_test(test_user_frames),

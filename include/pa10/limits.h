@@ -67,6 +67,13 @@ typedef struct pa10_limit_params {
 PA10_API int pa10_limit_params_default(pa10_limit_params_t *p, double period);
 
 /**
+ * Check parameters the way pa10_limit_check does: finite, period > 0,
+ * times >= 0, brake decelerations > 0, return_fraction in 0..1. Returns 0,
+ * PA10_EINVAL (NULL) or PA10_ERANGE.
+ */
+PA10_API int pa10_limit_params_validate(const pa10_limit_params_t *p);
+
+/**
  * The largest speed (rad/s, >= 0) toward a software limit that leaves the
  * axis able to stop before it: the smaller of
  *   host stop:  v*(4*lag + period) + v²/(2*max_accel)          <= d

@@ -174,7 +174,7 @@ typedef struct pa10_request {
     int phase;
     int result;
     uint64_t t0;
-    unsigned step, tries;
+    unsigned step;
     double q0[PA10_AXES], dq[PA10_AXES], target[PA10_AXES];
     double sdot, sddot, duration;
 } pa10_request_t;
@@ -189,8 +189,6 @@ typedef struct pa10 {
     const pa10_transport_ops_t *ops;
     void *tstate;
     pa10_clock_t clock;
-    int (*reopen)(struct pa10 *arm);
-    char uri[256];
     uint64_t period_ns, next_deadline, last_start;
     uint8_t seq;
     uint8_t missed_seq[4];
@@ -306,8 +304,10 @@ PA10_API int pa10_get_angles(const pa10_t *arm, double th[PA10_AXES]);
  * One cycle: wait for the cycle's absolute deadline (when pacing is on),
  * then one lock-step exchange: limit check, C command, reply, supervision.
  * In states without traffic (OPEN, ENDED, FAULT, BRAKE_RELEASE) it only
- * keeps time. Returns 0, PA10_EFAULT (entered FAULT in this cycle),
- * PA10_ESTATE (CLOSED), PA10_EIO.
+ * keeps time. On a simulated clock pacing is always on (waiting costs no
+ * time there). Returns 0, PA10_EFAULT (entered FAULT in this cycle; a
+ * transport error is such a FAULT too: pa10_get_fault, pa10_last_os_error),
+ * PA10_ESTATE (CLOSED), PA10_EINVAL (not an opened handle).
  */
 PA10_API int pa10_cycle(pa10_t *arm);
 
