@@ -957,7 +957,8 @@ static int request_step(pa10_t *a)
             break;
         }
         if (rc == PA10_EFAULT && r->op == PA10_OP_END) {
-            /* end goes on to E (if the link is alive) and close */
+            /* end goes on to close the link (entering FAULT already sent E
+             * where the link was alive) */
             while ((unsigned)r->phase < s->n && s->ph[r->phase] != PH_CLOSE)
                 r->phase++;
             if (a->fault.kind == PA10_FAULT_LINK_LOST || a->fault.kind == PA10_FAULT_IO)

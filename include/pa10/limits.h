@@ -9,10 +9,10 @@
  *      axis, so the arm decelerates;
  *   2. speed clamp to ±max_speed;
  *   3. acceleration limit: |cmd - prev| <= max_accel * period;
- *   4. braking-distance shrink near each software limit (may decelerate
+ *   4. a joint at or beyond a software limit may only move back toward its
+ *      range, at most at return_fraction * max_speed; then the
+ *      braking-distance shrink near each software limit (may decelerate
  *      harder than stage 3 allows, never accelerate);
- *      a joint at or beyond a software limit may only move back toward its
- *      range, at most at return_fraction * max_speed;
  *   5. conversion to speed counts, never above floor(max_speed * 5000).
  * Unused slots (S3 on a PA10-6C) always get 0.
  *
