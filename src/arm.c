@@ -37,6 +37,8 @@ enum phase {
 #define SETTLE_TOL 0.0005 /* rad */
 #define SETTLE_MAX 0.25   /* s */
 
+static const double zero[PA10_AXES]; /* a velocity vector of zeros */
+
 /* A request is a short script of phases. */
 typedef struct script {
     uint8_t ph[SCRIPT_MAX];
@@ -324,6 +326,18 @@ static int send_short(pa10_t *a, char cmd)
     return exchange(a, out, sizeof out, NULL);
 }
 
+/* An exchange failed for good: too many missing replies, or the transport. */
+static int link_failed(pa10_t *a, int rc)
+{
+    if (rc == PA10_ELINK) {
+        set_detail(a, "no reply from the servo driver: link lost");
+        enter_fault(a, PA10_FAULT_LINK_LOST, -1, 0);
+    } else {
+        enter_fault(a, PA10_FAULT_IO, -1, 0);
+    }
+    return PA10_EFAULT;
+}
+
 /* ---- supervision ----------------------------------------------------------- */
 
 /*
@@ -420,7 +434,6 @@ static int control_exchange(pa10_t *a, uint16_t word, const double want[PA10_AXE
 {
     double cmd[PA10_AXES];
     int16_t counts[PA10_AXES];
-    static const double zero[PA10_AXES];
     const bool moving = (word & PA10_CW_SERVO) && !(word & PA10_CW_BRAKE);
     int lrc = pa10_limit_check(&a->opt.joints, &a->opt.limits, a->cmd, a->fb.angle,
                                moving ? want : zero, cmd, counts, &a->clamps);
@@ -458,15 +471,9 @@ static int control_exchange(pa10_t *a, uint16_t word, const double want[PA10_AXE
             return PA10_EFAULT;
         return PA10_OK;
     }
-    if (rc == PA10_ELINK) {
-        set_detail(a, "no reply from the servo driver: link lost");
-        enter_fault(a, PA10_FAULT_LINK_LOST, -1, 0);
-        return PA10_EFAULT;
-    }
     if (rc == PA10_ETIMEDOUT)
         return rc;
-    enter_fault(a, PA10_FAULT_IO, -1, 0);
-    return PA10_EFAULT;
+    return link_failed(a, rc);
 }
 
 /* ---- motion sources ------------------------------------------------------ */
@@ -773,7 +780,6 @@ static int dwell(pa10_t *a, uint16_t word, double d, bool servo_expected, bool *
         priv(a)->phase_started = true;
         a->req.t0 = now(a);
     }
-    static const double zero[PA10_AXES];
     int rc = control_exchange(a, word, zero, servo_expected);
     *done = secs(now(a) - a->req.t0) + 0.5 / a->opt.rate >= d;
     return rc;
@@ -789,13 +795,7 @@ static int short_phase(pa10_t *a, char cmd, bool *done)
     }
     if (rc == PA10_ETIMEDOUT)
         return PA10_OK; /* retried next cycle */
-    if (rc == PA10_ELINK) {
-        set_detail(a, "no reply from the servo driver: link lost");
-        enter_fault(a, PA10_FAULT_LINK_LOST, -1, 0);
-        return PA10_EFAULT;
-    }
-    enter_fault(a, PA10_FAULT_IO, -1, 0);
-    return PA10_EFAULT;
+    return link_failed(a, rc);
 }
 
 static int do_reopen(pa10_t *a)
@@ -896,16 +896,10 @@ static int request_step(pa10_t *a)
             uint8_t out[PA10_LEN_A];
             pa10_encode_a(out, sizeof out, a->seq, (uint16_t)(r->step + a->opt.axis_base));
             int e = exchange(a, out, sizeof out, NULL);
-            if (e == PA10_OK) {
+            if (e == PA10_OK)
                 r->step++;
-            } else if (e == PA10_ELINK) {
-                set_detail(a, "no reply to alarm clear: link lost");
-                enter_fault(a, PA10_FAULT_LINK_LOST, -1, 0);
-                rc = PA10_EFAULT;
-            } else if (e != PA10_ETIMEDOUT) {
-                enter_fault(a, PA10_FAULT_IO, -1, 0);
-                rc = PA10_EFAULT;
-            }
+            else if (e != PA10_ETIMEDOUT)
+                rc = link_failed(a, e);
             break;
         }
         case PH_START:
@@ -1032,8 +1026,7 @@ int pa10_cycle(pa10_t *a)
             rc = run_motion(a);
             break;
         case PA10_STATE_MONITOR: {
-            static const double zero[PA10_AXES];
-            rc = control_exchange(a, a->opt.servo_off_word, zero, false);
+                    rc = control_exchange(a, a->opt.servo_off_word, zero, false);
             break;
         }
         default:
