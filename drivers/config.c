@@ -15,6 +15,8 @@
 
 #include <pa10/config.h>
 
+#include "internal.h"
+
 enum type {
     T_STRING,  /* text up to PA10_CONFIG_PATH_MAX - 1 */
     T_NUMBER,  /* finite double in [min, max] */
@@ -31,10 +33,6 @@ enum type {
     T_LISTEN   /* pa10-sim's udp://HOST:PORT, pty or serial:pty */
 };
 
-/* The line rates docs/transports.md lists for serial: (baud=N). */
-static const unsigned long bauds[] = {9600,    19200,   38400,   57600,   115200,  230400,
-                                      460800,  500000,  576000,  921600,  1000000, 1152000,
-                                      1500000, 2000000, 2500000, 3000000, 3500000, 4000000};
 
 typedef struct key {
     const char *section;
@@ -263,16 +261,11 @@ static bool parse_value(const cfg_key_t *k, const char *value, pa10_config_value
             msg(why, cap, "must be a whole number");
             return false;
         }
-        for (size_t i = 0; i < sizeof bauds / sizeof bauds[0]; i++) {
-            if (d == (double)bauds[i]) {
-                *num(v, k) = d;
-                return true;
-            }
+        if (d > 0 && d <= 4e9 && pa10_serial_baud_supported((unsigned long)d)) {
+            *num(v, k) = d;
+            return true;
         }
-        msg(why, cap, "%g is not a standard line rate (9600, 19200, 38400, 57600, 115200, "
-                      "230400, 460800, 500000, 576000, 921600, 1000000, 1152000, 1500000, "
-                      "2000000, 2500000, 3000000, 3500000, 4000000)",
-            d);
+        msg(why, cap, "%g is not a line rate serial: supports (docs/transports.md lists them)", d);
         return false;
     case T_VARIANT:
         if (!strcasecmp(value, "7c") || !strcasecmp(value, "6c")) {

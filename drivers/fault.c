@@ -372,16 +372,9 @@ int pa10_fault_get_stats(pa10_t *arm, pa10_fault_stats_t *out)
 {
     if (!arm || !out)
         return PA10_EINVAL;
-    void *st;
-    const pa10_transport_ops_t *ops = pa10_get_transport(arm, &st);
-    while (ops) {
-        if (ops == &fault_ops) {
-            *out = ((fault_t *)st)->stats;
-            return PA10_OK;
-        }
-        void *in = NULL;
-        ops = pa10_fault_inner(ops, st, &in);
-        st = in;
-    }
-    return PA10_ENOTSUP;
+    const fault_t *f = pa10_transport_layer(arm, &fault_ops);
+    if (!f)
+        return PA10_ENOTSUP;
+    *out = f->stats;
+    return PA10_OK;
 }

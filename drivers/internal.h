@@ -54,10 +54,17 @@ struct timespec pa10_ns_to_timespec(uint64_t ns);
 int pa10_transport_open_uri(pa10_t *arm, void *storage, size_t size, const char *uri,
                             const pa10_transport_ops_t **ops);
 
+/** True when serial: can run at this line rate on this platform. */
+bool pa10_serial_baud_supported(unsigned long baud);
+
+/**
+ * The state of the first layer of the arm's transport whose ops table is
+ * `ops`, looking through wrappers; NULL if there is none.
+ */
+void *pa10_transport_layer(pa10_t *arm, const pa10_transport_ops_t *ops);
+
 /** Wrappers: the transport a wrapper wraps (NULL if `ops` is not a wrapper). */
 const pa10_transport_ops_t *pa10_fault_inner(const pa10_transport_ops_t *ops, void *st,
                                              void **inner_st);
-/** The model of a sim: transport state, or NULL if `ops` is not sim's. */
-pa10_sim_t *pa10_sim_link_model_of(const pa10_transport_ops_t *ops, void *st);
 
 #endif

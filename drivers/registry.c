@@ -79,17 +79,14 @@ int pa10_open(pa10_t *arm, const char *uri)
     return pa10_open_opts(arm, uri, NULL);
 }
 
-pa10_sim_t *pa10_sim_link_model(pa10_t *arm)
+void *pa10_transport_layer(pa10_t *arm, const pa10_transport_ops_t *want)
 {
-    void *st;
+    void *st = NULL;
     const pa10_transport_ops_t *ops = pa10_get_transport(arm, &st);
-    while (ops) {
-        pa10_sim_t *m = pa10_sim_link_model_of(ops, st);
-        if (m)
-            return m;
+    while (ops && ops != want) {
         void *in = NULL;
         ops = pa10_fault_inner(ops, st, &in);
         st = in;
     }
-    return NULL;
+    return ops ? st : NULL;
 }

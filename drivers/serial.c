@@ -84,6 +84,14 @@ static const struct rate {
 #endif
 };
 
+bool pa10_serial_baud_supported(unsigned long baud)
+{
+    for (size_t i = 0; i < sizeof rates / sizeof rates[0]; i++)
+        if (rates[i].baud == baud)
+            return true;
+    return false;
+}
+
 /* Put the device back as open found it (best effort: close never fails). */
 static void serial_restore(serial_link_t *s, int fd)
 {

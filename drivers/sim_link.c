@@ -254,7 +254,8 @@ int pa10_sim_link_open(pa10_t *arm, void *storage, size_t size, const char *rest
     return PA10_OK;
 }
 
-pa10_sim_t *pa10_sim_link_model_of(const pa10_transport_ops_t *ops, void *st)
+pa10_sim_t *pa10_sim_link_model(pa10_t *arm)
 {
-    return ops == &sim_ops ? &((sim_link_t *)st)->model : NULL;
+    sim_link_t *s = pa10_transport_layer(arm, &sim_ops);
+    return s ? &s->model : NULL;
 }
