@@ -234,76 +234,68 @@ static const pa10_transport_ops_t fault_ops = {
     .reopen = fault_reopen,
 };
 
+/* The options of a fault: URI, as parsed. */
+typedef struct fault_opts {
+    fault_t *f;
+    bool delayp_set;
+} fault_opts_t;
+
+static int fault_option(void *ctx, const pa10_uri_opt_t *o)
+{
+    static const struct {
+        const char *key;
+        size_t off;
+    } probs[] = {
+        {"drop", offsetof(fault_t, p_drop)},       {"txdrop", offsetof(fault_t, p_txdrop)},
+        {"delayp", offsetof(fault_t, p_delay)},    {"dup", offsetof(fault_t, p_dup)},
+        {"reorder", offsetof(fault_t, p_reorder)}, {"corrupt", offsetof(fault_t, p_corrupt)},
+        {"truncate", offsetof(fault_t, p_trunc)},  {"badcmd", offsetof(fault_t, p_badcmd)},
+        {"seq", offsetof(fault_t, p_seq)},
+    };
+    fault_opts_t *fo = ctx;
+    fault_t *f = fo->f;
+    for (size_t k = 0; k < sizeof probs / sizeof probs[0]; k++) {
+        if (pa10_uri_key_is(o, probs[k].key)) {
+            if (probs[k].off == offsetof(fault_t, p_delay))
+                fo->delayp_set = true;
+            return pa10_uri_double(o, 0.0, 1.0, (double *)(void *)((char *)f + probs[k].off));
+        }
+    }
+    unsigned long u = 0;
+    double d = 0.0;
+    int e;
+    if (pa10_uri_key_is(o, "delay")) {
+        e = pa10_uri_duration(o, 0.0, 10.0, &d);
+        if (!e) /* d is set only on success */
+            f->delay_ns = (uint64_t)(d * 1e9 + 0.5);
+    } else if (pa10_uri_key_is(o, "cut")) {
+        e = pa10_uri_uint(o, 1, 0xFFFFFFFFul, &u);
+        if (!e)
+            f->stats.cut_after = u;
+    } else if (pa10_uri_key_is(o, "seed")) {
+        e = pa10_uri_uint(o, 0, 0xFFFFFFFFul, &u);
+        if (!e)
+            f->rng = (uint64_t)u * 0x9E3779B97F4A7C15ULL + 1;
+    } else {
+        e = PA10_URI_UNKNOWN;
+    }
+    return e;
+}
+
 /* Fresh wrapper state with the options after '#' (NULL: none). */
 static int fault_init(pa10_t *arm, fault_t *f, const char *opts)
 {
     memset(f, 0, sizeof *f);
     f->rng = 1;
     f->reorder_slot = -1;
-    bool delayp_set = false;
+    fault_opts_t fo = {f, false};
     if (opts) {
-        const char *cur = opts;
-        pa10_uri_opt_t o;
-        int r;
-        while ((r = pa10_uri_next_opt(&cur, NULL, &o)) == 1) {
-            static const struct {
-                const char *key;
-                size_t off;
-            } probs[] = {
-                {"drop", offsetof(fault_t, p_drop)},       {"txdrop", offsetof(fault_t, p_txdrop)},
-                {"delayp", offsetof(fault_t, p_delay)},    {"dup", offsetof(fault_t, p_dup)},
-                {"reorder", offsetof(fault_t, p_reorder)}, {"corrupt", offsetof(fault_t, p_corrupt)},
-                {"truncate", offsetof(fault_t, p_trunc)},  {"badcmd", offsetof(fault_t, p_badcmd)},
-                {"seq", offsetof(fault_t, p_seq)},
-            };
-            int e = PA10_EURI;
-            bool known = false;
-            for (size_t k = 0; k < sizeof probs / sizeof probs[0]; k++) {
-                if (pa10_uri_key_is(&o, probs[k].key)) {
-                    known = true;
-                    e = pa10_uri_double(&o, 0.0, 1.0, (double *)(void *)((char *)f + probs[k].off));
-                    if (k == 2)
-                        delayp_set = true;
-                }
-            }
-            unsigned long u = 0;
-            double d = 0.0;
-            if (known) {
-                /* handled */
-            } else if (pa10_uri_key_is(&o, "delay")) {
-                known = true;
-                e = pa10_uri_duration(&o, 0.0, 10.0, &d);
-                if (!e) /* d is set only on success */
-                    f->delay_ns = (uint64_t)(d * 1e9 + 0.5);
-            } else if (pa10_uri_key_is(&o, "cut")) {
-                known = true;
-                e = pa10_uri_uint(&o, 1, 0xFFFFFFFFul, &u);
-                if (!e)
-                    f->stats.cut_after = u;
-            } else if (pa10_uri_key_is(&o, "seed")) {
-                known = true;
-                e = pa10_uri_uint(&o, 0, 0xFFFFFFFFul, &u);
-                if (!e)
-                    f->rng = (uint64_t)u * 0x9E3779B97F4A7C15ULL + 1;
-            }
-            if (!known) {
-                pa10_uri_error(arm, "unknown option", &o, "fault");
-                return PA10_EURI;
-            }
-            if (e) {
-                pa10_uri_error(arm, e == PA10_ERANGE ? "value out of range" : "bad value", &o,
-                               "fault");
-                return e;
-            }
-        }
-        if (r < 0) {
-            pa10_uri_error(arm, "malformed option list (want key=value&...)", NULL, "fault");
-            return PA10_EURI;
-        }
+        int rc = pa10_uri_each(arm, "fault", opts, fault_option, &fo);
+        if (rc)
+            return rc;
     }
-    if (f->delay_ns && !delayp_set)
-        f->p_delay = 1.0;
-
+    if (f->delay_ns && !fo.delayp_set)
+        f->p_delay = 1.0; /* delay= alone delays every reply */
     return PA10_OK;
 }
 

@@ -37,6 +37,20 @@ int pa10_uri_duration(const pa10_uri_opt_t *o, double lo, double hi, double *out
 int pa10_uri_uint(const pa10_uri_opt_t *o, unsigned long lo, unsigned long hi, unsigned long *out);
 /** Parse a boolean: 1/0, true/false, yes/no, on/off. */
 int pa10_uri_bool(const pa10_uri_opt_t *o, bool *out);
+/** An option handler's answer for a key it does not know. */
+#define PA10_URI_UNKNOWN 1
+
+/** Handles one option: 0, PA10_URI_UNKNOWN, or the parser's error for its value. */
+typedef int (*pa10_uri_opt_fn)(void *ctx, const pa10_uri_opt_t *o);
+
+/**
+ * Run `fn` over every option of "k=v&k=v" (up to '\0'). The first unknown
+ * key, bad value or malformed list writes a detail naming the option and
+ * `scheme` and returns PA10_EURI or the value's error.
+ */
+int pa10_uri_each(pa10_t *arm, const char *scheme, const char *opts, pa10_uri_opt_fn fn,
+                  void *ctx);
+
 /** Write "unknown option 'key' for scheme" (or another message) into the handle's detail. */
 void pa10_uri_error(pa10_t *arm, const char *what, const pa10_uri_opt_t *o, const char *scheme);
 

@@ -344,6 +344,26 @@ static const pa10_transport_ops_t serial_ops = {
     .reopen = serial_reopen,
 };
 
+static int serial_option(void *ctx, const pa10_uri_opt_t *o)
+{
+    serial_link_t *s = ctx;
+    double d = 0.0;
+    unsigned long u = 0;
+    int e;
+    if (pa10_uri_key_is(o, "baud")) {
+        e = pa10_uri_uint(o, 1, 100000000ul, &u);
+        s->baud = u;
+    } else if (pa10_uri_key_is(o, "timeout")) {
+        e = pa10_uri_duration(o, 0.0, 10.0, &d);
+        s->timeout_ns = (uint64_t)(d * 1e9 + 0.5);
+    } else if (pa10_uri_key_is(o, "low_latency")) {
+        e = pa10_uri_bool(o, &s->low_latency);
+    } else {
+        e = PA10_URI_UNKNOWN;
+    }
+    return e;
+}
+
 int pa10_serial_open(pa10_t *arm, void *storage, size_t size, const char *rest,
                      const pa10_transport_ops_t **ops)
 {
@@ -367,34 +387,9 @@ int pa10_serial_open(pa10_t *arm, void *storage, size_t size, const char *rest,
     s->path[plen] = '\0';
 
     const char *cur = q ? q + 1 : rest + plen;
-    pa10_uri_opt_t o;
-    int r;
-    while ((r = pa10_uri_next_opt(&cur, NULL, &o)) == 1) {
-        int e;
-        double d = 0.0;
-        unsigned long u = 0;
-        if (pa10_uri_key_is(&o, "baud")) {
-            e = pa10_uri_uint(&o, 1, 100000000ul, &u);
-            s->baud = u;
-        } else if (pa10_uri_key_is(&o, "timeout")) {
-            e = pa10_uri_duration(&o, 0.0, 10.0, &d);
-            s->timeout_ns = (uint64_t)(d * 1e9 + 0.5);
-        } else if (pa10_uri_key_is(&o, "low_latency")) {
-            e = pa10_uri_bool(&o, &s->low_latency);
-        } else {
-            pa10_uri_error(arm, "unknown option", &o, "serial");
-            return PA10_EURI;
-        }
-        if (e) {
-            pa10_uri_error(arm, e == PA10_ERANGE ? "value out of range" : "bad value", &o,
-                           "serial");
-            return e;
-        }
-    }
-    if (r < 0) {
-        pa10_uri_error(arm, "malformed option list (want key=value&...)", NULL, "serial");
-        return PA10_EURI;
-    }
+    int orc = pa10_uri_each(arm, "serial", cur, serial_option, s);
+    if (orc)
+        return orc;
 
     bool found = false;
     for (size_t i = 0; i < sizeof rates / sizeof rates[0]; i++) {

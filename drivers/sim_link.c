@@ -143,6 +143,60 @@ static int parse_angles(const pa10_uri_opt_t *o, double out[PA10_AXES])
     return *p ? PA10_EURI : PA10_OK;
 }
 
+/* The options of a sim: URI, as parsed. */
+typedef struct sim_opts {
+    sim_link_t *s;
+    pa10_variant_t variant;
+    bool worst, has_params, has_variant, has_wd, has_lag, has_ext, has_base, ext;
+    double wd, lag;
+    unsigned long base;
+    pa10_sim_start_t start;
+} sim_opts_t;
+
+static int sim_option(void *ctx, const pa10_uri_opt_t *o)
+{
+    sim_opts_t *so = ctx;
+    bool b = false;
+    int e = PA10_OK;
+    if (pa10_uri_key_is(o, "realtime")) {
+        e = pa10_uri_bool(o, &b);
+        so->s->realtime = b;
+    } else if (pa10_uri_key_is(o, "params")) {
+        so->has_params = true;
+        if (o->vlen == 5 && !memcmp(o->val, "worst", 5))
+            so->worst = true;
+        else if (o->vlen == 7 && !memcmp(o->val, "default", 7))
+            so->worst = false;
+        else
+            e = PA10_EURI;
+    } else if (pa10_uri_key_is(o, "variant")) {
+        so->has_variant = true;
+        if (o->vlen == 2 && !memcmp(o->val, "7c", 2))
+            so->variant = PA10_VARIANT_7C;
+        else if (o->vlen == 2 && !memcmp(o->val, "6c", 2))
+            so->variant = PA10_VARIANT_6C;
+        else
+            e = PA10_EURI;
+    } else if (pa10_uri_key_is(o, "watchdog")) {
+        e = pa10_uri_duration(o, 0.001, 10.0, &so->wd);
+        so->has_wd = true;
+    } else if (pa10_uri_key_is(o, "lag")) {
+        e = pa10_uri_duration(o, 0.0, 1.0, &so->lag);
+        so->has_lag = true;
+    } else if (pa10_uri_key_is(o, "angles")) {
+        e = parse_angles(o, so->start.angle);
+    } else if (pa10_uri_key_is(o, "extended")) {
+        e = pa10_uri_bool(o, &so->ext);
+        so->has_ext = true;
+    } else if (pa10_uri_key_is(o, "axis_base")) {
+        e = pa10_uri_uint(o, 0, 1, &so->base);
+        so->has_base = true;
+    } else {
+        e = PA10_URI_UNKNOWN;
+    }
+    return e;
+}
+
 int pa10_sim_link_open(pa10_t *arm, void *storage, size_t size, const char *rest,
                        const pa10_transport_ops_t **ops)
 {
@@ -160,90 +214,38 @@ int pa10_sim_link_open(pa10_t *arm, void *storage, size_t size, const char *rest
     if (*rest == '?')
         rest++;
 
+    sim_opts_t so;
+    memset(&so, 0, sizeof so);
+    so.s = s;
+    so.variant = arm->opt.joints.variant ? arm->opt.joints.variant : PA10_VARIANT_7C;
+    so.base = 1;
+    int r = pa10_uri_each(arm, "sim", rest, sim_option, &so);
+    if (r)
+        return r;
+
     pa10_sim_params_t p;
-    pa10_variant_t variant = arm->opt.joints.variant ? arm->opt.joints.variant : PA10_VARIANT_7C;
-    bool worst = false, has_params = false, has_variant = false, has_wd = false, has_lag = false, has_ext = false, has_base = false;
-    bool ext = false;
-    double wd = 0, lag = 0;
-    unsigned long base = 1;
-    pa10_sim_start_t start;
-    memset(&start, 0, sizeof start);
-
-    pa10_uri_opt_t o;
-    int r;
-    const char *cur = rest;
-    while ((r = pa10_uri_next_opt(&cur, NULL, &o)) == 1) {
-        int e = PA10_OK;
-        bool b = false;
-        if (pa10_uri_key_is(&o, "realtime")) {
-            e = pa10_uri_bool(&o, &b);
-            s->realtime = b;
-        } else if (pa10_uri_key_is(&o, "params")) {
-            has_params = true;
-            if (o.vlen == 5 && !memcmp(o.val, "worst", 5))
-                worst = true;
-            else if (o.vlen == 7 && !memcmp(o.val, "default", 7))
-                worst = false;
-            else
-                e = PA10_EURI;
-        } else if (pa10_uri_key_is(&o, "variant")) {
-            has_variant = true;
-            if (o.vlen == 2 && !memcmp(o.val, "7c", 2))
-                variant = PA10_VARIANT_7C;
-            else if (o.vlen == 2 && !memcmp(o.val, "6c", 2))
-                variant = PA10_VARIANT_6C;
-            else
-                e = PA10_EURI;
-        } else if (pa10_uri_key_is(&o, "watchdog")) {
-            e = pa10_uri_duration(&o, 0.001, 10.0, &wd);
-            has_wd = true;
-        } else if (pa10_uri_key_is(&o, "lag")) {
-            e = pa10_uri_duration(&o, 0.0, 1.0, &lag);
-            has_lag = true;
-        } else if (pa10_uri_key_is(&o, "angles")) {
-            e = parse_angles(&o, start.angle);
-        } else if (pa10_uri_key_is(&o, "extended")) {
-            e = pa10_uri_bool(&o, &ext);
-            has_ext = true;
-        } else if (pa10_uri_key_is(&o, "axis_base")) {
-            e = pa10_uri_uint(&o, 0, 1, &base);
-            has_base = true;
-        } else {
-            pa10_uri_error(arm, "unknown option", &o, "sim");
-            return PA10_EURI;
-        }
-        if (e) {
-            pa10_uri_error(arm, e == PA10_ERANGE ? "value out of range" : "bad value", &o, "sim");
-            return e;
-        }
-    }
-    if (r < 0) {
-        pa10_uri_error(arm, "malformed option list (want key=value&...)", NULL, "sim");
-        return PA10_EURI;
-    }
-
-    if (has_params && worst)
-        pa10_sim_params_worst(&p, variant);
-    else if (!has_params && arm->opt.sim_params_set)
+    if (so.has_params && so.worst)
+        pa10_sim_params_worst(&p, so.variant);
+    else if (!so.has_params && arm->opt.sim_params_set)
         p = arm->opt.sim_params;
     else
-        pa10_sim_params_default(&p, variant);
-    if (has_variant) {
+        pa10_sim_params_default(&p, so.variant);
+    if (so.has_variant) {
         /* the URI's variant wins over the options' parameters too */
         pa10_sim_params_t v;
-        pa10_sim_params_default(&v, variant);
+        pa10_sim_params_default(&v, so.variant);
         p.joints = v.joints;
     }
-    if (has_wd)
-        p.watchdog = wd;
-    if (has_lag)
+    if (so.has_wd)
+        p.watchdog = so.wd;
+    if (so.has_lag)
         for (int i = 0; i < PA10_AXES; i++)
-            p.lag[i] = lag;
-    if (has_ext)
-        p.extended_reply = ext;
-    if (has_base)
-        p.axis_base = (unsigned)base;
-    r = pa10_sim_init(&s->model, &p, &start);
+            p.lag[i] = so.lag;
+    if (so.has_ext)
+        p.extended_reply = so.ext;
+    if (so.has_base)
+        p.axis_base = (unsigned)so.base;
+    r = pa10_sim_init(&s->model, &p, &so.start);
     if (r) {
         pa10_uri_error(arm, "start state not possible", NULL, "sim");
         return r;

@@ -154,6 +154,23 @@ static const pa10_transport_ops_t udp_ops = {
     .reopen = udp_reopen,
 };
 
+static int udp_option(void *ctx, const pa10_uri_opt_t *o)
+{
+    udp_link_t *u = ctx;
+    double d = 0.0;
+    int e;
+    if (pa10_uri_key_is(o, "timeout")) {
+        e = pa10_uri_duration(o, 0.0, 10.0, &d);
+        u->timeout_ns = (uint64_t)(d * 1e9 + 0.5);
+    } else if (pa10_uri_key_is(o, "max_rate")) {
+        e = pa10_uri_double(o, 0.0, 1e6, &d);
+        u->max_rate = d;
+    } else {
+        e = PA10_URI_UNKNOWN;
+    }
+    return e;
+}
+
 /* Split "//HOST:PORT?opts" into host, port and the option list. */
 static int split_authority(pa10_t *arm, const char *rest, char *host, size_t hcap, char *port,
                            size_t pcap, const char **opts)
@@ -230,30 +247,9 @@ int pa10_udp_open(pa10_t *arm, void *storage, size_t size, const char *rest,
     if (rc)
         return rc;
 
-    pa10_uri_opt_t o;
-    int r;
-    while ((r = pa10_uri_next_opt(&cur, NULL, &o)) == 1) {
-        int e;
-        double d = 0.0;
-        if (pa10_uri_key_is(&o, "timeout")) {
-            e = pa10_uri_duration(&o, 0.0, 10.0, &d);
-            u->timeout_ns = (uint64_t)(d * 1e9 + 0.5);
-        } else if (pa10_uri_key_is(&o, "max_rate")) {
-            e = pa10_uri_double(&o, 0.0, 1e6, &d);
-            u->max_rate = d;
-        } else {
-            pa10_uri_error(arm, "unknown option", &o, "udp");
-            return PA10_EURI;
-        }
-        if (e) {
-            pa10_uri_error(arm, e == PA10_ERANGE ? "value out of range" : "bad value", &o, "udp");
-            return e;
-        }
-    }
-    if (r < 0) {
-        pa10_uri_error(arm, "malformed option list (want key=value&...)", NULL, "udp");
-        return PA10_EURI;
-    }
+    rc = pa10_uri_each(arm, "udp", cur, udp_option, u);
+    if (rc)
+        return rc;
 
     struct addrinfo hints, *res = NULL;
     memset(&hints, 0, sizeof hints);

@@ -136,3 +136,27 @@ void pa10_uri_error(pa10_t *arm, const char *what, const pa10_uri_opt_t *o, cons
     else
         snprintf(d, cap, "%s for %s:", what, scheme);
 }
+
+int pa10_uri_each(pa10_t *arm, const char *scheme, const char *opts, pa10_uri_opt_fn fn,
+                  void *ctx)
+{
+    const char *cur = opts;
+    pa10_uri_opt_t o;
+    int r;
+    while ((r = pa10_uri_next_opt(&cur, NULL, &o)) == 1) {
+        int e = fn(ctx, &o);
+        if (e == PA10_URI_UNKNOWN) {
+            pa10_uri_error(arm, "unknown option", &o, scheme);
+            return PA10_EURI;
+        }
+        if (e) {
+            pa10_uri_error(arm, e == PA10_ERANGE ? "value out of range" : "bad value", &o, scheme);
+            return e;
+        }
+    }
+    if (r < 0) {
+        pa10_uri_error(arm, "malformed option list (want key=value&...)", NULL, scheme);
+        return PA10_EURI;
+    }
+    return PA10_OK;
+}
