@@ -25,6 +25,8 @@
 #include <pa10/sim.h>
 #include <pa10/sim_link.h>
 
+#include "arm_helpers.h"
+
 #define PI 3.14159265358979323846
 #define DEG(d) ((d) * PI / 180.0)
 
@@ -136,13 +138,6 @@ static void open_uri(pa10_t *a, const char *uri)
     trace_clear();
 }
 
-static pa10_sim_t *model(pa10_t *a)
-{
-    pa10_sim_t *m = pa10_sim_link_model(a);
-    assert_non_null(m);
-    return m;
-}
-
 static pa10_sim_state_t mstate(pa10_t *a)
 {
     pa10_sim_state_t st;
@@ -155,28 +150,6 @@ static pa10_feedback_t feedback(const pa10_t *a)
     pa10_feedback_t fb;
     assert_int_equal(pa10_get_feedback(a, &fb), 0);
     return fb;
-}
-
-static pa10_link_stats_t link_stats(const pa10_t *a)
-{
-    pa10_link_stats_t st;
-    assert_int_equal(pa10_get_link_stats(a, &st), 0);
-    return st;
-}
-
-static void cycles(pa10_t *a, int n)
-{
-    for (int i = 0; i < n; i++)
-        assert_int_equal(pa10_cycle(a), 0);
-}
-
-/* n cycles, writing `v` before each one (a streaming source). */
-static void stream(pa10_t *a, const double v[7], int n)
-{
-    for (int i = 0; i < n; i++) {
-        assert_int_equal(pa10_set_velocity(a, v), 0);
-        assert_int_equal(pa10_cycle(a), 0);
-    }
 }
 
 static void ok(int rc)

@@ -29,6 +29,8 @@
 #include <pa10/sim.h>
 #include <pa10/sim_link.h>
 
+#include "arm_helpers.h"
+
 enum { S1, S2, S3, E1, E2, W1, W2 };
 
 static pa10_t A, B;
@@ -70,24 +72,10 @@ static void open_opts(pa10_t *a, const char *uri, const pa10_options_t *o)
     nsent = 0;
 }
 
-static pa10_sim_t *model(pa10_t *a)
-{
-    pa10_sim_t *m = pa10_sim_link_model(a);
-    assert_non_null(m);
-    return m;
-}
-
 static pa10_sim_state_t mstate(pa10_sim_t *m)
 {
     pa10_sim_state_t st;
     assert_int_equal(pa10_sim_get_state(m, &st), 0);
-    return st;
-}
-
-static pa10_link_stats_t lstats(const pa10_t *a)
-{
-    pa10_link_stats_t st;
-    assert_int_equal(pa10_get_link_stats(a, &st), 0);
     return st;
 }
 
@@ -110,20 +98,6 @@ static double feedback_cmd(const pa10_t *a, int i)
     pa10_feedback_t fb;
     assert_int_equal(pa10_get_feedback(a, &fb), 0);
     return fb.command[i];
-}
-
-static void cycles(pa10_t *a, int n)
-{
-    for (int i = 0; i < n; i++)
-        assert_int_equal(pa10_cycle(a), 0);
-}
-
-static void stream(pa10_t *a, const double v[7], int n)
-{
-    for (int i = 0; i < n; i++) {
-        assert_int_equal(pa10_set_velocity(a, v), 0);
-        assert_int_equal(pa10_cycle(a), 0);
-    }
 }
 
 static const double V_S1[7] = {0.3, 0, 0, 0, 0, 0, 0};
@@ -287,19 +261,19 @@ static void test_missing_replies(void **unused)
     (void)unused;
     pa10_sim_t *m = open_gated(&A, "sim:");
     moving(&A);
-    pa10_link_stats_t l0 = lstats(&A);
+    pa10_link_stats_t l0 = link_stats(&A);
     gate.drop = 1;
     stream(&A, V_S1, 1);
-    pa10_link_stats_t l1 = lstats(&A);
+    pa10_link_stats_t l1 = link_stats(&A);
     assert_int_equal(l1.lost - l0.lost, 1);
     assert_int_equal(l1.consecutive_missing, 1);
     assert_int_equal(pa10_get_state(&A), PA10_STATE_ACTIVE);
     stream(&A, V_S1, 10); /* the next reply resets the run */
-    assert_int_equal(lstats(&A).consecutive_missing, 0);
+    assert_int_equal(link_stats(&A).consecutive_missing, 0);
     /* one missing among the last 100 exchanges: 99 % success */
-    assert_true(fabs(lstats(&A).success_rate - 0.99) < 1e-12);
+    assert_true(fabs(link_stats(&A).success_rate - 0.99) < 1e-12);
     stream(&A, V_S1, 100);
-    assert_true(fabs(lstats(&A).success_rate - 1.0) < 1e-12);
+    assert_true(fabs(link_stats(&A).success_rate - 1.0) < 1e-12);
     assert_int_equal(pa10_get_state(&A), PA10_STATE_ACTIVE);
 
     size_t mark = nsent;
@@ -307,7 +281,7 @@ static void test_missing_replies(void **unused)
     stream(&A, V_S1, 1);
     assert_int_equal(pa10_get_state(&A), PA10_STATE_ACTIVE);
     faults(&A, PA10_FAULT_LINK_LOST);
-    pa10_link_stats_t l2 = lstats(&A);
+    pa10_link_stats_t l2 = link_stats(&A);
     assert_int_equal(l2.lost - l1.lost, 2);
     assert_int_equal(l2.consecutive_missing, 2);
     /* on a lost link no E is sent: the cabinet's own watchdog brakes */
@@ -362,15 +336,15 @@ static void test_cut_link(void **unused)
     check(&A, pa10_reset(&A), "reset");
     check(&A, pa10_on(&A), "on");
     stream(&A, V_S1, 100); /* commands after_reset+1 .. +100 pass */
-    assert_int_equal(lstats(&A).lost, 0);
+    assert_int_equal(link_stats(&A).lost, 0);
     stream(&A, V_S1, 1); /* the first command swallowed: one lost */
-    assert_int_equal(lstats(&A).lost, 1);
+    assert_int_equal(link_stats(&A).lost, 1);
     assert_int_equal(pa10_get_state(&A), PA10_STATE_ACTIVE);
     faults(&A, PA10_FAULT_LINK_LOST); /* the second: link lost */
     pa10_fault_stats_t f = fstats(&A);
     assert_int_equal(f.cut, 1);
     assert_int_equal(f.commands, after_reset + 102);
-    assert_int_equal(lstats(&A).lost, 2);
+    assert_int_equal(link_stats(&A).lost, 2);
     /* the model saw its last C 2 cycles ago; 6 ms without one trips its
      * watchdog; the brakes hold 10 ms later */
     cycles(&A, 30);
@@ -424,7 +398,7 @@ static void test_delay_within_deadline(void **unused)
     (void)unused;
     open_opts(&A, "fault:sim:#delay=500us", NULL);
     moving(&A);
-    pa10_link_stats_t l = lstats(&A);
+    pa10_link_stats_t l = link_stats(&A);
     assert_int_equal(l.late + l.lost + l.out_of_seq + l.malformed, 0);
     assert_int_equal(l.worst_rtt_ns, 500000);
     assert_int_equal(l.last_rtt_ns, 500000);
@@ -441,7 +415,7 @@ static void test_delay_every_reply(void **unused)
      * deadline; the second A's reply too: two missing in a row */
     assert_int_equal(pa10_reset(&A), PA10_EFAULT);
     assert_int_equal(fault_of(&A).kind, PA10_FAULT_LINK_LOST);
-    pa10_link_stats_t l = lstats(&A);
+    pa10_link_stats_t l = link_stats(&A);
     assert_int_equal(l.replies, 0);
     assert_int_equal(l.lost, 2);
     assert_int_equal(l.late, 1); /* the first A's reply, drained during the second exchange */
@@ -455,7 +429,7 @@ static void test_wrong_sequence(void **unused)
     open_opts(&A, "fault:sim:#seq=1", NULL);
     assert_int_equal(pa10_reset(&A), PA10_EFAULT);
     assert_int_equal(fault_of(&A).kind, PA10_FAULT_LINK_LOST);
-    pa10_link_stats_t l = lstats(&A);
+    pa10_link_stats_t l = link_stats(&A);
     assert_int_equal(l.out_of_seq, 2);
     assert_int_equal(l.lost, 2);
     assert_int_equal(l.replies, 0);
@@ -497,7 +471,7 @@ static counts_t workload(const char *uri, unsigned missed)
     }
     check(&A, pa10_off(&A), "off");
     assert_int_equal(pa10_get_state(&A), PA10_STATE_HOLD);
-    counts_t c = {lstats(&A), fstats(&A)};
+    counts_t c = {link_stats(&A), fstats(&A)};
     pa10_close(&A);
     return c;
 }
@@ -567,28 +541,29 @@ static void test_account_seq(void **unused)
     assert_int_equal(c.l.malformed, 0);
 }
 
+/* A corruption the codec can see: each one malformed, and its exchange lost. */
+static void assert_visible_corruption(const counts_t *c, uint64_t injected)
+{
+    common(c);
+    assert_true(injected > 50);
+    assert_int_equal(c->l.malformed, injected);
+    assert_int_equal(c->l.lost, injected);
+    assert_int_equal(c->l.replies, c->f.replies - injected);
+    assert_int_equal(c->l.late + c->l.out_of_seq, 0);
+}
+
 static void test_account_truncate(void **unused)
 {
     (void)unused;
     counts_t c = workload("fault:sim:#truncate=0.05&seed=15", 20);
-    common(&c);
-    assert_true(c.f.truncated > 50);
-    assert_int_equal(c.l.malformed, c.f.truncated);
-    assert_int_equal(c.l.lost, c.f.truncated);
-    assert_int_equal(c.l.replies, c.f.replies - c.f.truncated);
-    assert_int_equal(c.l.late + c.l.out_of_seq, 0);
+    assert_visible_corruption(&c, c.f.truncated);
 }
 
 static void test_account_badcmd(void **unused)
 {
     (void)unused;
     counts_t c = workload("fault:sim:#badcmd=0.05&seed=16", 20);
-    common(&c);
-    assert_true(c.f.bad_cmd > 50);
-    assert_int_equal(c.l.malformed, c.f.bad_cmd);
-    assert_int_equal(c.l.lost, c.f.bad_cmd);
-    assert_int_equal(c.l.replies, c.f.replies - c.f.bad_cmd);
-    assert_int_equal(c.l.late + c.l.out_of_seq, 0);
+    assert_visible_corruption(&c, c.f.bad_cmd);
 }
 
 /*
