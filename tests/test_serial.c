@@ -194,6 +194,15 @@ static int drv_open(const pty_t *p, const char *opts, const pa10_transport_ops_t
     return pa10_serial_open(&arm, storage, sizeof storage, rest, ops);
 }
 
+/* A fresh pty pair and the serial driver opened on its slave, no options. */
+static const pa10_transport_ops_t *open_link(pty_t *p)
+{
+    const pa10_transport_ops_t *ops = NULL;
+    pty_open(p);
+    assert_int_equal(drv_open(p, NULL, &ops), 0);
+    return ops;
+}
+
 /* Read exactly n bytes from the master (2 s at most). */
 static void master_read(const pty_t *p, uint8_t *buf, size_t n)
 {
@@ -278,9 +287,7 @@ static void test_frames_both_ways(void **state)
 {
     (void)state;
     pty_t p;
-    pty_open(&p);
-    const pa10_transport_ops_t *ops;
-    assert_int_equal(drv_open(&p, NULL, &ops), 0);
+    const pa10_transport_ops_t *ops = open_link(&p);
     assert_string_equal(ops->name, "serial");
     /* Out: exactly the hand-computed bytes. */
     assert_int_equal(ops->send(storage, S6, sizeof S6), 0);
@@ -334,9 +341,7 @@ static void test_frame_trickles_in(void **state)
 {
     (void)state;
     pty_t p;
-    pty_open(&p);
-    const pa10_transport_ops_t *ops;
-    assert_int_equal(drv_open(&p, NULL, &ops), 0);
+    const pa10_transport_ops_t *ops = open_link(&p);
     /* One byte every 2 ms: the receive keeps polling with the time left
      * and puts the frame together across many reads. */
     trickle_t t = {p.master, S6_WIRE, sizeof S6_WIRE};
@@ -355,9 +360,7 @@ static void test_garbage_and_corruption(void **state)
 {
     (void)state;
     pty_t p;
-    pty_open(&p);
-    const pa10_transport_ops_t *ops;
-    assert_int_equal(drv_open(&p, NULL, &ops), 0);
+    const pa10_transport_ops_t *ops = open_link(&p);
     uint8_t got[256];
     /* Line noise, then a frame: one malformed (the noise), then the frame. */
     const uint8_t noise[] = {0x31, 0xC7, 0x02, 0x99};
@@ -385,9 +388,7 @@ static void test_deadline_and_hangup(void **state)
 {
     (void)state;
     pty_t p;
-    pty_open(&p);
-    const pa10_transport_ops_t *ops;
-    assert_int_equal(drv_open(&p, NULL, &ops), 0);
+    const pa10_transport_ops_t *ops = open_link(&p);
     uint8_t got[256];
     uint64_t deadline = now_ns() + 30000000u;
     assert_int_equal(ops->recv(storage, got, sizeof got, deadline), PA10_ETIMEDOUT);
@@ -409,9 +410,7 @@ static void test_exclusive_open(void **state)
 {
     (void)state;
     pty_t p;
-    pty_open(&p);
-    const pa10_transport_ops_t *ops;
-    assert_int_equal(drv_open(&p, NULL, &ops), 0);
+    const pa10_transport_ops_t *ops = open_link(&p);
     /* A second user of the same device is refused. */
     static pa10_t arm2;
     static _Alignas(16) unsigned char storage2[4096];
@@ -501,9 +500,7 @@ static void test_close_reopen(void **state)
 {
     (void)state;
     pty_t p;
-    pty_open(&p);
-    const pa10_transport_ops_t *ops;
-    assert_int_equal(drv_open(&p, NULL, &ops), 0);
+    const pa10_transport_ops_t *ops = open_link(&p);
     uint8_t got[256];
     ops->close(storage);
     ops->close(storage);
