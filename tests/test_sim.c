@@ -122,6 +122,13 @@ static void init_default(pa10_sim_t *s, const pa10_sim_start_t *start)
     assert_int_equal(pa10_sim_init(s, NULL, start), 0);
 }
 
+/* A default model, taken into control mode with S (sequence 1). */
+static void start_control(pa10_sim_t *s)
+{
+    init_default(s, NULL);
+    send_short(s, 1, 'S');
+}
+
 /* Parameters with an instant cabinet ramp and no release delay, so that a
  * commanded speed is the ramp value from the first sub-step on. */
 static void params_instant(pa10_sim_params_t *p)
@@ -302,8 +309,7 @@ static void test_mode_start_end(void **state)
 {
     (void)state;
     pa10_sim_t s;
-    init_default(&s, NULL);
-    send_short(&s, 1, 'S');
+    start_control(&s);
     pa10_sim_state_t st = st_of(&s);
     assert_int_equal(st.mode, PA10_SIM_CONTROL);
     assert_string_equal(pa10_sim_mode_name(st.mode), "control");
@@ -614,8 +620,7 @@ static void test_command_word_bits(void **state)
 {
     (void)state;
     pa10_sim_t s;
-    init_default(&s, NULL);
-    send_short(&s, 1, 'S');
+    start_control(&s);
     pa10_reply_c_t r;
     pa10_cmd_c_t c = cmd_all(PA10_WORD_HOLD); /* 0x0003: servo on, brake on */
     send_c(&s, &c, &r);
@@ -747,8 +752,7 @@ static void test_brake_decel_and_delays(void **state)
 {
     (void)state;
     pa10_sim_t s;
-    init_default(&s, NULL);
-    send_short(&s, 1, 'S');
+    start_control(&s);
     pa10_cmd_c_t c = cmd_all(PA10_WORD_VELOCITY);
     c.axis[S1].speed = 2500; /* 0.5 rad/s */
     c.axis[E1].speed = 2500;
@@ -962,8 +966,7 @@ static void test_free_joint_friction(void **state)
 {
     (void)state;
     pa10_sim_t s;
-    init_default(&s, NULL);
-    send_short(&s, 1, 'S');
+    start_control(&s);
     pa10_cmd_c_t c = cmd_all(PA10_WORD_VELOCITY);
     c.axis[S1].speed = 2500; /* 0.5 rad/s */
     run_c(&s, &c, 0.2);
@@ -1157,8 +1160,7 @@ static void test_raise_alarm(void **state)
 {
     (void)state;
     pa10_sim_t s;
-    init_default(&s, NULL);
-    send_short(&s, 1, 'S');
+    start_control(&s);
     pa10_cmd_c_t c = cmd_all(PA10_WORD_VELOCITY);
     c.axis[S1].speed = 2500;
     run_c(&s, &c, 0.2);
@@ -1199,8 +1201,7 @@ static void test_estop(void **state)
 {
     (void)state;
     pa10_sim_t s;
-    init_default(&s, NULL);
-    send_short(&s, 1, 'S');
+    start_control(&s);
     pa10_cmd_c_t c = cmd_all(PA10_WORD_VELOCITY);
     run_c(&s, &c, 0.05);
     assert_int_equal(pa10_sim_set_switch(&s, PA10_SW_ESTOP, true), 0);
@@ -1290,8 +1291,7 @@ static void test_teach_switch(void **state)
 {
     (void)state;
     pa10_sim_t s;
-    init_default(&s, NULL);
-    send_short(&s, 1, 'S');
+    start_control(&s);
     pa10_cmd_c_t c = cmd_all(PA10_WORD_VELOCITY);
     run_c(&s, &c, 0.02);
     assert_int_equal(pa10_sim_set_switch(&s, PA10_SW_TEACH, true), 0);
@@ -1310,8 +1310,7 @@ static void test_limit_switch(void **state)
 {
     (void)state;
     pa10_sim_t s;
-    init_default(&s, NULL);
-    send_short(&s, 1, 'S');
+    start_control(&s);
     pa10_cmd_c_t c = cmd_all(PA10_WORD_VELOCITY);
     run_c(&s, &c, 0.02);
     assert_int_equal(pa10_sim_set_switch(&s, PA10_SW_LIMIT, true), 0);
@@ -1340,8 +1339,7 @@ static void test_watchdog_default(void **state)
 {
     (void)state;
     pa10_sim_t s;
-    init_default(&s, NULL);
-    send_short(&s, 1, 'S');
+    start_control(&s);
     adv(&s, 0.0055);
     pa10_sim_state_t st = st_of(&s);
     assert_int_equal(st.mode, PA10_SIM_CONTROL);
@@ -1379,8 +1377,7 @@ static void test_watchdog_commands_in_time(void **state)
 {
     (void)state;
     pa10_sim_t s;
-    init_default(&s, NULL);
-    send_short(&s, 1, 'S');
+    start_control(&s);
     pa10_cmd_c_t c = cmd_all(PA10_WORD_VELOCITY);
     run_c(&s, &c, 1.0); /* every 1 ms */
     for (int k = 0; k < 100; k++) { /* every 5.5 ms */
@@ -1419,8 +1416,7 @@ static void test_watchdog_servo_follows_until_brake(void **state)
 {
     (void)state;
     pa10_sim_t s;
-    init_default(&s, NULL);
-    send_short(&s, 1, 'S');
+    start_control(&s);
     pa10_cmd_c_t c = cmd_all(PA10_WORD_VELOCITY);
     c.axis[S1].speed = 2500;
     run_c(&s, &c, 0.199);
