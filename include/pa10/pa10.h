@@ -346,6 +346,10 @@ PA10_API pa10_op_t pa10_request_op(const pa10_t *arm);
 
 /* ---- readback ----------------------------------------------------------- */
 
+/* Readback calls never block and change nothing; they return PA10_EINVAL
+ * for a NULL handle or output pointer. */
+
+/** The host state (PA10_STATE_CLOSED for a handle that was never opened). */
 PA10_API pa10_state_t pa10_get_state(const pa10_t *arm);
 /** "closed", "open", "hold", "active", "monitor", "brake-release", "fault", "ended". */
 PA10_API const char *pa10_state_name(pa10_state_t state);
