@@ -85,7 +85,8 @@ typedef struct pa10_transport_ops {
 
     /**
      * Re-open a link that `close` closed, with the same settings and, for a
-     * simulator, the same simulated arm (optional: NULL = open the URI anew).
+     * simulator, the same simulated arm (optional: without it, reset after
+     * end returns PA10_ENOTSUP).
      */
     int (*reopen)(void *st);
 } pa10_transport_ops_t;
