@@ -5,11 +5,12 @@
 #   scripts/install-deps.sh --if-missing the same, silent when nothing is missing
 #   scripts/install-deps.sh --list       print the package list
 #
-# Needs root (or sudo) only when something is missing.
+# Needs root (or sudo) only when something is missing. Python packages come
+# from PyPI into a virtual environment: scripts/venv.sh.
 set -eu
 
 PACKAGES="build-essential pkg-config libcmocka-dev libinih-dev gcc-arm-none-eabi
-libnewlib-arm-none-eabi valgrind man-db groff-base python3"
+libnewlib-arm-none-eabi valgrind man-db groff-base python3 python3-venv"
 
 case "${1:-}" in
 --list) echo $PACKAGES; exit 0 ;;
