@@ -52,6 +52,21 @@ BASE_CFLAGS := -std=c11 $(WARN) -fPIC -fvisibility=hidden -MMD -MP
 OS_CPPFLAGS := -D_GNU_SOURCE
 
 LIB_LIBS := -linih -lm
+
+# A missing build dependency is named on one line before the compiler's
+# error (the goals that install dependencies first say nothing).
+HASH := \#
+have_header = $(shell echo '$(HASH)include <$(1)>' | $(CC) -E -x c - >/dev/null 2>&1 && echo y)
+ifeq ($(filter check demo asan ubsan valgrind deps deps-% clean uninstall,$(MAKECMDGOALS)),)
+ifneq ($(call have_header,ini.h),y)
+$(info libpa10: the inih headers are missing: apt-get install libinih-dev (or scripts/install-deps.sh build))
+endif
+ifneq ($(filter tests unit,$(MAKECMDGOALS)),)
+ifneq ($(call have_header,cmocka.h),y)
+$(info libpa10: the CMocka headers are missing: apt-get install libcmocka-dev (or scripts/install-deps.sh test))
+endif
+endif
+endif
 TEST_LIBS := -lcmocka $(LIB_LIBS)
 
 CORE_SRC := $(sort $(wildcard src/*.c))
@@ -82,7 +97,7 @@ MAN1 := $(sort $(wildcard docs/*.1))
 MAN3 := $(sort $(wildcard docs/*.3))
 
 .PHONY: all lib tools tests examples bench check unit integration asan ubsan valgrind fuzz \
-        cross install uninstall clean demo deps
+        cross install uninstall clean demo deps deps-build deps-test deps-ci
 
 all: lib tools examples
 
@@ -165,10 +180,12 @@ $(O)/bench/%: bench/%.c $(STATIC_LIB)
 
 # ---- tests ---------------------------------------------------------------
 
-deps:
-	@scripts/install-deps.sh --if-missing
+# The Debian packages of each purpose (scripts/install-deps.sh says which).
+deps: deps-test
+deps-build deps-test deps-ci:
+	@scripts/install-deps.sh --if-missing $(@:deps-%=%)
 
-check: deps
+check: deps-test
 	$(Q)$(MAKE) --no-print-directory all tests
 	$(Q)$(MAKE) --no-print-directory unit integration
 
@@ -195,7 +212,7 @@ ubsan:
 	  CFLAGS="-O1 -g -fsanitize=undefined -fno-sanitize-recover=all" \
 	  LDFLAGS="-fsanitize=undefined" check
 
-valgrind: deps
+valgrind: deps-test
 	$(Q)$(MAKE) --no-print-directory all tests
 	$(Q)$(MAKE) --no-print-directory unit \
 	  TEST_WRAPPER="valgrind -q --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite,indirect"
@@ -211,7 +228,8 @@ cross:
 	    -c $$f -o $(O)/cross/$$(basename $$f .c).o || exit 1; \
 	done
 
-demo: all
+demo: deps-build
+	$(Q)$(MAKE) --no-print-directory all
 	@echo "== examples/set_flg.c: the set_flg sequence through the C API on sim:"
 	$(Q)$(O)/examples/set_flg
 	@echo "== examples/demo.sh: the same job with pa10ctl on sim:"
@@ -233,7 +251,6 @@ Libs: -L$${libdir} -lpa10
 Libs.private: -lm
 Cflags: -I$${includedir}
 endef
-export PC_FILE
 
 install: all
 	install -d $(DESTDIR)$(INCLUDEDIR)/pa10 $(DESTDIR)$(LIBDIR) $(DESTDIR)$(PKGCONFIGDIR) \
@@ -243,7 +260,8 @@ install: all
 	install -m 755 $(SHARED_LIB) $(DESTDIR)$(LIBDIR)/
 	ln -sf libpa10.so.$(VERSION) $(DESTDIR)$(LIBDIR)/$(SONAME)
 	ln -sf $(SONAME) $(DESTDIR)$(LIBDIR)/libpa10.so
-	printf '%s\n' "$$PC_FILE" > $(DESTDIR)$(PKGCONFIGDIR)/libpa10.pc
+	$(file >$(O)/libpa10.pc,$(PC_FILE))
+	install -m 644 $(O)/libpa10.pc $(DESTDIR)$(PKGCONFIGDIR)/libpa10.pc
 	$(if $(TOOL_BIN),install -m 755 $(TOOL_BIN) $(DESTDIR)$(BINDIR)/)
 	$(if $(MAN1),install -m 644 $(MAN1) $(DESTDIR)$(MANDIR)/man1/)
 	$(if $(MAN3),install -m 644 $(MAN3) $(DESTDIR)$(MANDIR)/man3/)

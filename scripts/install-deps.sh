@@ -1,20 +1,34 @@
 #!/bin/sh
-# Install the Debian packages libpa10 needs to build and test.
+# Install the Debian packages libpa10 needs, by purpose:
 #
-#   scripts/install-deps.sh              install every missing package
-#   scripts/install-deps.sh --if-missing the same, silent when nothing is missing
-#   scripts/install-deps.sh --list       print the package list
+#   build   building the library, the tools and the examples (make, make demo)
+#   test    the test suite besides (make check)
+#   ci      what CI adds: clang, the Cortex-M cross build, load and latency tools
+#
+#   scripts/install-deps.sh [--if-missing] [build|test|ci]   install what is missing
+#                                     (default: ci, which includes test and build;
+#                                     test includes build); --if-missing: silent
+#                                     when nothing is missing
+#   scripts/install-deps.sh --list [build|test|ci]          print the package list
 #
 # Needs root (or sudo) only when something is missing. Python packages come
 # from PyPI into a virtual environment: scripts/venv.sh.
 set -eu
 
-PACKAGES="build-essential pkg-config libcmocka-dev libinih-dev gcc-arm-none-eabi
-libnewlib-arm-none-eabi valgrind man-db groff-base python3 python3-venv"
+BUILD="build-essential pkg-config libinih-dev"
+TEST="libcmocka-dev valgrind python3 python3-venv locales man-db groff-base"
+CI="clang gcc-arm-none-eabi libnewlib-arm-none-eabi stress-ng"
 
-case "${1:-}" in
---list) echo $PACKAGES; exit 0 ;;
+list=0
+if [ "${1:-}" = --list ]; then list=1; shift; fi
+if [ "${1:-}" = --if-missing ]; then shift; fi
+case "${1:-ci}" in
+build) PACKAGES="$BUILD" ;;
+test) PACKAGES="$BUILD $TEST" ;;
+ci) PACKAGES="$BUILD $TEST $CI" ;;
+*) echo "install-deps: unknown group '$1' (build, test or ci)" >&2; exit 2 ;;
 esac
+if [ "$list" -eq 1 ]; then echo $PACKAGES; exit 0; fi
 
 missing=""
 for p in $PACKAGES; do

@@ -17,6 +17,7 @@
 #   O=build bash tests/it_config.sh
 set -u
 cd "$(dirname "$0")/.." || exit 1
+. tests/lib.sh
 
 O=${O:-build}
 P="$O/pa10ctl"
@@ -49,6 +50,7 @@ cleanup() {
         "$P" --set "session.runtime_dir=$T/rt" -d "$d" end >/dev/null 2>&1
         "$P" -d "$d" end >/dev/null 2>&1
     done
+    it_reap "$T"
     rm -rf "$T"
 }
 trap cleanup EXIT
