@@ -97,7 +97,7 @@ MAN1 := $(sort $(wildcard docs/*.1))
 MAN3 := $(sort $(wildcard docs/*.3))
 
 .PHONY: all lib tools tests examples bench check unit integration asan ubsan valgrind fuzz \
-        cross install uninstall clean demo deps deps-build deps-test deps-ci
+        cross install uninstall clean demo bench-build deps deps-build deps-test deps-ci
 
 all: lib tools examples
 
@@ -105,7 +105,9 @@ lib: $(STATIC_LIB) $(SHARED_LIB)
 tools: $(TOOL_BIN)
 tests: $(TEST_BIN) $(FUZZ_BIN)
 examples: $(EXAMPLE_BIN)
-bench: $(BENCH_BIN)
+bench-build: $(BENCH_BIN)
+bench: deps-test all bench-build
+	$(Q)O=$(O) bash bench/run.sh
 
 $(O)/src/%.o: src/%.c
 	$(call msg,CC,$<)
