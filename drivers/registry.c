@@ -45,8 +45,14 @@ int pa10_transport_open_uri(pa10_t *arm, void *storage, size_t size, const char 
     return PA10_EURI;
 }
 
-int pa10_open_opts(pa10_t *arm, const char *uri, const pa10_options_t *opts)
+int pa10_open_checked(pa10_t *arm, const char *uri, const pa10_options_t *opts,
+                      unsigned version, size_t handle_size)
 {
+    if (pa10_abi_check(version, handle_size) != PA10_OK) {
+        if (arm && handle_size >= sizeof arm->magic)
+            arm->magic = 0; /* the one field at the same place in every layout */
+        return PA10_EABI;
+    }
     if (!arm || !uri)
         return PA10_EINVAL;
     memset(arm, 0, offsetof(pa10_t, transport));
@@ -72,11 +78,6 @@ int pa10_open_opts(pa10_t *arm, const char *uri, const pa10_options_t *opts)
     if (rc)
         ops->close(st);
     return rc;
-}
-
-int pa10_open(pa10_t *arm, const char *uri)
-{
-    return pa10_open_opts(arm, uri, NULL);
 }
 
 void *pa10_transport_layer(pa10_t *arm, const pa10_transport_ops_t *want)

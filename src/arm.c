@@ -13,9 +13,12 @@
 
 #define ARM_MAGIC 0x50413130u /* "PA10" */
 
-/* Phases of a service request; a request is a short script of them. */
+/*
+ * Phases of a service request; a request is a short script of them
+ * (pa10_request_t.script), run by request_step through the phase table.
+ */
 enum phase {
-    PH_DECEL = 1,     /* velocity 0 until every command count is 0, then hold */
+    PH_DECEL = 0,     /* velocity 0 until every command count is 0, then hold */
     PH_BRAKE_DWELL,   /* 0x0003 (servo on, brake on, speed 0) for brake_dwell */
     PH_SERVO_OFF,     /* servo-off word for servo_off_dwell */
     PH_END_CMD,       /* E */
@@ -29,37 +32,21 @@ enum phase {
     PH_WAIT_HOLD,     /* until the hold target is captured */
     PH_CLOSE,         /* close the link: ENDED */
     PH_MONITOR,       /* enter MONITOR */
-    PH_BRAKE_FREE     /* T: BRAKE_RELEASE */
+    PH_BRAKE_FREE,    /* T: BRAKE_RELEASE */
+    PH_COUNT
 };
 
-#define SCRIPT_MAX 16
 #define TRAJ_ACCEL_FRACTION 0.8
 #define SETTLE_TOL 0.0005 /* rad */
 #define SETTLE_MAX 0.25   /* s */
 
 static const double zero[PA10_AXES]; /* a velocity vector of zeros */
 
-/* A request is a short script of phases. */
-typedef struct script {
-    uint8_t ph[SCRIPT_MAX];
-    unsigned n;
-} script_t;
-
-/* pa10_request_t has no script field in the public layout; it is kept in
- * the handle's reserved bytes (private by convention, same ABI). */
-typedef struct arm_private {
-    script_t script;
-    double hold_timer;     /* s of zero command while waiting to capture hold */
-    bool phase_started;
-} arm_private_t;
-
-_Static_assert(sizeof(arm_private_t) <= sizeof(((pa10_t *)0)->reserved),
-               "private state must fit the reserved bytes");
-
-static arm_private_t *priv(pa10_t *a)
-{
-    return (arm_private_t *)(void *)a->reserved;
-}
+/* The transport storage is cast to each driver's state struct. */
+_Static_assert(_Alignof(pa10_t) >= _Alignof(max_align_t), "the handle is aligned for any type");
+_Static_assert(offsetof(pa10_t, transport) % _Alignof(max_align_t) == 0,
+               "the transport storage is aligned for any driver state");
+_Static_assert(PH_COUNT <= 255, "a phase fits the script's bytes");
 
 static bool valid(const pa10_t *a)
 {
@@ -194,16 +181,55 @@ static void window_push(pa10_t *a, bool ok)
 
 static int send_short(pa10_t *a, char cmd);
 
+/* ---- host states ----------------------------------------------------------- */
+
+/* What entering a state clears (docs/architecture.md has the table). */
+enum entry_action {
+    CLEAR_SETPOINT = 1u << 0, /* a stored velocity setpoint is never applied after */
+    CLEAR_HOLD = 1u << 1,     /* no hold target: the next hold captures a fresh one */
+    CLEAR_FAULT = 1u << 2,    /* the fault report goes back to "none" */
+    CLEAR_COMMAND = 1u << 3   /* the last command (the limit checker's prev) is 0 */
+};
+
+static const uint8_t entry_actions[] = {
+    [PA10_STATE_CLOSED] = 0,
+    [PA10_STATE_OPEN] = CLEAR_SETPOINT | CLEAR_HOLD,
+    [PA10_STATE_HOLD] = CLEAR_SETPOINT | CLEAR_FAULT,
+    [PA10_STATE_ACTIVE] = CLEAR_SETPOINT,
+    [PA10_STATE_MONITOR] = CLEAR_SETPOINT | CLEAR_HOLD | CLEAR_FAULT,
+    [PA10_STATE_BRAKE_RELEASE] = CLEAR_SETPOINT | CLEAR_HOLD,
+    [PA10_STATE_FAULT] = CLEAR_SETPOINT | CLEAR_HOLD | CLEAR_COMMAND,
+    [PA10_STATE_ENDED] = CLEAR_SETPOINT | CLEAR_HOLD,
+};
+
+static void clear_fault_report(pa10_t *a)
+{
+    memset(&a->fault, 0, sizeof a->fault);
+    a->fault.axis = -1;
+}
+
+/* The only place that assigns the host state; runs the state's entry actions. */
+static void set_state(pa10_t *a, pa10_state_t s)
+{
+    unsigned act = entry_actions[s];
+    a->state = s;
+    if (act & CLEAR_SETPOINT)
+        a->sp_valid = false;
+    if (act & CLEAR_HOLD)
+        a->holding = false;
+    if (act & CLEAR_FAULT)
+        clear_fault_report(a);
+    if (act & CLEAR_COMMAND)
+        memset(a->cmd, 0, sizeof a->cmd);
+}
+
 static void enter_fault(pa10_t *a, pa10_fault_kind_t kind, int axis, unsigned code)
 {
     a->fault.kind = kind;
     a->fault.axis = axis;
     a->fault.code = code;
     a->fault.cycle = a->fb.cycle;
-    a->state = PA10_STATE_FAULT;
-    a->sp_valid = false;
-    a->holding = false;
-    memset(a->cmd, 0, sizeof a->cmd);
+    set_state(a, PA10_STATE_FAULT);
     if (a->req.op != PA10_OP_NONE && a->req.op != PA10_OP_END) {
         a->req.result = PA10_EFAULT;
         a->req.op = PA10_OP_NONE;
@@ -519,15 +545,15 @@ static void decel_or_hold(pa10_t *a, double want[PA10_AXES])
     }
     memset(want, 0, sizeof(double) * PA10_AXES);
     if (!all_zero(a->cmd)) {
-        priv(a)->hold_timer = 0.0;
+        a->req.hold_timer = 0.0;
         return;
     }
     bool still = true;
     for (int i = 0; i < PA10_AXES; i++)
         if (fabs(a->fb.speed[i]) > 0.0005)
             still = false;
-    priv(a)->hold_timer += 1.0 / a->opt.rate;
-    if (still || priv(a)->hold_timer >= 0.05)
+    a->req.hold_timer += 1.0 / a->opt.rate;
+    if (still || a->req.hold_timer >= 0.05)
         capture_hold(a);
 }
 
@@ -556,6 +582,12 @@ static int run_motion(pa10_t *a)
 
 /* ---- trajectories ---------------------------------------------------------- */
 
+/* How far axis i moves in the trajectory from req.q0 to req.target (0 if unused). */
+static double traj_delta(const pa10_t *a, int i)
+{
+    return used(a, i) ? a->req.target[i] - a->req.q0[i] : 0.0;
+}
+
 /* Plan a synchronised trapezoid from the measured angles to req.target. */
 static void traj_plan(pa10_t *a)
 {
@@ -563,8 +595,7 @@ static void traj_plan(pa10_t *a)
     double sdot = INFINITY, sddot = INFINITY;
     for (int i = 0; i < PA10_AXES; i++) {
         r->q0[i] = a->fb.angle[i];
-        r->dq[i] = used(a, i) ? r->target[i] - r->q0[i] : 0.0;
-        double d = fabs(r->dq[i]);
+        double d = fabs(traj_delta(a, i));
         if (d < 1e-9)
             continue;
         const pa10_joint_t *j = &a->opt.joints.joint[i];
@@ -626,19 +657,26 @@ static bool traj_step(pa10_t *a, double want[PA10_AXES])
     double s, sv;
     traj_eval(r, t, &s, &sv);
     for (int i = 0; i < PA10_AXES; i++) {
-        double ref = r->q0[i] + r->dq[i] * s;
+        double dq = traj_delta(a, i);
+        double ref = r->q0[i] + dq * s;
         double vmax = a->opt.init_speed * a->opt.joints.joint[i].max_speed;
-        double v = r->dq[i] * sv + a->opt.hold_gain * (ref - a->fb.angle[i]);
+        double v = dq * sv + a->opt.hold_gain * (ref - a->fb.angle[i]);
         want[i] = v > vmax ? vmax : v < -vmax ? -vmax : v;
     }
     return false;
 }
 
-/* ---- requests ---------------------------------------------------------- */
+/* ---- requests: planning ------------------------------------------------ */
+
+/* A script under construction. */
+typedef struct script {
+    uint8_t ph[PA10_SCRIPT_MAX];
+    unsigned n;
+} script_t;
 
 static void script_add(script_t *s, enum phase p)
 {
-    if (s->n < SCRIPT_MAX)
+    if (s->n < PA10_SCRIPT_MAX)
         s->ph[s->n++] = (uint8_t)p;
 }
 
@@ -647,7 +685,8 @@ static bool in_control_state(pa10_state_t s)
     return s == PA10_STATE_HOLD || s == PA10_STATE_ACTIVE || s == PA10_STATE_MONITOR;
 }
 
-static void script_reset(pa10_t *a, script_t *s)
+/* reset (and the first part of init): stop safely, clear, S, servo on, hold. */
+static int plan_reset(pa10_t *a, script_t *s)
 {
     if (a->control_mode && a->state != PA10_STATE_MONITOR) {
         script_add(s, PH_DECEL);
@@ -663,101 +702,177 @@ static void script_reset(pa10_t *a, script_t *s)
     script_add(s, PH_START);
     script_add(s, PH_SERVO_ON);
     script_add(s, PH_MOVE_HERE);
+    return PA10_OK;
 }
 
-static int start_request(pa10_t *a, pa10_op_t op, const double *arg)
+static int plan_init(pa10_t *a, script_t *s, double target[PA10_AXES])
+{
+    plan_reset(a, s);
+    script_add(s, PH_TRAJ);
+    script_add(s, PH_SETTLE);
+    for (int i = 0; i < PA10_AXES; i++)
+        target[i] = a->opt.sign[i] * a->opt.standby[i] + a->opt.offset[i];
+    return PA10_OK;
+}
+
+static int plan_move_to(pa10_t *a, script_t *s, const double *arg, double target[PA10_AXES])
+{
+    if (a->state != PA10_STATE_HOLD)
+        return PA10_ESTATE;
+    for (int i = 0; i < PA10_AXES; i++) {
+        if (!isfinite(arg[i]))
+            return PA10_ENONFINITE;
+        target[i] = a->opt.sign[i] * arg[i] + a->opt.offset[i];
+        if (!used(a, i))
+            target[i] = a->fb.angle[i];
+        if (fabs(target[i]) > a->opt.joints.joint[i].soft_limit)
+            return PA10_ERANGE;
+    }
+    script_add(s, PH_TRAJ);
+    script_add(s, PH_SETTLE);
+    return PA10_OK;
+}
+
+static int plan_off(const pa10_t *a, script_t *s)
+{
+    if (a->state != PA10_STATE_HOLD && a->state != PA10_STATE_ACTIVE)
+        return PA10_ESTATE;
+    script_add(s, PH_WAIT_HOLD);
+    return PA10_OK;
+}
+
+static int plan_end(const pa10_t *a, script_t *s)
+{
+    pa10_state_t st = a->state;
+    if (a->control_mode && st != PA10_STATE_MONITOR) {
+        script_add(s, PH_DECEL);
+        script_add(s, PH_BRAKE_DWELL);
+    }
+    if (a->control_mode)
+        script_add(s, PH_SERVO_OFF);
+    if (a->control_mode || st == PA10_STATE_BRAKE_RELEASE || st == PA10_STATE_FAULT)
+        script_add(s, PH_END_CMD);
+    script_add(s, PH_CLOSE);
+    return PA10_OK;
+}
+
+static int plan_monitor(const pa10_t *a, script_t *s)
+{
+    pa10_state_t st = a->state;
+    if (st != PA10_STATE_OPEN && st != PA10_STATE_HOLD && st != PA10_STATE_ENDED &&
+        st != PA10_STATE_FAULT)
+        return PA10_ESTATE;
+    if (st == PA10_STATE_HOLD) {
+        script_add(s, PH_DECEL);
+        script_add(s, PH_BRAKE_DWELL);
+    } else {
+        if (st == PA10_STATE_ENDED)
+            script_add(s, PH_REOPEN);
+        script_add(s, PH_START);
+    }
+    script_add(s, PH_MONITOR);
+    return PA10_OK;
+}
+
+static int plan_brake_release(const pa10_t *a, script_t *s)
+{
+    if (a->state == PA10_STATE_ENDED)
+        script_add(s, PH_REOPEN);
+    script_add(s, PH_BRAKE_FREE);
+    return PA10_OK;
+}
+
+/* The script of `op` in the current state, or why it cannot start. */
+static int plan(pa10_t *a, pa10_op_t op, const double *arg, script_t *s,
+                double target[PA10_AXES])
+{
+    switch (op) {
+    case PA10_OP_RESET:
+        return plan_reset(a, s);
+    case PA10_OP_INIT:
+        return plan_init(a, s, target);
+    case PA10_OP_MOVE_TO:
+        return plan_move_to(a, s, arg, target);
+    case PA10_OP_OFF:
+        return plan_off(a, s);
+    case PA10_OP_END:
+        return plan_end(a, s);
+    case PA10_OP_MONITOR:
+        return plan_monitor(a, s);
+    case PA10_OP_BRAKE_RELEASE:
+        return plan_brake_release(a, s);
+    default:
+        return PA10_EINVAL;
+    }
+}
+
+/* Whether `op` may start now: reset, init and end may replace a running
+ * request; nothing replaces end. */
+static int may_start(const pa10_t *a, pa10_op_t op, const double *arg)
 {
     if (!valid(a) || (op == PA10_OP_MOVE_TO && !arg))
         return PA10_EINVAL;
-    pa10_state_t st = a->state;
-    if (st == PA10_STATE_CLOSED)
+    if (a->state == PA10_STATE_CLOSED)
         return PA10_ESTATE;
-    /* reset, init and end may replace a running request; nothing replaces end */
     if (a->req.op == PA10_OP_END ||
         (a->req.op != PA10_OP_NONE && op != PA10_OP_END && op != PA10_OP_RESET &&
          op != PA10_OP_INIT))
         return PA10_EBUSY;
+    return PA10_OK;
+}
 
+/*
+ * Start a request: plan its script and install it. Every service request,
+ * brake release included, starts here; the checks of `may_start` come
+ * first for the public calls (pa10_brake_release makes its own).
+ */
+static int start_request(pa10_t *a, pa10_op_t op, const double *arg)
+{
     script_t s = {{0}, 0};
-    double target[PA10_AXES];
-    switch (op) {
-    case PA10_OP_RESET:
-        script_reset(a, &s);
-        break;
-    case PA10_OP_INIT:
-        script_reset(a, &s);
-        script_add(&s, PH_TRAJ);
-        script_add(&s, PH_SETTLE);
-        for (int i = 0; i < PA10_AXES; i++)
-            target[i] = a->opt.sign[i] * a->opt.standby[i] + a->opt.offset[i];
-        break;
-    case PA10_OP_MOVE_TO:
-        if (st != PA10_STATE_HOLD)
-            return PA10_ESTATE;
-        for (int i = 0; i < PA10_AXES; i++) {
-            if (!isfinite(arg[i]))
-                return PA10_ENONFINITE;
-            target[i] = a->opt.sign[i] * arg[i] + a->opt.offset[i];
-            if (!used(a, i))
-                target[i] = a->fb.angle[i];
-            if (fabs(target[i]) > a->opt.joints.joint[i].soft_limit)
-                return PA10_ERANGE;
-        }
-        script_add(&s, PH_TRAJ);
-        script_add(&s, PH_SETTLE);
-        break;
-    case PA10_OP_OFF:
-        if (st != PA10_STATE_HOLD && st != PA10_STATE_ACTIVE)
-            return PA10_ESTATE;
-        script_add(&s, PH_WAIT_HOLD);
-        break;
-    case PA10_OP_END:
-        if (st == PA10_STATE_ENDED) {
-            a->req.op = PA10_OP_NONE;
-            a->req.result = PA10_OK;
-            return PA10_OK;
-        }
-        if (a->control_mode && st != PA10_STATE_MONITOR) {
-            script_add(&s, PH_DECEL);
-            script_add(&s, PH_BRAKE_DWELL);
-        }
-        if (a->control_mode)
-            script_add(&s, PH_SERVO_OFF);
-        if (a->control_mode || st == PA10_STATE_BRAKE_RELEASE || st == PA10_STATE_FAULT)
-            script_add(&s, PH_END_CMD);
-        script_add(&s, PH_CLOSE);
-        break;
-    case PA10_OP_MONITOR:
-        if (st != PA10_STATE_OPEN && st != PA10_STATE_HOLD && st != PA10_STATE_ENDED &&
-            st != PA10_STATE_FAULT)
-            return PA10_ESTATE;
-        if (st == PA10_STATE_HOLD) {
-            script_add(&s, PH_DECEL);
-            script_add(&s, PH_BRAKE_DWELL);
-        } else {
-            if (st == PA10_STATE_ENDED)
-                script_add(&s, PH_REOPEN);
-            script_add(&s, PH_START);
-        }
-        script_add(&s, PH_MONITOR);
-        break;
-    default:
-        return PA10_EINVAL;
+    double target[PA10_AXES] = {0};
+    if (op == PA10_OP_END && a->state == PA10_STATE_ENDED) {
+        a->req.op = PA10_OP_NONE; /* already ended: nothing to do */
+        a->req.result = PA10_OK;
+        return PA10_OK;
     }
-
-    if (!in_control_state(st))
+    int rc = plan(a, op, arg, &s, target);
+    if (rc)
+        return rc;
+    if (!in_control_state(a->state))
         a->next_deadline = 0; /* restart the cycle grid after an idle state */
-    if (st == PA10_STATE_FAULT)
+    if (a->state == PA10_STATE_FAULT)
         a->link.consecutive_missing = 0; /* recovery starts with a clean count */
     memset(&a->req, 0, sizeof a->req);
     a->req.op = op;
     a->req.result = 1;
     if (op == PA10_OP_INIT || op == PA10_OP_MOVE_TO)
         memcpy(a->req.target, target, sizeof target);
-    priv(a)->script = s;
-    priv(a)->phase_started = false;
+    memcpy(a->req.script, s.ph, sizeof a->req.script);
+    a->req.script_len = (uint8_t)s.n;
     return PA10_OK;
 }
+
+static int start_public_request(pa10_t *a, pa10_op_t op, const double *arg)
+{
+    int rc = may_start(a, op, arg);
+    if (rc)
+        return rc;
+    if (op == PA10_OP_BRAKE_RELEASE)
+        return PA10_EINVAL; /* only through pa10_brake_release */
+    return start_request(a, op, arg);
+}
+
+/* ---- requests: the phases ------------------------------------------------ */
+
+/* What a phase did this cycle. */
+enum flow {
+    FLOW_WAIT, /* exchanged a frame; the phase goes on next cycle */
+    FLOW_DONE, /* exchanged a frame; the phase is over */
+    FLOW_NEXT, /* exchanged nothing and is over: the next phase runs now */
+    FLOW_STOP  /* the request ends now with the phase's return value */
+};
+
+typedef int (*phase_fn)(pa10_t *a, enum flow *f);
 
 static void finish(pa10_t *a, int result)
 {
@@ -769,28 +884,40 @@ static void next_phase(pa10_t *a)
 {
     a->req.phase++;
     a->req.step = 0;
-    priv(a)->phase_started = false;
-    priv(a)->hold_timer = 0.0;
+    a->req.phase_started = false;
+    a->req.hold_timer = 0.0;
 }
 
-/* A dwell of `dwell` seconds sending `word` with zero speed. */
-static int dwell(pa10_t *a, uint16_t word, double d, bool servo_expected, bool *done)
+static enum flow done_if(bool done)
 {
-    if (!priv(a)->phase_started) {
-        priv(a)->phase_started = true;
+    return done ? FLOW_DONE : FLOW_WAIT;
+}
+
+/* Take the running phase's start time on its first cycle. */
+static void phase_start(pa10_t *a)
+{
+    if (!a->req.phase_started) {
+        a->req.phase_started = true;
         a->req.t0 = now(a);
     }
+}
+
+/* A dwell of `d` seconds sending `word` with zero speed. */
+static int dwell(pa10_t *a, uint16_t word, double d, bool servo_expected, enum flow *f)
+{
+    phase_start(a);
     int rc = control_exchange(a, word, zero, servo_expected);
-    *done = secs(now(a) - a->req.t0) + 0.5 / a->opt.rate >= d;
+    *f = done_if(secs(now(a) - a->req.t0) + 0.5 / a->opt.rate >= d);
     return rc;
 }
 
-static int short_phase(pa10_t *a, char cmd, bool *done)
+/* One S, E or T, retried each cycle until its reply comes. */
+static int short_phase(pa10_t *a, char cmd, enum flow *f)
 {
     int rc = send_short(a, cmd);
-    *done = false;
+    *f = FLOW_WAIT;
     if (rc == PA10_OK) {
-        *done = true;
+        *f = FLOW_DONE;
         return PA10_OK;
     }
     if (rc == PA10_ETIMEDOUT)
@@ -798,49 +925,210 @@ static int short_phase(pa10_t *a, char cmd, bool *done)
     return link_failed(a, rc);
 }
 
-static int do_reopen(pa10_t *a)
+static int ph_decel(pa10_t *a, enum flow *f)
+{
+    a->holding = false;
+    int rc = control_exchange(a, PA10_WORD_VELOCITY, zero, true);
+    *f = done_if(all_zero(a->cmd));
+    return rc;
+}
+
+static int ph_brake_dwell(pa10_t *a, enum flow *f)
+{
+    return dwell(a, PA10_WORD_HOLD, a->opt.brake_dwell, true, f);
+}
+
+static int ph_servo_off(pa10_t *a, enum flow *f)
+{
+    return dwell(a, a->opt.servo_off_word, a->opt.servo_off_dwell, false, f);
+}
+
+static int ph_end_cmd(pa10_t *a, enum flow *f)
+{
+    int rc = short_phase(a, PA10_CMD_END, f);
+    if (*f == FLOW_DONE)
+        a->control_mode = false;
+    return rc;
+}
+
+static int ph_reopen(pa10_t *a, enum flow *f)
 {
     int rc = a->ops->reopen ? a->ops->reopen(a->tstate) : PA10_ENOTSUP;
-    if (rc == PA10_OK) {
-        a->state = PA10_STATE_OPEN;
-        a->link.consecutive_missing = 0;
+    if (rc) {
+        *f = FLOW_STOP;
+        return rc;
+    }
+    set_state(a, PA10_STATE_OPEN);
+    a->link.consecutive_missing = 0;
+    *f = FLOW_NEXT;
+    return PA10_OK;
+}
+
+static int ph_alarm_clear(pa10_t *a, enum flow *f)
+{
+    pa10_request_t *r = &a->req;
+    while (r->step < PA10_AXES && !used(a, (int)r->step))
+        r->step++;
+    if (r->step >= PA10_AXES) {
+        *f = FLOW_NEXT;
+        return PA10_OK;
+    }
+    uint8_t out[PA10_LEN_A];
+    pa10_encode_a(out, sizeof out, a->seq, (uint16_t)(r->step + a->opt.axis_base));
+    int e = exchange(a, out, sizeof out, NULL);
+    *f = FLOW_WAIT; /* the next cycle clears the next axis, or moves on */
+    if (e == PA10_OK)
+        r->step++;
+    else if (e != PA10_ETIMEDOUT)
+        return link_failed(a, e);
+    return PA10_OK;
+}
+
+static int ph_start(pa10_t *a, enum flow *f)
+{
+    int rc = short_phase(a, PA10_CMD_START, f);
+    if (*f == FLOW_DONE) {
+        a->control_mode = true;
+        memset(a->cmd, 0, sizeof a->cmd);
     }
     return rc;
 }
 
-/* Phases that exchange nothing: capture the hold target, close, enter MONITOR. */
-static bool is_quick(enum phase p)
+static int ph_servo_on(pa10_t *a, enum flow *f)
 {
-    return p == PH_MOVE_HERE || p == PH_CLOSE || p == PH_MONITOR;
+    return dwell(a, PA10_WORD_HOLD, a->opt.servo_on_dwell, false, f);
 }
 
-static void quick_phase(pa10_t *a, enum phase p)
+static int ph_move_here(pa10_t *a, enum flow *f)
 {
-    switch (p) {
-    case PH_MOVE_HERE:
-        capture_hold(a);
-        a->sp_valid = false;
-        a->state = PA10_STATE_HOLD;
-        memset(&a->fault, 0, sizeof a->fault);
-        a->fault.axis = -1;
-        break;
-    case PH_CLOSE:
-        a->ops->close(a->tstate);
-        a->control_mode = false;
-        a->state = PA10_STATE_ENDED;
-        a->sp_valid = false;
-        a->holding = false;
-        break;
-    case PH_MONITOR:
-        a->state = PA10_STATE_MONITOR;
-        a->sp_valid = false;
-        a->holding = false;
-        memset(&a->fault, 0, sizeof a->fault);
-        a->fault.axis = -1;
-        break;
-    default:
-        break;
+    capture_hold(a);
+    set_state(a, PA10_STATE_HOLD);
+    *f = FLOW_NEXT;
+    return PA10_OK;
+}
+
+static int ph_traj(pa10_t *a, enum flow *f)
+{
+    double want[PA10_AXES];
+    if (!a->req.phase_started) {
+        phase_start(a);
+        traj_plan(a);
     }
+    bool done = traj_step(a, want);
+    int rc = control_exchange(a, PA10_WORD_VELOCITY, want, true);
+    *f = done_if(done);
+    return rc;
+}
+
+static int ph_settle(pa10_t *a, enum flow *f)
+{
+    double want[PA10_AXES];
+    phase_start(a);
+    hold_speed(a, want);
+    int rc = control_exchange(a, PA10_WORD_VELOCITY, want, true);
+    *f = done_if(near_hold(a, SETTLE_TOL) || secs(now(a) - a->req.t0) >= SETTLE_MAX);
+    return rc;
+}
+
+static int ph_wait_hold(pa10_t *a, enum flow *f)
+{
+    double want[PA10_AXES];
+    set_state(a, PA10_STATE_HOLD);
+    decel_or_hold(a, want);
+    int rc = control_exchange(a, PA10_WORD_VELOCITY, want, true);
+    *f = done_if(a->holding);
+    return rc;
+}
+
+static int ph_close(pa10_t *a, enum flow *f)
+{
+    a->ops->close(a->tstate);
+    a->control_mode = false;
+    set_state(a, PA10_STATE_ENDED);
+    *f = FLOW_NEXT;
+    return PA10_OK;
+}
+
+static int ph_monitor(pa10_t *a, enum flow *f)
+{
+    set_state(a, PA10_STATE_MONITOR);
+    *f = FLOW_NEXT;
+    return PA10_OK;
+}
+
+static int ph_brake_free(pa10_t *a, enum flow *f)
+{
+    int rc = short_phase(a, PA10_CMD_BRAKE_FREE, f);
+    if (*f == FLOW_DONE)
+        set_state(a, PA10_STATE_BRAKE_RELEASE);
+    return rc;
+}
+
+/* The phase table: what each phase does, and whether it exchanges nothing
+ * (such a phase that follows a finished one runs in the same cycle). */
+static const struct phase_desc {
+    phase_fn run;
+    bool quick;
+} phases[PH_COUNT] = {
+    [PH_DECEL] = {ph_decel, false},
+    [PH_BRAKE_DWELL] = {ph_brake_dwell, false},
+    [PH_SERVO_OFF] = {ph_servo_off, false},
+    [PH_END_CMD] = {ph_end_cmd, false},
+    [PH_REOPEN] = {ph_reopen, false},
+    [PH_ALARM_CLEAR] = {ph_alarm_clear, false},
+    [PH_START] = {ph_start, false},
+    [PH_SERVO_ON] = {ph_servo_on, false},
+    [PH_MOVE_HERE] = {ph_move_here, true},
+    [PH_TRAJ] = {ph_traj, false},
+    [PH_SETTLE] = {ph_settle, false},
+    [PH_WAIT_HOLD] = {ph_wait_hold, false},
+    [PH_CLOSE] = {ph_close, true},
+    [PH_MONITOR] = {ph_monitor, true},
+    [PH_BRAKE_FREE] = {ph_brake_free, false},
+};
+
+/* ---- requests: the runner ------------------------------------------------- */
+
+static enum phase current_phase(const pa10_t *a)
+{
+    return (enum phase)a->req.script[a->req.phase];
+}
+
+static bool script_over(const pa10_t *a)
+{
+    return a->req.phase >= a->req.script_len;
+}
+
+/*
+ * A phase that exchanged a frame is over. Phases without traffic that
+ * follow run in this same cycle, so that a request ends in the cycle of its
+ * last exchange: the next cycle then sends the C the cabinet expects every
+ * cycle (no cycle without a frame in control mode).
+ */
+static void phase_over(pa10_t *a)
+{
+    enum flow f;
+    next_phase(a);
+    while (!script_over(a) && phases[current_phase(a)].quick) {
+        (void)phases[current_phase(a)].run(a, &f);
+        next_phase(a);
+    }
+    if (script_over(a))
+        finish(a, a->req.result < 0 ? a->req.result : PA10_OK);
+}
+
+/* The arm went to FAULT during a request (enter_fault ended any but end). */
+static int fault_in_request(pa10_t *a)
+{
+    if (a->req.op != PA10_OP_END)
+        return PA10_EFAULT;
+    /* end goes on to close the link (entering FAULT already sent E where
+     * the link was alive) */
+    while (!script_over(a) && current_phase(a) != PH_CLOSE)
+        a->req.phase++;
+    if (a->fault.kind == PA10_FAULT_LINK_LOST || a->fault.kind == PA10_FAULT_IO)
+        a->req.result = PA10_ELINK;
+    return PA10_EFAULT;
 }
 
 /*
@@ -850,130 +1138,25 @@ static void quick_phase(pa10_t *a, enum phase p)
  */
 static int request_step(pa10_t *a)
 {
-    pa10_request_t *r = &a->req;
-    script_t *s = &priv(a)->script;
     for (;;) {
-        if ((unsigned)r->phase >= s->n) {
-            finish(a, r->result < 0 ? r->result : PA10_OK); /* e.g. end's ELINK */
+        if (script_over(a)) {
+            finish(a, a->req.result < 0 ? a->req.result : PA10_OK); /* e.g. end's ELINK */
             return PA10_OK;
         }
-        bool done = false;
-        int rc = PA10_OK;
-        double want[PA10_AXES];
-        switch ((enum phase)s->ph[r->phase]) {
-        case PH_DECEL:
-            memset(want, 0, sizeof want);
-            a->holding = false;
-            rc = control_exchange(a, PA10_WORD_VELOCITY, want, true);
-            done = all_zero(a->cmd);
-            break;
-        case PH_BRAKE_DWELL:
-            rc = dwell(a, PA10_WORD_HOLD, a->opt.brake_dwell, true, &done);
-            break;
-        case PH_SERVO_OFF:
-            rc = dwell(a, a->opt.servo_off_word, a->opt.servo_off_dwell, false, &done);
-            break;
-        case PH_END_CMD:
-            rc = short_phase(a, PA10_CMD_END, &done);
-            if (done)
-                a->control_mode = false;
-            break;
-        case PH_REOPEN:
-            rc = do_reopen(a);
-            if (rc) {
-                finish(a, rc);
-                return rc;
-            }
-            next_phase(a);
-            continue;
-        case PH_ALARM_CLEAR: {
-            while (r->step < PA10_AXES && !used(a, (int)r->step))
-                r->step++;
-            if (r->step >= PA10_AXES) {
-                next_phase(a);
-                continue;
-            }
-            uint8_t out[PA10_LEN_A];
-            pa10_encode_a(out, sizeof out, a->seq, (uint16_t)(r->step + a->opt.axis_base));
-            int e = exchange(a, out, sizeof out, NULL);
-            if (e == PA10_OK)
-                r->step++;
-            else if (e != PA10_ETIMEDOUT)
-                rc = link_failed(a, e);
-            break;
-        }
-        case PH_START:
-            rc = short_phase(a, PA10_CMD_START, &done);
-            if (done) {
-                a->control_mode = true;
-                memset(a->cmd, 0, sizeof a->cmd);
-            }
-            break;
-        case PH_SERVO_ON:
-            rc = dwell(a, PA10_WORD_HOLD, a->opt.servo_on_dwell, false, &done);
-            break;
-        case PH_MOVE_HERE:
-        case PH_CLOSE:
-        case PH_MONITOR:
-            quick_phase(a, (enum phase)s->ph[r->phase]);
-            next_phase(a);
-            continue;
-        case PH_TRAJ:
-            if (!priv(a)->phase_started) {
-                priv(a)->phase_started = true;
-                r->t0 = now(a);
-                traj_plan(a);
-            }
-            done = traj_step(a, want);
-            rc = control_exchange(a, PA10_WORD_VELOCITY, want, true);
-            break;
-        case PH_SETTLE: {
-            if (!priv(a)->phase_started) {
-                priv(a)->phase_started = true;
-                r->t0 = now(a);
-            }
-            hold_speed(a, want);
-            rc = control_exchange(a, PA10_WORD_VELOCITY, want, true);
-            done = near_hold(a, SETTLE_TOL) || secs(now(a) - r->t0) >= SETTLE_MAX;
-            break;
-        }
-        case PH_WAIT_HOLD:
-            a->state = PA10_STATE_HOLD;
-            a->sp_valid = false;
-            decel_or_hold(a, want);
-            rc = control_exchange(a, PA10_WORD_VELOCITY, want, true);
-            done = a->holding;
-            break;
-        case PH_BRAKE_FREE:
-            rc = short_phase(a, PA10_CMD_BRAKE_FREE, &done);
-            if (done)
-                a->state = PA10_STATE_BRAKE_RELEASE;
-            break;
-        }
-        if (rc == PA10_EFAULT && r->op == PA10_OP_END) {
-            /* end goes on to close the link (entering FAULT already sent E
-             * where the link was alive) */
-            while ((unsigned)r->phase < s->n && s->ph[r->phase] != PH_CLOSE)
-                r->phase++;
-            if (a->fault.kind == PA10_FAULT_LINK_LOST || a->fault.kind == PA10_FAULT_IO)
-                r->result = PA10_ELINK;
+        enum flow f = FLOW_WAIT;
+        int rc = phases[current_phase(a)].run(a, &f);
+        if (f == FLOW_STOP) {
+            finish(a, rc);
             return rc;
         }
-        if (rc == PA10_EFAULT)
-            return rc; /* enter_fault finished the request */
-        if (done) {
-            /* Phases without traffic that follow run in this same cycle, so
-             * that a request ends in the cycle of its last exchange: the
-             * next cycle then sends the C the cabinet expects every cycle
-             * (no cycle without a frame in control mode). */
+        if (f == FLOW_NEXT) {
             next_phase(a);
-            while ((unsigned)r->phase < s->n && is_quick((enum phase)s->ph[r->phase])) {
-                quick_phase(a, (enum phase)s->ph[r->phase]);
-                next_phase(a);
-            }
-            if ((unsigned)r->phase >= s->n)
-                finish(a, r->result < 0 ? r->result : PA10_OK);
+            continue;
         }
+        if (rc == PA10_EFAULT)
+            return fault_in_request(a);
+        if (f == FLOW_DONE)
+            phase_over(a);
         return rc;
     }
 }
@@ -1053,14 +1236,14 @@ int pa10_cycle(pa10_t *a)
  */
 static void cancel(pa10_t *a)
 {
-    enum phase p = (enum phase)priv(a)->script.ph[a->req.phase];
+    enum phase p = current_phase(a);
     a->req.op = PA10_OP_NONE;
     a->req.result = PA10_ECANCELED;
     a->sp_valid = false;
     a->holding = false;
     if ((p == PH_TRAJ || p == PH_SETTLE || p == PH_WAIT_HOLD) &&
         (a->state == PA10_STATE_HOLD || a->state == PA10_STATE_ACTIVE)) {
-        a->state = PA10_STATE_HOLD;
+        set_state(a, PA10_STATE_HOLD);
         return;
     }
     if (a->control_mode) {
@@ -1068,7 +1251,7 @@ static void cancel(pa10_t *a)
         a->control_mode = false;
     }
     if (in_control_state(a->state))
-        a->state = PA10_STATE_OPEN;
+        set_state(a, PA10_STATE_OPEN);
 }
 
 static int run_request(pa10_t *a)
@@ -1092,7 +1275,7 @@ static int run_request(pa10_t *a)
 
 static int blocking(pa10_t *a, pa10_op_t op, const double *arg)
 {
-    int rc = start_request(a, op, arg);
+    int rc = start_public_request(a, op, arg);
     if (rc)
         return rc;
     return run_request(a);
@@ -1100,7 +1283,7 @@ static int blocking(pa10_t *a, pa10_op_t op, const double *arg)
 
 int pa10_request(pa10_t *a, pa10_op_t op, const double *arg)
 {
-    return start_request(a, op, arg);
+    return start_public_request(a, op, arg);
 }
 
 int pa10_request_status(const pa10_t *a)
@@ -1157,16 +1340,9 @@ int pa10_brake_release(pa10_t *a, uint32_t confirm)
         set_detail(a, "brake release needs PA10_BRAKE_RELEASE_CONFIRM: the arm can fall");
         return PA10_ECONFIRM;
     }
-    script_t s = {{0}, 0};
-    if (a->state == PA10_STATE_ENDED)
-        script_add(&s, PH_REOPEN);
-    script_add(&s, PH_BRAKE_FREE);
-    memset(&a->req, 0, sizeof a->req);
-    a->req.op = PA10_OP_BRAKE_RELEASE;
-    a->req.result = 1;
-    priv(a)->script = s;
-    priv(a)->phase_started = false;
-    a->next_deadline = 0;
+    int rc = start_request(a, PA10_OP_BRAKE_RELEASE, NULL);
+    if (rc)
+        return rc;
     return run_request(a);
 }
 
@@ -1198,8 +1374,7 @@ int pa10_on(pa10_t *a)
     int rc = motion_state(a);
     if (rc)
         return rc;
-    a->sp_valid = false; /* setpoints written before on are dropped */
-    a->state = PA10_STATE_ACTIVE;
+    set_state(a, PA10_STATE_ACTIVE); /* setpoints written before on are dropped */
     return PA10_OK;
 }
 
@@ -1367,13 +1542,51 @@ void *pa10_transport_storage(pa10_t *a, size_t *size)
     if (!a)
         return NULL;
     if (size)
-        *size = sizeof a->transport.bytes;
-    return a->transport.bytes;
+        *size = sizeof a->transport;
+    return a->transport;
 }
 
-int pa10_attach(pa10_t *a, const pa10_transport_ops_t *ops, void *state,
-                const pa10_clock_t *clock, const pa10_options_t *opts)
+/* ---- the caller's build ----------------------------------------------------- */
+
+/* The magic stays the first field in every layout: a refused handle gets
+ * only it cleared (see pa10_open_checked in <pa10/pa10.h>). */
+_Static_assert(offsetof(pa10_t, magic) == 0, "the magic is the handle's first field");
+
+int pa10_abi_check(unsigned version, size_t handle_size)
 {
+    if ((version >> 16) != PA10_VERSION_MAJOR || handle_size != sizeof(pa10_t))
+        return PA10_EABI;
+    return PA10_OK;
+}
+
+size_t pa10_handle_size(void)
+{
+    return sizeof(pa10_t);
+}
+
+size_t pa10_handle_align(void)
+{
+    return _Alignof(pa10_t);
+}
+
+/* PA10_EABI for a caller built otherwise, writing nothing of its handle but
+ * the magic (when its handle has room for it). */
+static int abi_refuse(pa10_t *a, unsigned version, size_t handle_size)
+{
+    if (pa10_abi_check(version, handle_size) == PA10_OK)
+        return PA10_OK;
+    if (a && handle_size >= sizeof a->magic)
+        a->magic = 0;
+    return PA10_EABI;
+}
+
+int pa10_attach_checked(pa10_t *a, const pa10_transport_ops_t *ops, void *state,
+                        const pa10_clock_t *clock, const pa10_options_t *opts, unsigned version,
+                        size_t handle_size)
+{
+    int abi = abi_refuse(a, version, handle_size);
+    if (abi)
+        return abi;
     if (!a || !ops || !ops->send || !ops->recv || !ops->close)
         return PA10_EINVAL;
     pa10_options_t o;
@@ -1422,7 +1635,7 @@ int pa10_attach(pa10_t *a, const pa10_transport_ops_t *ops, void *state,
     a->period_ns = to_ns(1.0 / o.rate);
     if (a->period_ns == 0)
         a->period_ns = 1;
-    a->state = PA10_STATE_OPEN;
+    set_state(a, PA10_STATE_OPEN);
     a->flag = 0;
     a->fault.axis = -1;
     a->req.result = PA10_OK;
@@ -1433,11 +1646,11 @@ int pa10_close(pa10_t *a)
 {
     if (!a)
         return PA10_EINVAL;
-    if (a->magic == ARM_MAGIC && a->state != PA10_STATE_CLOSED && a->state != PA10_STATE_ENDED &&
-        a->ops)
+    if (a->magic != ARM_MAGIC)
+        return PA10_OK; /* never opened, or refused: nothing to close, nothing written */
+    if (a->state != PA10_STATE_CLOSED && a->state != PA10_STATE_ENDED && a->ops)
         a->ops->close(a->tstate);
-    if (a->magic == ARM_MAGIC)
-        a->state = PA10_STATE_CLOSED;
+    set_state(a, PA10_STATE_CLOSED);
     a->req.op = PA10_OP_NONE;
     return PA10_OK;
 }

@@ -36,6 +36,8 @@ static const struct err_entry errors[] = {
     {PA10_ECANCELED, "PA10_ECANCELED", "stopped by the callback"},
     {PA10_ECONFIG, "PA10_ECONFIG", "configuration error"},
     {PA10_ELENGTH, "PA10_ELENGTH", "payload length invalid for its command"},
+    {PA10_EABI, "PA10_EABI",
+     "program built against another libpa10 (handle size or major version): rebuild it"},
 };
 
 static const struct err_entry *find(int err)

@@ -1207,7 +1207,7 @@ static void test_error_strings(void **state)
     const char *texts[32];
     const char *names[32];
     size_t n = 0;
-    for (int e = PA10_OK; e >= PA10_ELENGTH; e--) {
+    for (int e = PA10_OK; e >= PA10_EABI; e--) {
         const char *t = pa10_strerror(e);
         const char *m = pa10_errname(e);
         assert_non_null(t);
@@ -1223,12 +1223,12 @@ static void test_error_strings(void **state)
         names[n] = m;
         n++;
     }
-    assert_int_equal(n, 25);
+    assert_int_equal(n, 26);
     assert_string_equal(pa10_errname(PA10_ESEQ), "PA10_ESEQ");
     assert_string_equal(pa10_errname(PA10_ELENGTH), "PA10_ELENGTH");
     assert_string_equal(pa10_strerror(1), "unknown error");
-    assert_string_equal(pa10_strerror(PA10_ELENGTH - 1), "unknown error");
-    assert_string_equal(pa10_errname(PA10_ELENGTH - 1), "PA10_E?");
+    assert_string_equal(pa10_strerror(PA10_EABI - 1), "unknown error");
+    assert_string_equal(pa10_errname(PA10_EABI - 1), "PA10_E?");
 }
 
 int main(void)

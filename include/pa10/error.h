@@ -40,7 +40,8 @@ typedef enum pa10_err {
     PA10_ECLOSED = -21,    /**< link closed by the peer */
     PA10_ECANCELED = -22,  /**< blocking call stopped by its callback */
     PA10_ECONFIG = -23,    /**< configuration error */
-    PA10_ELENGTH = -24     /**< payload length invalid for its command */
+    PA10_ELENGTH = -24,    /**< payload length invalid for its command */
+    PA10_EABI = -25        /**< caller built against another libpa10 (handle size or major version) */
 } pa10_err_t;
 
 /**

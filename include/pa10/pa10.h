@@ -168,18 +168,44 @@ typedef enum pa10_op {
     PA10_OP_BRAKE_RELEASE /**< only through pa10_brake_release (pa10_request: PA10_EINVAL) */
 } pa10_op_t;
 
-/** Internal: progress of a service request. */
+/** Longest script of phases a service request runs (internal). */
+#define PA10_SCRIPT_MAX 16
+
+/**
+ * Internal: progress of a service request. A request is a short script of
+ * phases (src/arm.c, docs/architecture.md "The request runner and the host
+ * states"); these fields belong to the library.
+ */
 typedef struct pa10_request {
-    pa10_op_t op;
-    int phase;
-    int result;
-    uint64_t t0;
-    unsigned step;
-    double q0[PA10_AXES], dq[PA10_AXES], target[PA10_AXES];
-    double sdot, sddot, duration;
+    pa10_op_t op;         /**< the request in progress, PA10_OP_NONE when idle */
+    int result;           /**< 1 in progress, 0 done, or the negative error it ended with */
+    uint8_t script[PA10_SCRIPT_MAX]; /**< the phases to run, in order */
+    uint8_t script_len;   /**< phases in `script` */
+    uint8_t phase;        /**< index of the running phase in `script` */
+    uint8_t step;         /**< progress inside the phase (e.g. the axis being cleared) */
+    bool phase_started;   /**< the running phase has taken its start time */
+    uint64_t t0;          /**< ns, the running phase's start time */
+    double hold_timer;    /**< s of zero command while waiting to capture the hold target */
+    double q0[PA10_AXES];     /**< rad, a trajectory's start angles */
+    double target[PA10_AXES]; /**< rad, a trajectory's target (cabinet frame) */
+    double sdot, sddot, duration; /**< a trajectory's peak rate, acceleration and length */
 } pa10_request_t;
 
-/** The handle. Allocate it yourself (stack, static); fields are private. */
+/** Alignment of the transport storage inside pa10_t: any driver state fits it. */
+#if defined(__cplusplus)
+#define PA10_TRANSPORT_ALIGN alignof(max_align_t)
+#define PA10_ALIGNAS_(x) alignas(x) /**< internal: C11 _Alignas, C++ alignas */
+#else
+#define PA10_TRANSPORT_ALIGN _Alignof(max_align_t)
+#define PA10_ALIGNAS_(x) _Alignas(x) /**< internal: C11 _Alignas, C++ alignas */
+#endif
+
+/**
+ * The handle. Allocate it yourself (stack, static); its fields are private.
+ * Its layout is part of the ABI: a change of it bumps PA10_VERSION_MAJOR
+ * (the soname), and pa10_open / pa10_open_opts refuse a caller compiled
+ * with another sizeof(pa10_t) or major version (PA10_EABI).
+ */
 typedef struct pa10 {
     uint32_t magic;
     pa10_state_t state;
@@ -212,13 +238,8 @@ typedef struct pa10 {
     void *cycle_ctx;
     pa10_trace_fn trace_fn;
     void *trace_ctx;
-    unsigned char reserved[256];
-    union {
-        long double ld;
-        void *p;
-        uint64_t u;
-        unsigned char bytes[PA10_TRANSPORT_STORAGE];
-    } transport;
+    /** The driver's state (pa10_transport_storage), aligned for any type. */
+    PA10_ALIGNAS_(PA10_TRANSPORT_ALIGN) unsigned char transport[PA10_TRANSPORT_STORAGE];
 } pa10_t;
 
 /* ---- options and opening (drivers/: these know every transport) -------- */
@@ -226,27 +247,69 @@ typedef struct pa10 {
 /** Fill `o` with every default. Never fails for non-NULL `o` (PA10_EINVAL otherwise). */
 PA10_API int pa10_options_default(pa10_options_t *o);
 
-/**
- * Open a transport by URI with default options: `sim:` (the built-in
- * simulator), `udp://HOST:PORT`, `serial:/dev/ttyX?baud=N`, `fault:URI#opts`
- * (docs/transports.md has the grammar). On success the arm is OPEN with the
- * flag off. Errors: PA10_EINVAL, PA10_EURI (unknown scheme or option; see
- * pa10_error_detail), PA10_EBUSY, PA10_EIO, PA10_ERATE. On error the handle
- * is CLOSED. Does not block beyond the transport's open.
+/*
+ * Opening checks the caller's build. pa10_open, pa10_open_opts and
+ * pa10_attach are macros that pass the caller's PA10_VERSION_NUMBER and
+ * sizeof(pa10_t) to the *_checked functions, as zlib's inflateInit does.
+ * A program compiled against another major version, or with another
+ * PA10_TRANSPORT_STORAGE than the library it links, gets PA10_EABI: its
+ * handle is not opened and nothing of it is written but its first four
+ * bytes (the magic, which marks it not open), so pa10_close and the
+ * readback calls treat it as CLOSED. pa10_error_detail has nothing about
+ * it. Callers through a foreign-function interface call the *_checked
+ * functions with pa10_handle_size() and pa10_version().
  */
-PA10_API int pa10_open(pa10_t *arm, const char *uri);
 
-/** pa10_open with options (NULL = defaults). Options are validated (PA10_ERANGE, PA10_ECONFIG). */
-PA10_API int pa10_open_opts(pa10_t *arm, const char *uri, const pa10_options_t *opts);
+/**
+ * 0 when a caller built with `version` (PA10_VERSION_NUMBER) and a handle
+ * of `handle_size` bytes (sizeof(pa10_t)) can use this library: the same
+ * major version and handle size. PA10_EABI otherwise. Never fails otherwise.
+ */
+PA10_API int pa10_abi_check(unsigned version, size_t handle_size);
+
+/** sizeof(pa10_t) in this library, for callers that allocate the handle themselves (FFI). */
+PA10_API size_t pa10_handle_size(void);
+
+/** _Alignof(pa10_t) in this library: the alignment a foreign caller's handle storage needs. */
+PA10_API size_t pa10_handle_align(void);
+
+/**
+ * Open a transport by URI (drivers/; this knows every transport): `sim:`
+ * (the built-in simulator), `udp://HOST:PORT`, `serial:/dev/ttyX?baud=N`,
+ * `fault:URI#opts` (docs/transports.md has the grammar), with `opts`
+ * (NULL = defaults; they are validated: PA10_ERANGE, PA10_ECONFIG). On
+ * success the arm is OPEN with the flag off. Errors: PA10_EABI (see
+ * above), PA10_EINVAL, PA10_EURI (unknown scheme or option; see
+ * pa10_error_detail), PA10_EBUSY, PA10_EIO, PA10_ERATE. On error the
+ * handle is CLOSED. Does not block beyond the transport's open. Call it
+ * through pa10_open or pa10_open_opts.
+ */
+PA10_API int pa10_open_checked(pa10_t *arm, const char *uri, const pa10_options_t *opts,
+                               unsigned version, size_t handle_size);
+
+/** Open a transport by URI with default options (pa10_open_checked). */
+#define pa10_open(arm, uri) \
+    pa10_open_checked((arm), (uri), NULL, PA10_VERSION_NUMBER, sizeof(pa10_t))
+
+/** pa10_open with options (NULL = defaults) (pa10_open_checked). */
+#define pa10_open_opts(arm, uri, opts) \
+    pa10_open_checked((arm), (uri), (opts), PA10_VERSION_NUMBER, sizeof(pa10_t))
 
 /**
  * The core's own entry point, free of drivers: attach an already opened
  * transport (ops table and its state, which must stay valid until close)
  * and a clock (NULL: the transport's own clock, which it must then have).
- * pa10_open() calls this. Returns 0, PA10_EINVAL, PA10_ERANGE, PA10_ERATE.
+ * pa10_open() calls this. Returns 0, PA10_EABI (see above), PA10_EINVAL,
+ * PA10_ERANGE, PA10_ERATE. Call it through pa10_attach.
  */
-PA10_API int pa10_attach(pa10_t *arm, const pa10_transport_ops_t *ops, void *state,
-                         const pa10_clock_t *clock, const pa10_options_t *opts);
+PA10_API int pa10_attach_checked(pa10_t *arm, const pa10_transport_ops_t *ops, void *state,
+                                 const pa10_clock_t *clock, const pa10_options_t *opts,
+                                 unsigned version, size_t handle_size);
+
+/** Attach an opened transport (pa10_attach_checked). */
+#define pa10_attach(arm, ops, state, clock, opts)                                   \
+    pa10_attach_checked((arm), (ops), (state), (clock), (opts), PA10_VERSION_NUMBER, \
+                        sizeof(pa10_t))
 
 /** Storage for a driver's state inside the handle (for drivers/ and custom transports). */
 PA10_API void *pa10_transport_storage(pa10_t *arm, size_t *size);

@@ -9,8 +9,13 @@
 
 #include <pa10/export.h>
 
-#define PA10_VERSION_MAJOR 0
-#define PA10_VERSION_MINOR 1
+/*
+ * MAJOR is the soname's number: it goes up whenever the ABI changes, the
+ * layout of pa10_t included (the handle has no reserved bytes; the open
+ * calls check the caller's sizeof(pa10_t) and MAJOR, see <pa10/pa10.h>).
+ */
+#define PA10_VERSION_MAJOR 1
+#define PA10_VERSION_MINOR 0
 #define PA10_VERSION_PATCH 0
 
 /** The version as one comparable number: 0xMMmmpp. */
@@ -18,7 +23,7 @@
     ((PA10_VERSION_MAJOR << 16) | (PA10_VERSION_MINOR << 8) | PA10_VERSION_PATCH)
 
 /** The version as a string literal, "MAJOR.MINOR.PATCH". */
-#define PA10_VERSION_STRING "0.1.0"
+#define PA10_VERSION_STRING "1.0.0"
 
 /**
  * True when the headers in use are at least version major.minor.patch.
