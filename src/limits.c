@@ -130,29 +130,28 @@ static void zero_out(double cmd[PA10_AXES], int16_t counts[PA10_AXES])
         counts[i] = 0;
 }
 
-int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
-                     const double prev[PA10_AXES], const double angle[PA10_AXES],
-                     const double setpoint[PA10_AXES], double cmd[PA10_AXES],
-                     int16_t counts[PA10_AXES], pa10_limit_counters_t *cnt)
+/* Arguments the checker can work with (stage 0). */
+static bool args_ok(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
+                    const double prev[PA10_AXES], const double angle[PA10_AXES],
+                    const double setpoint[PA10_AXES], const double cmd[PA10_AXES],
+                    const int16_t counts[PA10_AXES])
 {
     if (t == NULL || p == NULL || prev == NULL || angle == NULL || setpoint == NULL ||
-        cmd == NULL || counts == NULL) {
-        zero_out(cmd, counts);
-        return PA10_EINVAL;
-    }
-    if (!params_ok(p) || pa10_joints_validate(t) != PA10_OK) {
-        zero_out(cmd, counts);
-        return PA10_EINVAL;
-    }
+        cmd == NULL || counts == NULL)
+        return false;
+    if (!params_ok(p) || pa10_joints_validate(t) != PA10_OK)
+        return false;
     for (unsigned i = 0; i < PA10_AXES; i++) {
-        if (!isfinite(angle[i]) || !isfinite(prev[i])) {
-            zero_out(cmd, counts);
-            return PA10_EINVAL;
-        }
+        if (!isfinite(angle[i]) || !isfinite(prev[i]))
+            return false;
     }
+    return true;
+}
 
-    /* Stage 1: non-finite rejection. One bad axis rejects the whole vector,
-     * which is then taken as zero: the arm decelerates. */
+/* Stage 1: non-finite rejection. One bad axis rejects the whole vector,
+ * which is then taken as zero: the arm decelerates. */
+static int stage_nonfinite(const double setpoint[PA10_AXES], pa10_limit_counters_t *cnt)
+{
     int rc = PA10_OK;
     /* MUTATION-POINT: nonfinite */
     for (unsigned i = 0; i < PA10_AXES; i++) {
@@ -162,7 +161,164 @@ int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
         }
     }
     /* END MUTATION-POINT */
+    return rc;
+}
 
+/* Stage 2: speed clamp. */
+static double stage_speed(const pa10_joint_t *j, unsigned i, double v, pa10_limit_counters_t *cnt)
+{
+    /* MUTATION-POINT: speed */
+    if (v > j->max_speed) {
+        v = j->max_speed;
+        count(cnt, i, PA10_CLAMP_SPEED);
+    } else if (v < -j->max_speed) {
+        v = -j->max_speed;
+        count(cnt, i, PA10_CLAMP_SPEED);
+    }
+    /* END MUTATION-POINT */
+    return v;
+}
+
+/* Stage 3: acceleration limit relative to the command sent last cycle. */
+static double stage_accel(const pa10_joint_t *j, const pa10_limit_params_t *p, unsigned i,
+                          double prev, double v, pa10_limit_counters_t *cnt)
+{
+    const double dv = j->max_accel * p->period;
+    /* MUTATION-POINT: accel */
+    if (v > prev + dv) {
+        v = prev + dv;
+        count(cnt, i, PA10_CLAMP_ACCEL);
+    } else if (v < prev - dv) {
+        v = prev - dv;
+        count(cnt, i, PA10_CLAMP_ACCEL);
+    }
+    /* END MUTATION-POINT */
+    return v;
+}
+
+/* The window [lo, hi] the command must end in; stages 4a and 4b narrow it,
+ * stage 5 keeps the rounded count inside it. */
+typedef struct window {
+    double lo, hi;
+} window_t;
+
+/* Stage 4a: a joint at or beyond a software limit may only move back
+ * toward its range, at most at return_fraction * max_speed. */
+static double stage_range(const pa10_joint_t *j, const pa10_limit_params_t *p, unsigned i,
+                          double angle, double v, window_t *w, pa10_limit_counters_t *cnt)
+{
+    /* MUTATION-POINT: range */
+    {
+        const double back = p->return_fraction * j->max_speed;
+        if (angle >= j->soft_limit) {
+            w->hi = 0.0;
+            if (-back > w->lo)
+                w->lo = -back;
+        } else if (angle <= -j->soft_limit) {
+            w->lo = 0.0;
+            if (back < w->hi)
+                w->hi = back;
+        }
+        if (v > w->hi || v < w->lo) {
+            v = v > w->hi ? w->hi : w->lo;
+            count(cnt, i, PA10_CLAMP_RANGE);
+        }
+    }
+    /* END MUTATION-POINT */
+    return v;
+}
+
+/* Stage 4b: braking distance. Toward each software limit the speed must
+ * let the axis stop before it (host stop) and before the servo limit if
+ * the link is lost now; the measured angle is known to half a count. May
+ * decelerate harder than stage 3, never accelerates. */
+static double stage_brake(const pa10_joint_t *j, const pa10_limit_params_t *p, unsigned i,
+                          double angle, double v, window_t *w, pa10_limit_counters_t *cnt)
+{
+    /* MUTATION-POINT: brake */
+    {
+        const double d_pos = j->soft_limit - angle - HALF_ANGLE_COUNT;
+        const double d_neg = j->soft_limit + angle - HALF_ANGLE_COUNT;
+        const double up = pa10_limit_brake_speed(j, p, i, d_pos);
+        const double down = -pa10_limit_brake_speed(j, p, i, d_neg);
+        if (up < w->hi)
+            w->hi = up;
+        if (down > w->lo)
+            w->lo = down;
+        if (v > w->hi || v < w->lo) {
+            v = v > w->hi ? w->hi : w->lo;
+            count(cnt, i, PA10_CLAMP_BRAKE);
+        }
+    }
+    /* END MUTATION-POINT */
+    return v;
+}
+
+/* Stage 5: speed counts, rounded to nearest, never above the axis maximum:
+ * 2π rad/s is 31415.93 counts and goes out as 31415. */
+static long stage_counts(const pa10_joint_t *j, const pa10_limit_params_t *p, unsigned i,
+                         double prev, double v, const window_t *w, pa10_limit_counters_t *cnt)
+{
+    const double dv = j->max_accel * p->period;
+    const double per = (double)PA10_SPEED_COUNTS_PER_RAD_S;
+    const long cmax = (long)floor(j->max_speed * per + 1e-9);
+    long c = lround(v * per);
+    /* Rounding must not step further from last cycle's command than
+     * stage 3 allows (a count at most; only where stage 3 bounded v). */
+    /* MUTATION-POINT: accel-rounding */
+    const double cp = prev * per;
+    if (v <= prev + dv && (double)c > cp + dv * per + 1e-6)
+        c = (long)floor(cp + dv * per + 1e-6);
+    else if (v >= prev - dv && (double)c < cp - dv * per - 1e-6)
+        c = (long)ceil(cp - dv * per - 1e-6);
+    /* END MUTATION-POINT */
+    /* MUTATION-POINT: count-max */
+    if (c > cmax) {
+        c = cmax;
+        count(cnt, i, PA10_CLAMP_COUNT);
+    } else if (c < -cmax) {
+        c = -cmax;
+        count(cnt, i, PA10_CLAMP_COUNT);
+    }
+    /* END MUTATION-POINT */
+    /* Nor outside the window of stage 4, which contains 0: round toward
+     * zero there instead (already counted by the stage that set it). */
+    /* MUTATION-POINT: count-window */
+    if ((double)c / per > w->hi) {
+        c = (long)floor(w->hi * per + 1e-9);
+        while (c > 0 && (double)c / per > w->hi)
+            c--;
+    } else if ((double)c / per < w->lo) {
+        c = (long)ceil(w->lo * per - 1e-9);
+        while (c < 0 && (double)c / per < w->lo)
+            c++;
+    }
+    /* END MUTATION-POINT */
+    return c;
+}
+
+/* Stages 2 to 5 for one used axis, from the velocity stage 1 left. */
+static long check_axis(const pa10_joint_t *j, const pa10_limit_params_t *p, unsigned i,
+                       double prev, double angle, double v, pa10_limit_counters_t *cnt)
+{
+    v = stage_speed(j, i, v, cnt);
+    v = stage_accel(j, p, i, prev, v, cnt);
+    window_t w = {-j->max_speed, j->max_speed};
+    v = stage_range(j, p, i, angle, v, &w, cnt);
+    v = stage_brake(j, p, i, angle, v, &w, cnt);
+    return stage_counts(j, p, i, prev, v, &w, cnt);
+}
+
+int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
+                     const double prev[PA10_AXES], const double angle[PA10_AXES],
+                     const double setpoint[PA10_AXES], double cmd[PA10_AXES],
+                     int16_t counts[PA10_AXES], pa10_limit_counters_t *cnt)
+{
+    if (!args_ok(t, p, prev, angle, setpoint, cmd, counts)) {
+        zero_out(cmd, counts);
+        return PA10_EINVAL;
+    }
+    const int rc = stage_nonfinite(setpoint, cnt);
     for (unsigned i = 0; i < PA10_AXES; i++) {
         const pa10_joint_t *j = &t->joint[i];
         /* MUTATION-POINT: unused-slot */
@@ -173,115 +329,10 @@ int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
             continue;
         }
         /* END MUTATION-POINT */
-        double v = rc == PA10_OK ? setpoint[i] : 0.0;
-
-        /* Stage 2: speed clamp. */
-        /* MUTATION-POINT: speed */
-        if (v > j->max_speed) {
-            v = j->max_speed;
-            count(cnt, i, PA10_CLAMP_SPEED);
-        } else if (v < -j->max_speed) {
-            v = -j->max_speed;
-            count(cnt, i, PA10_CLAMP_SPEED);
-        }
-        /* END MUTATION-POINT */
-
-        /* Stage 3: acceleration limit relative to the command sent last cycle. */
-        const double dv = j->max_accel * p->period;
-        /* MUTATION-POINT: accel */
-        if (v > prev[i] + dv) {
-            v = prev[i] + dv;
-            count(cnt, i, PA10_CLAMP_ACCEL);
-        } else if (v < prev[i] - dv) {
-            v = prev[i] - dv;
-            count(cnt, i, PA10_CLAMP_ACCEL);
-        }
-        /* END MUTATION-POINT */
-
-        /* The window [lo, hi] the command must end in; stages 4a and 4b
-         * narrow it, stage 5 keeps the rounded count inside it. */
-        double lo = -j->max_speed, hi = j->max_speed;
-
-        /* Stage 4a: a joint at or beyond a software limit may only move
-         * back toward its range, at most at return_fraction * max_speed. */
-        /* MUTATION-POINT: range */
-        {
-            const double back = p->return_fraction * j->max_speed;
-            if (angle[i] >= j->soft_limit) {
-                hi = 0.0;
-                if (-back > lo)
-                    lo = -back;
-            } else if (angle[i] <= -j->soft_limit) {
-                lo = 0.0;
-                if (back < hi)
-                    hi = back;
-            }
-            if (v > hi || v < lo) {
-                v = v > hi ? hi : lo;
-                count(cnt, i, PA10_CLAMP_RANGE);
-            }
-        }
-        /* END MUTATION-POINT */
-
-        /* Stage 4b: braking distance. Toward each software limit the speed
-         * must let the axis stop before it (host stop) and before the servo
-         * limit if the link is lost now; the measured angle is known to half
-         * a count. May decelerate harder than stage 3, never accelerates. */
-        /* MUTATION-POINT: brake */
-        {
-            const double d_pos = j->soft_limit - angle[i] - HALF_ANGLE_COUNT;
-            const double d_neg = j->soft_limit + angle[i] - HALF_ANGLE_COUNT;
-            const double up = pa10_limit_brake_speed(j, p, i, d_pos);
-            const double down = -pa10_limit_brake_speed(j, p, i, d_neg);
-            if (up < hi)
-                hi = up;
-            if (down > lo)
-                lo = down;
-            if (v > hi || v < lo) {
-                v = v > hi ? hi : lo;
-                count(cnt, i, PA10_CLAMP_BRAKE);
-            }
-        }
-        /* END MUTATION-POINT */
-
-        /* Stage 5: speed counts, rounded to nearest, never above the axis
-         * maximum: 2π rad/s is 31415.93 counts and goes out as 31415. */
-        const double per = (double)PA10_SPEED_COUNTS_PER_RAD_S;
-        const long cmax = (long)floor(j->max_speed * per + 1e-9);
-        long c = lround(v * per);
-        /* Rounding must not step further from last cycle's command than
-         * stage 3 allows (a count at most; only where stage 3 bounded v). */
-        /* MUTATION-POINT: accel-rounding */
-        const double cp = prev[i] * per;
-        if (v <= prev[i] + dv && (double)c > cp + dv * per + 1e-6)
-            c = (long)floor(cp + dv * per + 1e-6);
-        else if (v >= prev[i] - dv && (double)c < cp - dv * per - 1e-6)
-            c = (long)ceil(cp - dv * per - 1e-6);
-        /* END MUTATION-POINT */
-        /* MUTATION-POINT: count-max */
-        if (c > cmax) {
-            c = cmax;
-            count(cnt, i, PA10_CLAMP_COUNT);
-        } else if (c < -cmax) {
-            c = -cmax;
-            count(cnt, i, PA10_CLAMP_COUNT);
-        }
-        /* END MUTATION-POINT */
-        /* Nor outside the window of stage 4, which contains 0: round toward
-         * zero there instead (already counted by the stage that set it). */
-        /* MUTATION-POINT: count-window */
-        if ((double)c / per > hi) {
-            c = (long)floor(hi * per + 1e-9);
-            while (c > 0 && (double)c / per > hi)
-                c--;
-        } else if ((double)c / per < lo) {
-            c = (long)ceil(lo * per - 1e-9);
-            while (c < 0 && (double)c / per < lo)
-                c++;
-        }
-        /* END MUTATION-POINT */
+        const double v = rc == PA10_OK ? setpoint[i] : 0.0;
+        const long c = check_axis(j, p, i, prev[i], angle[i], v, cnt);
         counts[i] = (int16_t)c;
-        cmd[i] = (double)c / per;
+        cmd[i] = (double)c / (double)PA10_SPEED_COUNTS_PER_RAD_S;
     }
     return rc;
 }
