@@ -441,9 +441,8 @@ static void store_feedback(pa10_t *a, const pa10_reply_c_t *r)
 {
     for (int i = 0; i < PA10_AXES; i++) {
         a->fb.angle[i] = pa10_counts_to_angle(r->axis[i].angle);
-        a->fb.speed[i] = pa10_counts_to_speed(r->axis[i].speed);
-        a->fb.torque[i] = pa10_counts_to_torque(r->axis[i].torque,
-                                                a->opt.joints.joint[i].rated_torque);
+        a->fb.speed[i] = r->axis[i].speed;
+        a->fb.torque[i] = r->axis[i].torque;
         a->fb.status[i] = r->axis[i].status;
     }
     a->fb.cpu_status = r->cpu_status;
@@ -461,7 +460,10 @@ static int control_exchange(pa10_t *a, uint16_t word, const double want[PA10_AXE
     double cmd[PA10_AXES];
     int16_t counts[PA10_AXES];
     const bool moving = (word & PA10_CW_SERVO) && !(word & PA10_CW_BRAKE);
-    int lrc = pa10_limit_check(&a->opt.joints, &a->opt.limits, a->cmd, a->fb.angle,
+    double prev[PA10_AXES];
+    for (int i = 0; i < PA10_AXES; i++)
+        prev[i] = pa10_counts_to_speed(a->cmd[i]); /* exactly what was sent */
+    int lrc = pa10_limit_check(&a->opt.joints, &a->opt.limits, prev, a->fb.angle,
                                moving ? want : zero, cmd, counts, &a->clamps);
     if (lrc == PA10_EINVAL) {
         memset(cmd, 0, sizeof cmd);
@@ -485,8 +487,8 @@ static int control_exchange(pa10_t *a, uint16_t word, const double want[PA10_AXE
     }
     uint8_t out[PA10_LEN_C];
     pa10_encode_c(out, sizeof out, &c);
-    memcpy(a->cmd, cmd, sizeof cmd);
-    memcpy(a->fb.command, cmd, sizeof cmd);
+    memcpy(a->cmd, counts, sizeof counts);
+    memcpy(a->fb.command, counts, sizeof counts);
     a->fb.word = word;
 
     pa10_reply_c_t rep;
@@ -504,10 +506,11 @@ static int control_exchange(pa10_t *a, uint16_t word, const double want[PA10_AXE
 
 /* ---- motion sources ------------------------------------------------------ */
 
-static bool all_zero(const double *v)
+/* Every speed count of a command is 0. */
+static bool all_zero(const int16_t *c)
 {
     for (int i = 0; i < PA10_AXES; i++)
-        if (v[i] != 0.0)
+        if (c[i] != 0)
             return false;
     return true;
 }
@@ -544,13 +547,13 @@ static void decel_or_hold(pa10_t *a, double want[PA10_AXES])
         return;
     }
     memset(want, 0, sizeof(double) * PA10_AXES);
-    if (!all_zero(a->cmd)) {
+    if (!all_zero(a->cmd)) { /* still decelerating */
         a->req.hold_timer = 0.0;
         return;
     }
     bool still = true;
     for (int i = 0; i < PA10_AXES; i++)
-        if (fabs(a->fb.speed[i]) > 0.0005)
+        if (fabs(pa10_counts_to_speed(a->fb.speed[i])) > 0.0005)
             still = false;
     a->req.hold_timer += 1.0 / a->opt.rate;
     if (still || a->req.hold_timer >= 0.05)
@@ -1433,13 +1436,21 @@ int pa10_get_feedback(const pa10_t *a, pa10_feedback_t *fb)
 {
     if (!valid(a) || !fb)
         return PA10_EINVAL;
-    *fb = a->fb;
+    const pa10_feedback_store_t *in = &a->fb;
+    memset(fb, 0, sizeof *fb);
+    fb->time_ns = in->time_ns;
+    fb->cycle = in->cycle;
+    fb->valid = in->valid;
+    fb->cpu_status = in->cpu_status;
+    fb->word = in->word;
     for (int i = 0; i < PA10_AXES; i++) {
         double s = a->opt.sign[i];
-        fb->angle[i] = s * (a->fb.angle[i] - a->opt.offset[i]);
-        fb->speed[i] = s * a->fb.speed[i];
-        fb->torque[i] = s * a->fb.torque[i];
-        fb->command[i] = s * a->fb.command[i];
+        double rated = a->opt.joints.joint[i].rated_torque;
+        fb->angle[i] = s * (in->angle[i] - a->opt.offset[i]);
+        fb->speed[i] = s * pa10_counts_to_speed(in->speed[i]);
+        fb->torque[i] = s * pa10_counts_to_torque(in->torque[i], rated);
+        fb->command[i] = s * pa10_counts_to_speed(in->command[i]);
+        fb->status[i] = in->status[i];
     }
     return PA10_OK;
 }

@@ -191,6 +191,23 @@ typedef struct pa10_request {
     double sdot, sddot, duration; /**< a trajectory's peak rate, acceleration and length */
 } pa10_request_t;
 
+/**
+ * Internal: what the last cycle read, kept as the cabinet sent it (speed,
+ * torque and command in counts); pa10_get_feedback converts it.
+ */
+typedef struct pa10_feedback_store {
+    uint64_t time_ns;              /**< the cycle's time on the transport's clock */
+    uint64_t cycle;                /**< the cycle's number */
+    double angle[PA10_AXES];       /**< rad, measured (cabinet frame) */
+    int16_t speed[PA10_AXES];      /**< speed counts, measured */
+    int16_t torque[PA10_AXES];     /**< torque counts, measured */
+    int16_t command[PA10_AXES];    /**< speed counts sent this cycle */
+    uint16_t status[PA10_AXES];    /**< axis status words */
+    uint16_t cpu_status;           /**< comm-CPU status word */
+    uint16_t word;                 /**< command word sent this cycle */
+    bool valid;                    /**< at least one reply has been read */
+} pa10_feedback_store_t;
+
 /** Alignment of the transport storage inside pa10_t: any driver state fits it. */
 #if defined(__cplusplus)
 #define PA10_TRANSPORT_ALIGN alignof(max_align_t)
@@ -219,8 +236,8 @@ typedef struct pa10 {
     uint8_t seq;
     uint8_t missed_seq[4];
     unsigned missed_count;
-    pa10_feedback_t fb;
-    double cmd[PA10_AXES];
+    pa10_feedback_store_t fb;
+    int16_t cmd[PA10_AXES]; /* speed counts of the last command: the limit checker's prev */
     double setpoint[PA10_AXES];
     bool sp_valid;
     uint64_t sp_time;
