@@ -210,6 +210,10 @@ cross:
 	    -mfpu=fpv4-sp-d16 -Os -Wall -Wextra -Werror -Iinclude -Isrc \
 	    -c $$f -o $(O)/cross/$$(basename $$f .c).o || exit 1; \
 	done
+	@printf '  %-7s %s\n' XCC tests/cross_size.c
+	$(Q)$(CROSS_CC) -std=c11 -ffreestanding -mcpu=cortex-m4 -mthumb -mfloat-abi=hard \
+	  -mfpu=fpv4-sp-d16 -Os -Wall -Wextra -Werror -Iinclude -DPA10_TRANSPORT_STORAGE=16 \
+	  -c tests/cross_size.c -o $(O)/cross/cross_size.o
 
 demo: all
 	@echo "== examples/set_flg.c: the set_flg sequence through the C API on sim:"
