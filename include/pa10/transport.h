@@ -24,7 +24,21 @@
 extern "C" {
 #endif
 
-/** Bytes of transport state inside pa10_t (override when building libpa10 for a small target). */
+/**
+ * Bytes of transport state inside pa10_t: the driver's state lives there
+ * (pa10_transport_storage), aligned for any type (PA10_TRANSPORT_ALIGN in
+ * <pa10/pa10.h>). The default, 16 KiB, holds every built-in driver, the
+ * simulator and a fault: wrapper around it included.
+ *
+ * A bare-metal build sets it to what its own transport's state needs,
+ * with the same -DPA10_TRANSPORT_STORAGE=N for the library and for every
+ * file that includes <pa10/pa10.h>: it changes sizeof(pa10_t), and
+ * pa10_open / pa10_attach refuse a caller built with another value
+ * (PA10_EABI). The smallest useful value is the size of that state (16
+ * bytes leave room for a pointer to state kept elsewhere); a driver
+ * refuses storage too small for it at open. pa10_handle_size() tells a
+ * program the size the library was built with.
+ */
 #ifndef PA10_TRANSPORT_STORAGE
 #define PA10_TRANSPORT_STORAGE 16384
 #endif
