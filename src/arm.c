@@ -1211,10 +1211,9 @@ int pa10_cycle(pa10_t *a)
         case PA10_STATE_ACTIVE:
             rc = run_motion(a);
             break;
-        case PA10_STATE_MONITOR: {
-                    rc = control_exchange(a, a->opt.servo_off_word, zero, false);
+        case PA10_STATE_MONITOR:
+            rc = control_exchange(a, a->opt.servo_off_word, zero, false);
             break;
-        }
         default:
             rc = PA10_OK;
             break;
