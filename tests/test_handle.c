@@ -1,10 +1,16 @@
 /*
- * Tests of the handle's build check (src/arm.c, drivers/registry.c): a
- * caller compiled with another sizeof(pa10_t) (another
- * PA10_TRANSPORT_STORAGE) or another major version is refused at open and
- * attach with PA10_EABI, and nothing of its handle is written but the
- * magic; pa10_handle_size()/pa10_handle_align() give what the headers say.
+ * Tests of the handle's build check (src/arm.c, drivers/registry.c). This
+ * file is itself a caller built otherwise: it includes <pa10/pa10.h> with
+ * PA10_TRANSPORT_STORAGE = 16, so its pa10_t is smaller than the
+ * library's, and pa10_open / pa10_open_opts / pa10_attach must refuse it
+ * with PA10_EABI, writing nothing of its handle but the magic. A caller
+ * of another major version is refused too; a foreign caller that sizes
+ * the handle with pa10_handle_size() opens and drives an arm; the size and
+ * alignment calls agree with the headers.
  */
+#undef PA10_TRANSPORT_STORAGE
+#define PA10_TRANSPORT_STORAGE 16
+
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -15,96 +21,117 @@
 
 #include <pa10/pa10.h>
 
-/* A handle as big as the library's, filled with a pattern, with room after it. */
-typedef struct guarded {
-    _Alignas(max_align_t) unsigned char bytes[sizeof(pa10_t) + 64];
-} guarded_t;
+#define PATTERN 0xA5
+#define BIG (64 * 1024)
 
-static void fill(guarded_t *g)
+/* Room for the library's handle (whatever its storage), and 64 bytes after it. */
+static _Alignas(max_align_t) unsigned char big[BIG + 64];
+
+/* This file's own (small) handle, with guard bytes after it. */
+typedef struct small {
+    pa10_t arm;
+    unsigned char after[64];
+} small_t;
+
+/* Bytes of [p, p+n) that differ from the pattern. */
+static size_t changed(const void *p, size_t n)
 {
-    memset(g->bytes, 0xA5, sizeof g->bytes);
+    const unsigned char *b = p;
+    size_t k = 0;
+    for (size_t i = 0; i < n; i++)
+        k += b[i] != PATTERN;
+    return k;
 }
 
-/* How many bytes of g from `from` on differ from the pattern. */
-static size_t changed(const guarded_t *g, size_t from)
+static void fill(void *p, size_t n)
 {
-    size_t n = 0;
-    for (size_t i = from; i < sizeof g->bytes; i++)
-        n += g->bytes[i] != 0xA5;
-    return n;
+    memset(p, PATTERN, n);
 }
 
-/* The sizeof(pa10_t) of a caller compiled with -DPA10_TRANSPORT_STORAGE=bytes. */
-static size_t size_with_storage(size_t bytes)
+static pa10_t *lib_handle(void)
 {
-    size_t al = _Alignof(pa10_t);
-    return (offsetof(pa10_t, transport) + bytes + al - 1) / al * al;
+    assert_true(pa10_handle_size() <= BIG);
+    return (pa10_t *)(void *)big;
+}
+
+/* The library's transport storage, read from a handle of its own size. */
+static size_t lib_storage(void)
+{
+    size_t size = 0;
+    memset(big, 0, sizeof big);
+    unsigned char *st = pa10_transport_storage(lib_handle(), &size);
+    assert_ptr_equal(st, big + offsetof(pa10_t, transport));
+    return size;
 }
 
 static void test_size_and_align_match_the_headers(void **state)
 {
     (void)state;
-    assert_int_equal(pa10_handle_size(), sizeof(pa10_t));
-    assert_int_equal(pa10_handle_align(), _Alignof(pa10_t));
-    assert_true(pa10_handle_align() >= _Alignof(max_align_t));
+    /* the fields before the storage are the same in every build; the
+     * storage is last, and the handle ends at the next multiple of its
+     * alignment */
+    const size_t al = pa10_handle_align();
+    const size_t want = (offsetof(pa10_t, transport) + lib_storage() + al - 1) / al * al;
+    assert_int_equal(pa10_handle_size(), want);
+    assert_int_equal(al, _Alignof(pa10_t));
+    assert_true(al >= _Alignof(max_align_t));
     assert_int_equal(offsetof(pa10_t, transport) % _Alignof(max_align_t), 0);
-    size_t size = 0;
-    pa10_t arm;
-    memset(&arm, 0, sizeof arm);
-    unsigned char *st = pa10_transport_storage(&arm, &size);
-    assert_int_equal(size, PA10_TRANSPORT_STORAGE);
-    assert_int_equal((uintptr_t)st % _Alignof(max_align_t), 0);
-    assert_int_equal(pa10_abi_check(PA10_VERSION_NUMBER, sizeof(pa10_t)), PA10_OK);
+    assert_int_equal(sizeof(pa10_t), (offsetof(pa10_t, transport) + 16 + al - 1) / al * al);
+    assert_int_equal(pa10_abi_check(PA10_VERSION_NUMBER, pa10_handle_size()), PA10_OK);
     assert_int_equal(pa10_version(), PA10_VERSION_NUMBER);
 }
 
-/* A caller built with the smallest storage against this library is refused. */
+/* This file's handle (16 bytes of storage) against the library's. */
 static void test_other_storage_refused_at_open(void **state)
 {
     (void)state;
-    const size_t small = size_with_storage(16);
-    assert_true(small < sizeof(pa10_t));
-    guarded_t g;
-    fill(&g);
-    pa10_t *arm = (pa10_t *)(void *)g.bytes;
-    assert_int_equal(pa10_open_checked(arm, "sim:", NULL, PA10_VERSION_NUMBER, small),
-                     PA10_EABI);
+    if (pa10_handle_size() == sizeof(pa10_t))
+        skip(); /* the library itself was built with 16 bytes of storage */
+    small_t g;
+    fill(&g, sizeof g);
+    assert_int_equal(pa10_open(&g.arm, "sim:"), PA10_EABI);
     /* only the magic was written (cleared); nothing beyond it */
-    assert_int_equal(arm->magic, 0);
-    assert_int_equal(changed(&g, sizeof arm->magic), 0);
+    assert_int_equal(g.arm.magic, 0);
+    assert_int_equal(changed((unsigned char *)&g + sizeof g.arm.magic,
+                             sizeof g - sizeof g.arm.magic),
+                     0);
     /* the handle reads as never opened, and closing it writes nothing */
-    assert_int_equal(pa10_get_state(arm), PA10_STATE_CLOSED);
-    assert_int_equal(pa10_cycle(arm), PA10_EINVAL);
-    assert_int_equal(pa10_close(arm), 0);
-    assert_int_equal(changed(&g, sizeof arm->magic), 0);
+    assert_int_equal(pa10_get_state(&g.arm), PA10_STATE_CLOSED);
+    assert_int_equal(pa10_cycle(&g.arm), PA10_EINVAL);
+    assert_int_equal(pa10_close(&g.arm), 0);
+    assert_int_equal(changed((unsigned char *)&g + sizeof g.arm.magic,
+                             sizeof g - sizeof g.arm.magic),
+                     0);
 
-    /* a bigger handle (a build with more storage) is refused just the same */
-    fill(&g);
-    assert_int_equal(pa10_open_checked(arm, "sim:", NULL, PA10_VERSION_NUMBER,
-                                       size_with_storage(PA10_TRANSPORT_STORAGE + 4096)),
-                     PA10_EABI);
-    assert_int_equal(changed(&g, sizeof arm->magic), 0);
+    pa10_options_t o;
+    assert_int_equal(pa10_options_default(&o), 0);
+    fill(&g, sizeof g);
+    assert_int_equal(pa10_open_opts(&g.arm, "sim:", &o), PA10_EABI);
+    assert_int_equal(changed((unsigned char *)&g + sizeof g.arm.magic,
+                             sizeof g - sizeof g.arm.magic),
+                     0);
+    assert_string_equal(pa10_errname(pa10_open(&g.arm, "udp://127.0.0.1:1")), "PA10_EABI");
 }
 
 static void test_other_major_refused_at_open(void **state)
 {
     (void)state;
-    guarded_t g;
-    fill(&g);
-    pa10_t *arm = (pa10_t *)(void *)g.bytes;
+    pa10_t *arm = lib_handle();
+    const size_t n = pa10_handle_size();
+    fill(big, sizeof big);
     unsigned next = (unsigned)(PA10_VERSION_MAJOR + 1) << 16;
-    assert_int_equal(pa10_open_checked(arm, "sim:", NULL, next, sizeof(pa10_t)), PA10_EABI);
-    assert_int_equal(changed(&g, sizeof arm->magic), 0);
+    assert_int_equal(pa10_open_checked(arm, "sim:", NULL, next, n), PA10_EABI);
+    assert_int_equal(changed(big + sizeof arm->magic, sizeof big - sizeof arm->magic), 0);
     if (PA10_VERSION_MAJOR > 0) {
         unsigned prev = (unsigned)(PA10_VERSION_MAJOR - 1) << 16 | 0x0100u;
-        assert_int_equal(pa10_open_checked(arm, "sim:", NULL, prev, sizeof(pa10_t)),
-                         PA10_EABI);
+        assert_int_equal(pa10_open_checked(arm, "sim:", NULL, prev, n), PA10_EABI);
     }
     /* another minor or patch of the same major is the same ABI */
     unsigned minor = (unsigned)PA10_VERSION_MAJOR << 16 | 0x0203u;
-    assert_int_equal(pa10_abi_check(minor, sizeof(pa10_t)), PA10_OK);
-    assert_int_equal(pa10_abi_check(next, sizeof(pa10_t)), PA10_EABI);
-    assert_int_equal(pa10_abi_check(PA10_VERSION_NUMBER, sizeof(pa10_t) - 8), PA10_EABI);
+    assert_int_equal(pa10_abi_check(minor, n), PA10_OK);
+    assert_int_equal(pa10_abi_check(next, n), PA10_EABI);
+    assert_int_equal(pa10_abi_check(PA10_VERSION_NUMBER, n - 8), PA10_EABI);
+    assert_int_equal(pa10_abi_check(PA10_VERSION_NUMBER, n + 8), PA10_EABI);
 }
 
 static int never(void *st, const uint8_t *b, size_t n)
@@ -142,15 +169,20 @@ static void test_other_size_refused_at_attach(void **state)
     static const pa10_transport_ops_t ops = {.name = "none", .send = never,
                                              .recv = never_recv, .close = nothing};
     const pa10_clock_t clk = {clock_now, clock_sleep, NULL};
-    guarded_t g;
-    fill(&g);
-    pa10_t *arm = (pa10_t *)(void *)g.bytes;
-    assert_int_equal(pa10_attach_checked(arm, &ops, NULL, &clk, NULL, PA10_VERSION_NUMBER,
-                                         size_with_storage(16)),
-                     PA10_EABI);
-    assert_int_equal(changed(&g, sizeof arm->magic), 0);
+    if (pa10_handle_size() != sizeof(pa10_t)) {
+        small_t g;
+        fill(&g, sizeof g);
+        assert_int_equal(pa10_attach(&g.arm, &ops, NULL, &clk, NULL), PA10_EABI);
+        assert_int_equal(changed((unsigned char *)&g + sizeof g.arm.magic,
+                                 sizeof g - sizeof g.arm.magic),
+                         0);
+    }
     /* the same call with the library's own size attaches */
-    assert_int_equal(pa10_attach(arm, &ops, NULL, &clk, NULL), 0);
+    pa10_t *arm = lib_handle();
+    memset(big, 0, sizeof big);
+    assert_int_equal(pa10_attach_checked(arm, &ops, NULL, &clk, NULL, PA10_VERSION_NUMBER,
+                                         pa10_handle_size()),
+                     0);
     assert_int_equal(pa10_get_state(arm), PA10_STATE_OPEN);
     assert_int_equal(pa10_close(arm), 0);
 }
@@ -159,11 +191,9 @@ static void test_other_size_refused_at_attach(void **state)
 static void test_foreign_caller_opens_with_the_runtime_size(void **state)
 {
     (void)state;
-    guarded_t g;
-    memset(&g, 0, sizeof g);
-    assert_true(pa10_handle_size() <= sizeof g.bytes);
-    assert_int_equal((uintptr_t)g.bytes % pa10_handle_align(), 0);
-    pa10_t *arm = (pa10_t *)(void *)g.bytes;
+    pa10_t *arm = lib_handle();
+    memset(big, 0, sizeof big);
+    assert_int_equal((uintptr_t)big % pa10_handle_align(), 0);
     assert_int_equal(pa10_open_checked(arm, "sim:", NULL, pa10_version(), pa10_handle_size()),
                      0);
     assert_int_equal(pa10_get_state(arm), PA10_STATE_OPEN);
@@ -172,8 +202,8 @@ static void test_foreign_caller_opens_with_the_runtime_size(void **state)
     assert_int_equal(pa10_end(arm), 0);
     assert_int_equal(pa10_close(arm), 0);
     /* nothing written past the handle */
-    for (size_t i = pa10_handle_size(); i < sizeof g.bytes; i++)
-        assert_int_equal(g.bytes[i], 0);
+    for (size_t i = pa10_handle_size(); i < sizeof big; i++)
+        assert_int_equal(big[i], 0);
 }
 
 static void test_error_text(void **state)
