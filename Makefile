@@ -4,7 +4,7 @@
 #   make check           unit tests (CMocka) and integration tests
 #   make asan / ubsan    the same tests under AddressSanitizer / UBSan
 #   make valgrind        unit tests under valgrind
-#   make cross           freestanding build of src/ for a Cortex-M
+#   make cross           freestanding build of src/ for a Cortex-M; its handle fits 2 KiB
 #   make install         PREFIX=/usr/local, DESTDIR for staging
 #   make demo            the quick-start: pa10ctl on the built-in simulator
 #
