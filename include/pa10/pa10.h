@@ -334,7 +334,8 @@ PA10_API void *pa10_transport_storage(pa10_t *arm, size_t *size);
 /**
  * Close the link and release the handle (CLOSED). The arm should be ENDED
  * first: closing a link in control mode leaves the cabinet's watchdog to
- * brake the arm. Safe on a CLOSED or never-opened zeroed handle. Returns 0.
+ * brake the arm. Safe on a CLOSED or never-opened handle, to which it
+ * writes nothing. Returns 0 (PA10_EINVAL for NULL).
  */
 PA10_API int pa10_close(pa10_t *arm);
 
