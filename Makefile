@@ -4,7 +4,7 @@
 #   make check           unit tests (CMocka) and integration tests
 #   make asan / ubsan    the same tests under AddressSanitizer / UBSan
 #   make valgrind        unit tests under valgrind
-#   make cross           freestanding build of src/ for a Cortex-M
+#   make cross           freestanding build of src/ for a Cortex-M; its handle fits 2 KiB
 #   make install         PREFIX=/usr/local, DESTDIR for staging
 #   make demo            the quick-start: pa10ctl on the built-in simulator
 #
@@ -229,6 +229,10 @@ cross:
 	    -mfpu=fpv4-sp-d16 -Os -Wall -Wextra -Werror -Iinclude -Isrc \
 	    -c $$f -o $(O)/cross/$$(basename $$f .c).o || exit 1; \
 	done
+	@printf '  %-7s %s\n' XCC tests/cross_size.c
+	$(Q)$(CROSS_CC) -std=c11 -ffreestanding -mcpu=cortex-m4 -mthumb -mfloat-abi=hard \
+	  -mfpu=fpv4-sp-d16 -Os -Wall -Wextra -Werror -Iinclude -DPA10_TRANSPORT_STORAGE=16 \
+	  -c tests/cross_size.c -o $(O)/cross/cross_size.o
 
 demo: deps-build
 	$(Q)$(MAKE) --no-print-directory all
