@@ -369,6 +369,14 @@ PA10_API int pa10_sim_pin(pa10_sim_t *s, unsigned axis, bool pinned)
     return 0;
 }
 
+PA10_API int pa10_sim_cut_link(pa10_sim_t *s, bool cut)
+{
+    if (!s)
+        return PA10_EINVAL;
+    s->link_cut = cut;
+    return 0;
+}
+
 PA10_API int pa10_sim_set_lag(pa10_sim_t *s, unsigned axis, double lag)
 {
     if (!s || axis >= PA10_AXES)
@@ -605,6 +613,10 @@ PA10_API int pa10_sim_handle(pa10_sim_t *s, const uint8_t *cmd, size_t len, uint
 {
     if (!s || !cmd || (!reply && cap != 0))
         return PA10_EINVAL;
+    if (s->link_cut) {
+        s->lost++;
+        return 0;
+    }
     pa10_cmd_t c;
     int rc = pa10_decode_cmd(cmd, len, &c);
     if (rc < 0) {
@@ -689,6 +701,8 @@ PA10_API int pa10_sim_get_state(const pa10_sim_t *s, pa10_sim_state_t *st)
     st->rejected = s->rejected;
     for (unsigned k = 0; k < SIM_SWITCHES; k++)
         st->switches[k] = s->sw[k];
+    st->link_cut = s->link_cut;
+    st->lost = s->lost;
     return 0;
 }
 

@@ -1584,6 +1584,61 @@ static void test_determinism(void **state)
     assert_false(same_state(&sa, &sc));
 }
 
+/* A cut link: payloads are taken, neither applied nor answered, and
+ * counted as lost; the watchdog runs on and brakes the arm; mended, the
+ * cabinet answers again (and needs its alarms cleared, as after any trip). */
+static void test_cut_link(void **state)
+{
+    (void)state;
+    assert_int_equal(pa10_sim_cut_link(NULL, true), PA10_EINVAL);
+    pa10_sim_t s;
+    start_control(&s);
+    pa10_cmd_c_t c = cmd_all(PA10_WORD_VELOCITY);
+    run_c(&s, &c, 0.01);
+    pa10_sim_state_t st = st_of(&s);
+    assert_false(st.link_cut);
+    assert_int_equal(st.lost, 0);
+    uint64_t handled = st.commands;
+
+    assert_int_equal(pa10_sim_cut_link(&s, true), 0);
+    uint8_t buf[PA10_LEN_C];
+    uint8_t reply[PA10_LEN_C_REPLY_EXT];
+    assert_int_equal(pa10_encode_c(buf, sizeof buf, &c), PA10_LEN_C);
+    memset(reply, 0xAA, sizeof reply);
+    for (int k = 0; k < 10; k++) { /* one C every 1 ms, none arrives */
+        assert_int_equal(pa10_sim_handle(&s, buf, sizeof buf, reply, sizeof reply), 0);
+        adv(&s, 0.001);
+    }
+    assert_int_equal(reply[0], 0xAA); /* no reply written */
+    st = st_of(&s);
+    assert_true(st.link_cut);
+    assert_int_equal(st.lost, 10);
+    assert_int_equal(st.commands, handled); /* nothing applied */
+    assert_int_equal(st.rejected, 0);
+    /* 10 ms without a C > 6 ms watchdog: braked, stop mode, comm time-out */
+    assert_int_equal(st.mode, PA10_SIM_STOP);
+    assert_int_equal(st.watchdog_trips, 1);
+    assert_int_equal(st.cpu_alarm, PA10_CPU_ALARM_HOST_TIMEOUT);
+
+    /* An S is lost too: the cabinet stays in stop mode. */
+    uint8_t sbuf[2] = {9, 'S'};
+    assert_int_equal(pa10_sim_handle(&s, sbuf, sizeof sbuf, reply, sizeof reply), 0);
+    assert_int_equal(st_of(&s).lost, 11);
+
+    assert_int_equal(pa10_sim_cut_link(&s, false), 0);
+    st = st_of(&s);
+    assert_false(st.link_cut);
+    assert_int_equal(st.lost, 11); /* the count stays */
+    for (uint16_t n = 1; n <= 7; n++)
+        send_a(&s, 2, n);
+    send_short(&s, 3, 'S');
+    assert_int_equal(st_of(&s).mode, PA10_SIM_CONTROL);
+    send_c(&s, &c, NULL);
+    assert_int_equal(st_of(&s).commands, handled + 7 + 1 + 1);
+}
+
+_Static_assert(sizeof(pa10_sim_t) > 64, "the model keeps its reserved tail");
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1627,6 +1682,7 @@ int main(void)
         cmocka_unit_test(test_watchdog_servo_follows_until_brake),
         cmocka_unit_test(test_6c_s3_frozen),
         cmocka_unit_test(test_determinism),
+        cmocka_unit_test(test_cut_link),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -109,6 +109,8 @@ typedef struct pa10_sim_state {
     uint64_t commands;            /**< commands handled (valid ones) */
     uint64_t rejected;            /**< payloads that failed to decode (no reply) */
     bool switches[4];             /**< inputs by pa10_sim_switch_t */
+    bool link_cut;                /**< test input: the link is cut (pa10_sim_cut_link) */
+    uint64_t lost;                /**< payloads lost on the cut link (neither applied nor answered) */
 } pa10_sim_state_t;
 
 /** Internal per-axis model state (private). */
@@ -142,7 +144,11 @@ typedef struct pa10_sim {
     uint8_t last_seq;
     uint32_t watchdog_trips;
     uint64_t commands, rejected;
-    uint8_t reserved[64];
+    /* Added for the link cut (pa10_sim_cut_link), taken from the reserved
+     * bytes so that the model keeps its size. */
+    bool link_cut;
+    uint64_t lost;
+    uint8_t reserved[64 - 16];
 } pa10_sim_t;
 
 /**
@@ -162,7 +168,8 @@ PA10_API int pa10_sim_advance(pa10_sim_t *s, double dt);
 
 /**
  * Apply one command payload at the model's current time and write the
- * reply. Returns the reply length (> 0); a payload that does not decode
+ * reply. Returns the reply length (> 0); 0 while the link is cut
+ * (pa10_sim_cut_link: nothing applied, no reply); a payload that does not decode
  * gets no reply and returns the codec's error (counted as rejected);
  * PA10_ENOSPC if cap is too small for the reply (the command is still
  * applied).
@@ -184,6 +191,15 @@ PA10_API int pa10_sim_set_lag(pa10_sim_t *s, unsigned axis, double lag);
  * control mode left). code 1..255. Returns 0 or PA10_EINVAL.
  */
 PA10_API int pa10_sim_raise_alarm(pa10_sim_t *s, unsigned axis, uint8_t code);
+
+/**
+ * Cut the link between host and cabinet (cut = true) or mend it, at run
+ * time, as a pulled cable would: while cut, pa10_sim_handle() takes every
+ * payload without applying it and without replying (it returns 0 and counts
+ * the payload as lost), so the cabinet's watchdog runs on and brakes the arm
+ * and the host sees no replies. Returns 0 or PA10_EINVAL.
+ */
+PA10_API int pa10_sim_cut_link(pa10_sim_t *s, bool cut);
 
 /** Read the model's true state. Returns 0 or PA10_EINVAL. */
 PA10_API int pa10_sim_get_state(const pa10_sim_t *s, pa10_sim_state_t *st);
