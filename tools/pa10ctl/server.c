@@ -593,7 +593,7 @@ static void handle_line(server_t *s, int ci, char *line)
         return;
     }
     if (strcmp(cmd, "ping") == 0) {
-        reply(s, ci, "ok %ld", (long)getpid());
+        reply(s, ci, "ok %ld pa10ctl-session 1", (long)getpid()); /* docs/session-protocol.md */
     } else if (strcmp(cmd, "config") == 0) {
         /* the settings this session was started with */
         for (unsigned i = 0; i < pa10_config_key_count(); i++) {

@@ -1,0 +1,32 @@
+"""pa10: the Mitsubishi PA10 arm from Python, through the installed libpa10.
+
+    import pa10
+    with pa10.Arm("sim:") as arm:        # the simulated cabinet, simulated time
+        arm.init(); arm.on()
+        for _ in range(1000):             # one second at 1 kHz
+            arm.set_velocity([0, 0, 0, 0, 0, 0, 0.2])
+            arm.cycle()
+        print(arm.angles)                 # NumPy float64 (7,)
+
+Arm (the handle), Sim (arm.sim on `sim:`), Session (a running pa10ctl
+session), Recorder / read_recording (recordings, docs/recording.md), and
+``python3 -m pa10.plot``. Every failure raises pa10.Error.
+"""
+from ._arm import AXES, AXIS_NAMES, CLAMP_KINDS, OPS, Arm, Feedback, axis_index
+from ._errors import Error, errname, strerror
+from ._pa10 import ffi, lib
+from ._sim import SWITCHES, Sim, SimState, joint_table
+from .recording import Recorder, Recording, read_recording
+from .session import PROTOCOLS, Session
+
+#: The confirmation value of Arm.brake_release.
+BRAKE_RELEASE_CONFIRM = lib.PA10_BRAKE_RELEASE_CONFIRM
+#: The libpa10 version the package was built against.
+VERSION = ffi.string(lib.pa10_version_string()).decode() if hasattr(lib, "pa10_version_string") else None
+
+__all__ = [
+    "AXES", "AXIS_NAMES", "CLAMP_KINDS", "OPS", "SWITCHES", "BRAKE_RELEASE_CONFIRM", "VERSION",
+    "Arm", "Error", "Feedback", "Sim", "SimState", "Session", "PROTOCOLS", "Recorder",
+    "Recording", "read_recording", "joint_table", "axis_index", "errname", "strerror",
+    "ffi", "lib",
+]
