@@ -1,0 +1,60 @@
+"""Fixtures of the pa10 test suite: a simulated arm, a scenario recording, pa10ctl."""
+import os
+import shutil
+
+import numpy as np
+import pytest
+
+import pa10
+
+# The simulator's watchdog: simulated time cannot stall, but keep the default.
+SIM = "sim:"
+
+
+@pytest.fixture
+def arm():
+    """A `sim:` arm in simulated time, ended and closed after the test."""
+    with pa10.Arm(SIM) as a:
+        yield a
+
+
+@pytest.fixture
+def active(arm):
+    """The arm initialised and in velocity control."""
+    arm.init()
+    arm.on()
+    return arm
+
+
+def scenario(arm, path, every=5):
+    """The CLI scenario (reset, init, on, stream, end), driving W1 into its
+    software limit and through an injected alarm, recorded to `path`."""
+    with pa10.Recorder(arm, path, every=every) as rec:
+        arm.reset()
+        arm.init()
+        arm.on()
+        for k in range(2500):  # 2.5 s of W1 at up to 1.5 rad/s: past 165 deg
+            v = np.zeros(7)
+            v[5] = 1.5 * min(1.0, k / 500.0)
+            v[6] = 0.5 * np.sin(2 * np.pi * k / 1000.0)
+            arm.set_velocity(v)
+            arm.cycle()
+        for _ in range(300):  # back out, then an alarm on E1
+            arm.set_velocity([0, 0, 0, 0, 0, -0.5, 0])
+            arm.cycle()
+        arm.sim.raise_alarm("E1", 0x09)
+        with pytest.raises(pa10.Error):
+            arm.cycle(50)
+        arm.cycle(50)
+        arm.reset()
+        arm.end()
+    return rec
+
+
+@pytest.fixture(scope="session")
+def pa10ctl():
+    """The pa10ctl binary under test ($PA10CTL, else the one on PATH)."""
+    path = os.environ.get("PA10CTL") or shutil.which("pa10ctl")
+    if not path:
+        pytest.fail("pa10ctl not found: set PA10CTL")
+    return path
