@@ -89,7 +89,10 @@ class Session:
     # ---- lines ----------------------------------------------------------------
 
     def _send(self, line):
-        self._sock.sendall(line.encode() + b"\n")
+        try:
+            self._sock.sendall(line.encode() + b"\n")
+        except OSError as e:
+            raise Error(-21, "session", "the session closed the connection (%s)" % e) from None
 
     def _line(self, timeout=None):
         end = time.monotonic() + (self.timeout if timeout is None else timeout)
@@ -229,11 +232,13 @@ class Session:
             if left <= 0:
                 raise Error(-11, "session", "stream: no answer from the session")
             r, w, _ = select.select([self._sock], [self._sock] if out else [], [], left)
-            if w:
-                n = self._sock.send(out[:65536])
-                out = out[n:]
+            try:
+                if w:
+                    out = out[self._sock.send(out[:65536]):]
+                chunk = self._sock.recv(65536) if r else None
+            except OSError as e:
+                raise Error(-21, "session", "the session closed the connection (%s)" % e) from None
             if r:
-                chunk = self._sock.recv(65536)
                 if not chunk:
                     raise Error(-21, "session", "the session closed the connection")
                 self._buf += chunk
