@@ -64,6 +64,12 @@ def macro_decls(macros):
     return "\n".join(out)
 
 
+OPEN_CALLS = {
+    "pa10_open": "int pa10_open(pa10_t *arm, const char *uri);",
+    "pa10_open_opts": "int pa10_open_opts(pa10_t *arm, const char *uri, const pa10_options_t *opts);",
+}
+
+
 def make_builder():
     includedir = pkg_config("--variable=includedir")
     libdir = pkg_config("--variable=libdir")
@@ -73,6 +79,12 @@ def make_builder():
     ffi = FFI()
     ffi.cdef(decls)
     ffi.cdef(macro_decls(macros))
+    # pa10_open and pa10_open_opts may be macros over a call that also checks
+    # sizeof(pa10_t) (<pa10/pa10.h>): then declare them as the functions the
+    # API documents; the compiler checks the call against the macro.
+    for name, decl in OPEN_CALLS.items():
+        if not re.search(r"\b%s\s*\(" % name, decls):
+            ffi.cdef(decl)
     # The one callback the package installs (pa10_set_cycle_callback).
     ffi.cdef('extern "Python" int _pa10_py_cycle(struct pa10 *, void *);')
     ffi.set_source(

@@ -64,7 +64,7 @@ check "its extension is linked to the installed libpa10" \
 
 # ---- the pytest suite ----------------------------------------------------------
 cp -r python/tests "$T/tests"
-export PA10CTL="$PREFIX/bin/pa10ctl" MPLBACKEND=Agg MPLCONFIGDIR="$T/mpl"
+export PA10CTL="$PREFIX/bin/pa10ctl" PA10_README="$T/src/README.md" MPLBACKEND=Agg MPLCONFIGDIR="$T/mpl"
 (cd "$T" && "$T/venv/bin/python" -m pytest -p no:cacheprovider -q -rfEs tests) >"$T/pytest.log" 2>&1
 rc=$?
 cat "$T/pytest.log"

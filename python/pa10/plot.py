@@ -44,12 +44,18 @@ def _joint_panel(ax, rec, i, soft, servo, faults):
     ax.axhspan(-deg(servo[i]), -deg(soft[i]), color="gold", alpha=0.35, lw=0)
     ax.axhspan(deg(servo[i]), top, color="red", alpha=0.25, lw=0)
     ax.axhspan(-top, -deg(servo[i]), color="red", alpha=0.25, lw=0)
-    ax.plot(rec.time, deg(rec.angle[:, i]), color="C0", lw=1.2)
+    for sign in (1, -1):
+        ax.axhline(sign * deg(soft[i]), color="goldenrod", ls="--", lw=0.9,
+                   label="software limit" if sign > 0 else None)
+        ax.axhline(sign * deg(servo[i]), color="red", lw=0.9,
+                   label="servo limit" if sign > 0 else None)
+    ax.plot(rec.time, deg(rec.angle[:, i]), color="C0", lw=1.2, label="measured angle")
     hit = rec.limit[:, i] != 0
     if hit.any():
         ax.plot(rec.time[hit], deg(rec.angle[hit, i]), "o", color="darkorange", ms=3,
                 label="limit checker acted")
-        ax.legend(loc="upper right", fontsize=7)
+    if i == 0 or hit.any():
+        ax.legend(loc="lower right", fontsize=7, ncol=4)
     for a, b in faults:
         ax.axvspan(a, b, color="red", alpha=0.2, lw=0)
     ax.set_ylim(-top, top)

@@ -194,6 +194,10 @@ class Session:
         """The interrupt flag (0, 1, 2)."""
         return self.command("flag %d" % int(flg)).text
 
+    def brake_release(self, confirm):
+        """DANGEROUS: the cabinet's brake-release mode (confirm: pa10.BRAKE_RELEASE_CONFIRM)."""
+        return self.command("brake-release %d" % int(confirm)).text
+
     def stream(self, velocities, hold=1, every=0, deg=False):
         """Stream velocity records, one every `hold` cycles (rad/s, or deg/s with deg).
 

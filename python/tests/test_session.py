@@ -96,6 +96,12 @@ def test_session_errors(session):
     with pytest.raises(pa10.Error) as e:
         session.stream(np.zeros((3, 7)))  # hold, not active
     assert e.value.name == "PA10_ESTATE"
+    with pytest.raises(pa10.Error) as e:
+        session.brake_release(1)  # hold, and no confirmation
+    assert e.value.code < 0
+    with pytest.raises(pa10.Error) as e:
+        session.command("frobnicate")
+    assert e.value.name == "PA10_EINVAL" and "frobnicate" in e.value.detail
     session.end()
     with pytest.raises(pa10.Error):
         session.ping()
