@@ -19,6 +19,13 @@ cd "$ROOT" || exit 1
 case $O in /*) ;; *) O="$ROOT/$O" ;; esac
 [ -x "$O/pa10ctl" ] || { echo "it_python: $O/pa10ctl not built" >&2; exit 1; }
 
+# A Python interpreter cannot load a library built with AddressSanitizer
+# (its runtime must come first): say so instead of failing (make asan).
+if ldd "$O/libpa10.so" 2>/dev/null | grep -q libasan; then
+    echo "it_python: SKIPPED: $O/libpa10.so is an AddressSanitizer build"
+    exit 0
+fi
+
 T=$(mktemp -d "${TMPDIR:-/tmp}/it_python.XXXXXX")
 cleanup() { rm -rf "$T"; }   # the suite ends every session it starts itself
 trap cleanup EXIT
