@@ -22,7 +22,7 @@ from .session import PROTOCOLS, Session
 #: The confirmation value of Arm.brake_release.
 BRAKE_RELEASE_CONFIRM = lib.PA10_BRAKE_RELEASE_CONFIRM
 #: The libpa10 version the package was built against.
-VERSION = ffi.string(lib.pa10_version_string()).decode() if hasattr(lib, "pa10_version_string") else None
+VERSION = ffi.string(lib.pa10_version_string()).decode()
 
 __all__ = [
     "AXES", "AXIS_NAMES", "CLAMP_KINDS", "OPS", "SWITCHES", "BRAKE_RELEASE_CONFIRM", "VERSION",

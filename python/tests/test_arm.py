@@ -10,6 +10,12 @@ def test_open_and_context(arm):
     assert arm.state == "open"
     assert arm.sim is not None
     assert arm.rate == 1000.0
+    assert arm.last_os_error == 0 and isinstance(arm.error_detail, str)
+    t = arm.joint_table()
+    assert set(t) == {"mech_limit", "servo_limit", "soft_limit", "max_speed", "max_accel"}
+    assert all(v.shape == (7,) and v.dtype == np.float64 for v in t.values())
+    assert (t["soft_limit"] < t["servo_limit"]).all()
+    assert arm.request_op == "none" and arm.flag == 0
 
 
 def test_unknown_option_is_a_type_error():

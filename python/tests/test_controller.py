@@ -53,5 +53,6 @@ def test_p_controller_reaches_target(arm):
 
 
 def test_flipped_gain_fails_the_same_test(arm):
-    with pytest.raises(AssertionError):
+    # it runs away from the target into the software limits
+    with pytest.raises(AssertionError, match="the limit checker acted"):
         check_controller(arm, gain=-3.0)

@@ -58,6 +58,12 @@ def test_every_nth_row(tmp_path):
     assert (np.diff(r.cycle) == 10).all()
 
 
+def test_recorder_needs_a_positive_every(tmp_path):
+    with pa10.Arm("sim:") as arm:
+        with pytest.raises(ValueError):
+            pa10.Recorder(arm, str(tmp_path / "r.csv"), every=0)
+
+
 def test_not_a_recording(tmp_path):
     p = tmp_path / "x.csv"
     p.write_text("a,b\n1,2\n")
