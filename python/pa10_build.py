@@ -70,6 +70,32 @@ OPEN_CALLS = {
 }
 
 
+ALIGNAS_RE = re.compile(r"\b_Alignas\s*\(")
+
+
+def opaque_aligned_structs(decls):
+    """Structs whose fields carry _Alignas (which cffi cannot parse) become
+    partial structs ("...;"): their size and alignment come from the
+    compiler, and Python never reads their private fields anyway."""
+    out, pos = [], 0
+    for m in ALIGNAS_RE.finditer(decls):
+        if m.start() < pos:
+            continue
+        start = decls.rfind("{", 0, m.start())
+        depth, end = 0, start
+        while True:
+            c = decls[end]
+            depth += c == "{"
+            depth -= c == "}"
+            if depth == 0:
+                break
+            end += 1
+        out.append(decls[pos:start + 1] + " ...; ")
+        pos = end
+    out.append(decls[pos:])
+    return "".join(out)
+
+
 def make_builder():
     includedir = pkg_config("--variable=includedir")
     libdir = pkg_config("--variable=libdir")
@@ -77,7 +103,7 @@ def make_builder():
     extra = [f for f in cflags if f.startswith(("-I", "-D"))]
     decls, macros = preprocess(includedir, extra)
     ffi = FFI()
-    ffi.cdef(decls)
+    ffi.cdef(opaque_aligned_structs(decls))
     ffi.cdef(macro_decls(macros))
     # pa10_open and pa10_open_opts may be macros over a call that also checks
     # sizeof(pa10_t) (<pa10/pa10.h>): then declare them as the functions the
