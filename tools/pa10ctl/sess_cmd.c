@@ -1,0 +1,301 @@
+/*
+ * pa10ctl session: requests from clients (session.h). One table names
+ * every request, its number of words and its handler; the one multi-cycle
+ * service request (reset, init, off, end, move-to) is kept here too.
+ */
+#include <stdio.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "pa10ctl.h"
+#include "session.h"
+
+/* ---- snapshots ---------------------------------------------------------- */
+
+static void snapshot(server_t *s, ctl_status_t *st)
+{
+    memset(st, 0, sizeof *st);
+    st->device = s->o->device;
+    st->pid = (long)getpid();
+    st->uptime = ctl_now() - s->t0;
+    st->rate = s->rate;
+    st->setpoint_timeout = s->timeout;
+    st->speed_scale = s->o->speed_scale;
+    st->trace = s->trace.f ? s->trace_path : NULL;
+    st->state = pa10_get_state(&s->arm);
+    st->flag = pa10_get_flg(&s->arm);
+    st->request = s->req_pending ? s->req_op : PA10_OP_NONE;
+    pa10_get_fault(&s->arm, &st->fault);
+    pa10_get_feedback(&s->arm, &st->fb);
+    pa10_get_angles(&s->arm, st->angle);
+    pa10_get_limit_counters(&s->arm, &st->clamps);
+    pa10_get_link_stats(&s->arm, &st->link);
+    pa10_options_t po;
+    pa10_get_options(&s->arm, &po);
+    st->joints = po.joints;
+    st->streaming = s->st.owner >= 0;
+    st->queued = s->st.count;
+    st->applied = s->st.applied;
+    st->late = s->st.late;
+}
+
+/* ---- service requests ------------------------------------------------------ */
+
+/* Reply to every client waiting for the request, and forget them. */
+void sess_reply_waiters(server_t *s, int rc, const char *text)
+{
+    for (int i = 0; i < SESS_MAX_CONNS; i++) {
+        if (!(s->req_waiters & (1u << i)))
+            continue;
+        if (rc == 0)
+            sess_reply(s, i, "ok %s", text);
+        else if (rc == PA10_ECANCELED)
+            sess_reply(s, i, "err %d %s: %s", rc, ctl_op_name(s->req_op), text);
+        else
+            sess_reply_err(s, i, rc, ctl_op_name(s->req_op));
+    }
+    s->req_waiters = 0;
+}
+
+/*
+ * A multi-cycle service call as a request the cycle progresses. The same
+ * call asked again while it runs (two `reset`s at once) joins it; reset,
+ * init and end supersede another request (whose clients are told so).
+ */
+static void start_request(server_t *s, int ci, pa10_op_t op, const double *arg)
+{
+    if (s->req_pending && s->req_op == op && op != PA10_OP_MOVE_TO) {
+        s->req_waiters |= 1u << ci;
+        return;
+    }
+    if (s->req_pending && s->req_op == PA10_OP_END) {
+        sess_reply(s, ci, "err %d %s: the session is ending", PA10_EBUSY, ctl_op_name(op));
+        return;
+    }
+    bool preempt = op == PA10_OP_END || op == PA10_OP_RESET || op == PA10_OP_INIT;
+    int rc = pa10_request(&s->arm, op, arg);
+    if (rc) {
+        sess_reply_err(s, ci, rc, ctl_op_name(op));
+        return;
+    }
+    if (s->req_pending && preempt) {
+        char why[64];
+        snprintf(why, sizeof why, "superseded by %s", ctl_op_name(op));
+        sess_reply_waiters(s, PA10_ECANCELED, why);
+    }
+    s->req_pending = true;
+    s->req_waiters = 1u << ci;
+    s->req_op = op;
+    sess_log("%s started", ctl_op_name(op));
+}
+
+void sess_check_request(server_t *s)
+{
+    if (!s->req_pending)
+        return;
+    int st = pa10_request_status(&s->arm);
+    if (st == 1)
+        return;
+    s->req_pending = false;
+    char pid[32];
+    snprintf(pid, sizeof pid, "%ld", (long)getpid()); /* `end` waits for this pid to go */
+    if (st == 0)
+        sess_log("%s done: %s", ctl_op_name(s->req_op), pa10_state_name(pa10_get_state(&s->arm)));
+    else
+        sess_log("%s failed: %s", ctl_op_name(s->req_op), pa10_strerror(st));
+    sess_reply_waiters(s, st, pid);
+    if (s->req_op == PA10_OP_END || pa10_get_state(&s->arm) == PA10_STATE_ENDED)
+        s->quit = true;
+}
+
+/* ---- requests from clients --------------------------------------------- */
+
+static int split(char *line, char **tok, int max)
+{
+    int n = 0;
+    char *save = NULL;
+    for (char *p = strtok_r(line, " ", &save); p && n < max; p = strtok_r(NULL, " ", &save))
+        tok[n++] = p;
+    return n;
+}
+
+static bool has_word(char **tok, int ntok, const char *w)
+{
+    for (int i = 1; i < ntok; i++)
+        if (strcmp(tok[i], w) == 0)
+            return true;
+    return false;
+}
+
+/* The arguments of one request: its words, the request's table row. */
+typedef struct req {
+    server_t *s;
+    int ci;
+    char **tok;
+    int ntok;
+    pa10_op_t op; /* the table row's service call, for the multi-cycle ones */
+} req_t;
+
+static void reply_rc(const req_t *r, int rc, const char *what)
+{
+    if (rc)
+        sess_reply_err(r->s, r->ci, rc, what);
+    else
+        sess_reply(r->s, r->ci, "ok");
+}
+
+static void do_ping(const req_t *r)
+{
+    sess_reply(r->s, r->ci, "ok %ld", (long)getpid());
+}
+
+/* The settings this session was started with: "d NAME<TAB>VALUE<TAB>ORIGIN". */
+static void do_config(const req_t *r)
+{
+    for (unsigned i = 0; i < pa10_config_key_count(); i++) {
+        char name[64], value[PA10_CONFIG_PATH_MAX + 8], origin[PA10_CONFIG_PATH_MAX + 32];
+        pa10_config_describe(&r->s->o->cfg, i, name, sizeof name, value, sizeof value, origin,
+                             sizeof origin);
+        ctl_config_origin(r->s->o, i, origin, sizeof origin);
+        ctl_sanitize(value);
+        ctl_sanitize(origin);
+        sess_reply(r->s, r->ci, "d %s\t%s\t%s", name, value, origin);
+    }
+    sess_reply(r->s, r->ci, "ok");
+}
+
+static void reply_buf(const req_t *r, strbuf_t *b)
+{
+    sess_reply_text(r->s, r->ci, b);
+    sb_free(b);
+    sess_reply(r->s, r->ci, "ok");
+}
+
+static void do_status(const req_t *r)
+{
+    strbuf_t b;
+    sb_init(&b);
+    ctl_status_t st;
+    snapshot(r->s, &st);
+    ctl_out_status(&b, &st, has_word(r->tok, r->ntok, "json"), has_word(r->tok, r->ntok, "deg"));
+    reply_buf(r, &b);
+}
+
+static void do_angles(const req_t *r)
+{
+    strbuf_t b;
+    sb_init(&b);
+    double th[PA10_AXES];
+    pa10_get_angles(&r->s->arm, th);
+    ctl_out_vector(&b, th, has_word(r->tok, r->ntok, "deg"));
+    reply_buf(r, &b);
+}
+
+static void do_limits(const req_t *r)
+{
+    strbuf_t b;
+    sb_init(&b);
+    pa10_options_t po;
+    pa10_get_options(&r->s->arm, &po);
+    ctl_out_limits(&b, &po.joints, r->s->o->speed_scale, has_word(r->tok, r->ntok, "json"),
+                   has_word(r->tok, r->ntok, "deg"));
+    reply_buf(r, &b);
+}
+
+static void do_on(const req_t *r)
+{
+    reply_rc(r, pa10_on(&r->s->arm), "on");
+}
+
+static void do_move_here(const req_t *r)
+{
+    reply_rc(r, pa10_move_here(&r->s->arm), "move-here");
+}
+
+static void do_flag(const req_t *r)
+{
+    unsigned long f;
+    if (ctl_parse_ulong(r->tok[1], 0, 2, &f) != 0) {
+        sess_reply(r->s, r->ci, "err %d flag: want 1 (interrupt), 0 or 2 (resume)", PA10_EINVAL);
+        return;
+    }
+    reply_rc(r, pa10_set_flg(&r->s->arm, (int)f), "flag");
+}
+
+/* reset, init, off, end: a multi-cycle request without arguments. */
+static void do_request(const req_t *r)
+{
+    start_request(r->s, r->ci, r->op, NULL);
+}
+
+static void do_move_to(const req_t *r)
+{
+    double th[PA10_AXES];
+    for (int i = 0; i < PA10_AXES; i++) {
+        const char *why;
+        if (ctl_parse_double(r->tok[1 + i], &th[i], &why) != 0) {
+            sess_reply(r->s, r->ci, "err %d move-to: %s", PA10_EINVAL, why);
+            return;
+        }
+    }
+    start_request(r->s, r->ci, PA10_OP_MOVE_TO, th);
+}
+
+static void do_brake_release(const req_t *r)
+{
+    unsigned long v = 0;
+    if (ctl_parse_ulong(r->tok[1], 0, 0xFFFFFFFFul, &v) != 0)
+        v = 0;
+    int rc = pa10_brake_release(&r->s->arm, (uint32_t)v);
+    if (rc == 0)
+        sess_log("BRAKES RELEASED (T mode): the arm can fall");
+    reply_rc(r, rc, "brake-release");
+}
+
+static void do_stream(const req_t *r)
+{
+    sess_stream_begin(r->s, r->ci, r->tok, r->ntok);
+}
+
+#define REQ_WORDS_MAX 12
+
+/* Every request: its name, its number of words (the name included), its handler. */
+static const struct request {
+    const char *name;
+    int min, max;
+    void (*run)(const req_t *r);
+    pa10_op_t op;
+} requests[] = {
+    {"ping", 1, 1, do_ping, PA10_OP_NONE},
+    {"config", 1, 1, do_config, PA10_OP_NONE},
+    {"status", 1, 3, do_status, PA10_OP_NONE},
+    {"angles", 1, 2, do_angles, PA10_OP_NONE},
+    {"limits", 1, 3, do_limits, PA10_OP_NONE},
+    {"on", 1, 1, do_on, PA10_OP_NONE},
+    {"move-here", 1, 1, do_move_here, PA10_OP_NONE},
+    {"flag", 2, 2, do_flag, PA10_OP_NONE},
+    {"reset", 1, 1, do_request, PA10_OP_RESET},
+    {"init", 1, 1, do_request, PA10_OP_INIT},
+    {"off", 1, 1, do_request, PA10_OP_OFF},
+    {"end", 1, 1, do_request, PA10_OP_END},
+    {"move-to", 1 + PA10_AXES, 1 + PA10_AXES, do_move_to, PA10_OP_MOVE_TO},
+    {"brake-release", 2, 2, do_brake_release, PA10_OP_NONE},
+    {"stream", 1, 3, do_stream, PA10_OP_NONE},
+};
+
+void sess_handle_line(server_t *s, int ci, char *line)
+{
+    char *tok[REQ_WORDS_MAX];
+    int ntok = split(line, tok, REQ_WORDS_MAX);
+    if (ntok == 0)
+        return;
+    for (size_t i = 0; i < sizeof requests / sizeof requests[0]; i++) {
+        const struct request *q = &requests[i];
+        if (strcmp(tok[0], q->name) != 0 || ntok < q->min || ntok > q->max)
+            continue;
+        req_t r = {.s = s, .ci = ci, .tok = tok, .ntok = ntok, .op = q->op};
+        q->run(&r);
+        return;
+    }
+    sess_reply(s, ci, "err %d unknown or malformed request '%.40s'", PA10_EINVAL, tok[0]);
+}

@@ -1,0 +1,287 @@
+/*
+ * pa10ctl session: the UNIX socket (session.h). Listening, accepting
+ * clients of the same user, reading their lines and writing the replies
+ * queued for them, all without blocking the cycle.
+ */
+#include <errno.h>
+#include <poll.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include "pa10ctl.h"
+#include "session.h"
+
+/* ---- replies --------------------------------------------------------------- */
+
+void sess_reply(server_t *s, int ci, const char *fmt, ...)
+{
+    if (ci < 0 || s->conn[ci].fd < 0)
+        return;
+    conn_t *c = &s->conn[ci];
+    va_list ap;
+    va_start(ap, fmt);
+    int n = vsnprintf(NULL, 0, fmt, ap);
+    va_end(ap);
+    if (n < 0)
+        return;
+    if (c->out.len + (size_t)n + 1 > SESS_OUT_MAX) {
+        c->dropped++;
+        return;
+    }
+    char *line = malloc((size_t)n + 2);
+    if (!line) {
+        c->dropped++;
+        return;
+    }
+    va_start(ap, fmt);
+    vsnprintf(line, (size_t)n + 1, fmt, ap);
+    va_end(ap);
+    line[n] = '\n';
+    sb_add(&c->out, line, (size_t)n + 1);
+    free(line);
+}
+
+/* An error: "err CODE message" with the state or the detail that explains it. */
+void sess_reply_err(server_t *s, int ci, int rc, const char *what)
+{
+    char msg[512];
+    pa10_state_t state = pa10_get_state(&s->arm);
+    if (rc == PA10_ESTATE && state != PA10_STATE_FAULT) {
+        snprintf(msg, sizeof msg, "%s: %s (the arm is '%s')", what, pa10_strerror(rc),
+                 pa10_state_name(state));
+    } else if (rc == PA10_EBUSY && s->req_pending) {
+        snprintf(msg, sizeof msg, "%s: %s ('%s' in progress)", what, pa10_strerror(rc),
+                 ctl_op_name(s->req_op));
+    } else if (rc == PA10_EFAULT || state == PA10_STATE_FAULT) {
+        pa10_fault_info_t f;
+        pa10_get_fault(&s->arm, &f);
+        strbuf_t b;
+        sb_init(&b);
+        ctl_out_fault(&b, &f);
+        snprintf(msg, sizeof msg, "%s: %s: the arm is in fault: %s (`pa10ctl reset` recovers)",
+                 what, pa10_strerror(rc), b.p);
+        sb_free(&b);
+    } else if (rc == PA10_EIO || rc == PA10_ELINK || rc == PA10_ECONFIRM) {
+        char m[256];
+        snprintf(msg, sizeof msg, "%s: %s", what, ctl_pa10_msg(&s->arm, rc, m, sizeof m));
+    } else {
+        snprintf(msg, sizeof msg, "%s: %s", what, pa10_strerror(rc));
+    }
+    sess_reply(s, ci, "err %d %s", rc, msg);
+}
+
+/* Multi-line text as "d " lines. */
+void sess_reply_text(server_t *s, int ci, const strbuf_t *b)
+{
+    const char *p = b->p ? b->p : "";
+    while (*p) {
+        const char *nl = strchr(p, '\n');
+        size_t n = nl ? (size_t)(nl - p) : strlen(p);
+        sess_reply(s, ci, "d %.*s", (int)n, p);
+        p += nl ? n + 1 : n;
+    }
+}
+/* ---- connections ------------------------------------------------------- */
+
+void sess_close_conn(server_t *s, int ci)
+{
+    conn_t *c = &s->conn[ci];
+    if (c->fd < 0)
+        return;
+    if (s->st.owner == ci) {
+        sess_log("streaming client gone: no more setpoints (the setpoint watchdog holds the arm)");
+        sess_stream_clear(s);
+    }
+    s->req_waiters &= ~(1u << ci);
+    close(c->fd);
+    c->fd = -1;
+    c->in_len = 0;
+    c->closing = false;
+    sb_free(&c->out);
+}
+
+static void accept_conns(server_t *s)
+{
+    for (;;) {
+        int fd = accept4(s->listen_fd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC);
+        if (fd < 0)
+            return;
+        struct ucred cr;
+        socklen_t len = sizeof cr;
+        if (getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &cr, &len) != 0 || cr.uid != getuid()) {
+            close(fd);
+            continue;
+        }
+        int ci = -1;
+        for (int i = 0; i < SESS_MAX_CONNS; i++)
+            if (s->conn[i].fd < 0) {
+                ci = i;
+                break;
+            }
+        if (ci < 0) {
+            static const char busy[] = "err -17 too many clients\n";
+            if (send(fd, busy, sizeof busy - 1, MSG_NOSIGNAL) < 0) {
+                /* nothing more to tell it */
+            }
+            close(fd);
+            continue;
+        }
+        s->conn[ci].fd = fd;
+        s->conn[ci].in_len = 0;
+        s->conn[ci].dropped = 0;
+        s->conn[ci].closing = false;
+        sb_init(&s->conn[ci].out);
+    }
+}
+
+static void read_conn(server_t *s, int ci)
+{
+    conn_t *c = &s->conn[ci];
+    if (c->closing) {
+        char sink[512];
+        if (recv(c->fd, sink, sizeof sink, 0) == 0)
+            sess_close_conn(s, ci);
+        return;
+    }
+    if (c->in_len == sizeof c->in)
+        return; /* no room: the queue drains it first */
+    ssize_t r = recv(c->fd, c->in + c->in_len, sizeof c->in - c->in_len, 0);
+    if (r == 0 || (r < 0 && errno != EAGAIN && errno != EINTR)) {
+        sess_close_conn(s, ci);
+        return;
+    }
+    if (r < 0)
+        return;
+    c->in_len += (size_t)r;
+    if (s->st.owner == ci) {
+        sess_stream_pull(s);
+        return;
+    }
+    size_t pos = 0;
+    for (;;) {
+        char *nl = memchr(c->in + pos, '\n', c->in_len - pos);
+        if (!nl)
+            break;
+        *nl = '\0';
+        sess_handle_line(s, ci, c->in + pos);
+        pos = (size_t)(nl - c->in) + 1;
+        if (c->fd < 0 || c->closing)
+            return;
+        if (s->st.owner == ci) {
+            /* the rest of the buffer is stream records */
+            memmove(c->in, c->in + pos, c->in_len - pos);
+            c->in_len -= pos;
+            sess_stream_pull(s);
+            return;
+        }
+    }
+    memmove(c->in, c->in + pos, c->in_len - pos);
+    c->in_len -= pos;
+    if (c->in_len == sizeof c->in) {
+        sess_reply(s, ci, "err %d request line too long", PA10_ELONG);
+        c->in_len = 0;
+    }
+}
+
+static void write_conn(server_t *s, int ci)
+{
+    conn_t *c = &s->conn[ci];
+    if (!c->out.len)
+        return;
+    ssize_t w = send(c->fd, c->out.p, c->out.len, MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (w > 0)
+        sb_consume(&c->out, (size_t)w);
+    else if (w < 0 && errno != EAGAIN && errno != EINTR)
+        sess_close_conn(s, ci);
+    if (c->fd >= 0 && c->closing && !c->out.len)
+        sess_close_conn(s, ci);
+}
+
+/* Non-blocking: accept, read, handle, write. */
+void sess_poll_io(server_t *s)
+{
+    struct pollfd pfd[1 + SESS_MAX_CONNS];
+    int who[1 + SESS_MAX_CONNS];
+    int n = 0;
+    pfd[n].fd = s->listen_fd;
+    pfd[n].events = POLLIN;
+    who[n++] = -1;
+    for (int i = 0; i < SESS_MAX_CONNS; i++) {
+        conn_t *c = &s->conn[i];
+        if (c->fd < 0)
+            continue;
+        short ev = 0;
+        bool queue_full = s->st.owner == i && s->st.count >= SESS_QUEUE_CAP;
+        if (c->in_len < sizeof c->in && !queue_full && c->out.len < SESS_OUT_MAX / 2)
+            ev |= POLLIN;
+        if (c->out.len)
+            ev |= POLLOUT;
+        pfd[n].fd = c->fd;
+        pfd[n].events = ev;
+        who[n++] = i;
+    }
+    if (poll(pfd, (nfds_t)n, 0) <= 0)
+        return;
+    for (int k = 1; k < n; k++) {
+        int ci = who[k];
+        if (s->conn[ci].fd != pfd[k].fd)
+            continue;
+        if ((pfd[k].revents & (POLLHUP | POLLERR)) && s->st.owner == ci) {
+            /* the streaming client is gone: what it sent but we did not
+             * read yet is not played */
+            sess_close_conn(s, ci);
+            continue;
+        }
+        if (pfd[k].revents & (POLLIN | POLLHUP | POLLERR))
+            read_conn(s, ci);
+        if (s->conn[ci].fd == pfd[k].fd && (pfd[k].revents & POLLOUT))
+            write_conn(s, ci);
+    }
+    if (pfd[0].revents & POLLIN)
+        accept_conns(s);
+}
+
+/* Last words: blocking writes of what is queued, bounded to one second. */
+void sess_flush_all(server_t *s)
+{
+    double end = ctl_now() + 1.0;
+    for (int i = 0; i < SESS_MAX_CONNS; i++) {
+        conn_t *c = &s->conn[i];
+        while (c->fd >= 0 && c->out.len && ctl_now() < end) {
+            struct pollfd p = {.fd = c->fd, .events = POLLOUT};
+            if (poll(&p, 1, 50) > 0)
+                write_conn(s, i);
+        }
+        if (c->fd >= 0)
+            sess_close_conn(s, i);
+    }
+}
+
+int sess_listen(server_t *s, char *err, size_t cap)
+{
+    struct sockaddr_un sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sun_family = AF_UNIX;
+    memcpy(sa.sun_path, s->paths.sock, strlen(s->paths.sock) + 1);
+    unlink(s->paths.sock); /* a stale socket: we hold the device lock */
+    int fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+    if (fd < 0) {
+        snprintf(err, cap, "socket: %s", strerror(errno));
+        return -1;
+    }
+    mode_t old = umask(0177);
+    int rc = bind(fd, (struct sockaddr *)&sa, sizeof sa);
+    umask(old);
+    if (rc != 0 || chmod(s->paths.sock, 0600) != 0 || listen(fd, SESS_MAX_CONNS) != 0) {
+        snprintf(err, cap, "%s: %s", s->paths.sock, strerror(errno));
+        close(fd);
+        return -1;
+    }
+    return fd;
+}

@@ -1,0 +1,278 @@
+/*
+ * pa10ctl session: the stream scheduler (session.h).
+ *
+ * Records are queued (at most SESS_QUEUE_CAP; the socket's own buffer is
+ * the back-pressure beyond that) and exactly one is applied with
+ * pa10_set_velocity() in the cycle its CYCLE number comes due, counted
+ * from the start of playback. Playback starts once PREFILL_RECORDS or
+ * PREFILL_S worth of records are queued, or the input ended. A record that
+ * arrives after its cycle is applied at once and shifts the rest (counted
+ * as late cycles). At the end, the session commands zero (the arm
+ * decelerates within the limits and holds) and answers once it stopped.
+ * If the streaming client disappears, the session just stops feeding: the
+ * library's setpoint watchdog decelerates and holds.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "record.h"
+#include "pa10ctl.h"
+#include "session.h"
+
+#define PREFILL_RECORDS 256
+#define PREFILL_S 0.2
+#define STOP_SPEED 0.002 /* rad/s: "stopped" at the end of a stream */
+#define STOP_MAX_S 2.0
+
+/* ---- streams -------------------------------------------------------------- */
+
+void sess_stream_clear(server_t *s)
+{
+    stream_t *t = &s->st;
+    t->owner = -1;
+    t->head = t->count = 0;
+    t->playing = t->input_ended = t->stopping = t->applied_now = t->have_last = false;
+}
+
+void sess_command_zero(server_t *s)
+{
+    static const double zero[PA10_AXES];
+    if (pa10_get_state(&s->arm) == PA10_STATE_ACTIVE)
+        pa10_set_velocity(&s->arm, zero);
+}
+
+void sess_stream_fail(server_t *s, int rc, const char *msg)
+{
+    sess_log("stream stopped: %s", msg);
+    sess_reply(s, s->st.owner, "err %d stream stopped: %s", rc, msg);
+    s->conn[s->st.owner].closing = true;
+    s->conn[s->st.owner].in_len = 0;
+    sess_command_zero(s);
+    sess_stream_clear(s);
+}
+
+void sess_stream_begin(server_t *s, int ci, char **tok, int ntok)
+{
+    stream_t *t = &s->st;
+    if (t->owner >= 0) {
+        sess_reply(s, ci, "err %d another stream is playing", PA10_EBUSY);
+        return;
+    }
+    unsigned long every = 0;
+    bool deg = false;
+    for (int i = 1; i < ntok; i++) {
+        if (strncmp(tok[i], "every=", 6) == 0 &&
+            ctl_parse_ulong(tok[i] + 6, 0, 1000000000, &every) == 0)
+            continue;
+        if (strcmp(tok[i], "deg=1") == 0 || strcmp(tok[i], "deg=0") == 0) {
+            deg = tok[i][4] == '1';
+            continue;
+        }
+        sess_reply(s, ci, "err %d bad stream option '%s'", PA10_EINVAL, tok[i]);
+        return;
+    }
+    pa10_state_t state = pa10_get_state(&s->arm);
+    if (s->req_pending) {
+        sess_reply(s, ci, "err %d %s in progress: wait for it", PA10_EBUSY, ctl_op_name(s->req_op));
+        return;
+    }
+    if (state == PA10_STATE_FAULT) {
+        sess_reply_err(s, ci, PA10_EFAULT, "stream");
+        return;
+    }
+    if (state != PA10_STATE_ACTIVE) {
+        sess_reply(s, ci, "err %d the arm is '%s', not 'active': run `pa10ctl on` first", PA10_ESTATE,
+              pa10_state_name(state));
+        return;
+    }
+    sess_stream_clear(s);
+    t->owner = ci;
+    t->every = every;
+    t->deg = deg;
+    t->n = t->shift = t->applied = t->late = t->stop_cycles = 0;
+    t->end_c = t->last_c = 0;
+    if (pa10_get_flg(&s->arm))
+        sess_reply(s, ci, "w the interrupt flag is on: records are dropped until `pa10ctl flag 0`");
+    sess_reply(s, ci, "s rate=%.17g timeout=%.17g", s->rate, s->timeout);
+    sess_log("stream started (every=%lu)", every);
+}
+
+/* A cycle number sent as a number: a non-negative integer below 2^53. */
+static bool cycle_number(double v, uint64_t *out)
+{
+    if (!(v >= 0.0) || v >= 9007199254740992.0 || v != floor(v))
+        return false;
+    *out = (uint64_t)v;
+    return true;
+}
+
+/* One line from the streaming client. Returns false on a protocol error. */
+static bool stream_line(server_t *s, const char *line, size_t n)
+{
+    stream_t *t = &s->st;
+    if (n >= 2 && line[0] == 'r' && line[1] == ' ') {
+        record_t rec;
+        uint64_t c;
+        if (t->input_ended || record_parse(line + 2, n - 2, PA10_AXES + 1, &rec) != RECORD_VALUES ||
+            !cycle_number(rec.v[0], &c) || (t->have_last && c <= t->last_c) ||
+            t->count >= SESS_QUEUE_CAP)
+            return false;
+        srec_t *r = &t->q[(t->head + t->count) % SESS_QUEUE_CAP];
+        r->c = c;
+        memcpy(r->v, rec.v + 1, sizeof r->v);
+        t->count++;
+        t->last_c = c;
+        t->have_last = true;
+        return true;
+    }
+    if (n >= 4 && memcmp(line, "fin ", 4) == 0) {
+        record_t rec;
+        uint64_t c;
+        if (t->input_ended || record_parse(line + 4, n - 4, 1, &rec) != RECORD_VALUES ||
+            !cycle_number(rec.v[0], &c) || (t->have_last && c <= t->last_c))
+            return false;
+        t->input_ended = true;
+        t->end_c = c;
+        return true;
+    }
+    if (n == 5 && memcmp(line, "abort", 5) == 0) {
+        sess_log("stream aborted by the client after %llu records", (unsigned long long)t->applied);
+        sess_command_zero(s);
+        sess_reply(s, t->owner, "ok aborted");
+        sess_stream_clear(s);
+        return true;
+    }
+    return false;
+}
+
+/* Move queued lines of the streaming client into the record queue while there is room. */
+void sess_stream_pull(server_t *s)
+{
+    stream_t *t = &s->st;
+    if (t->owner < 0)
+        return;
+    conn_t *c = &s->conn[t->owner];
+    size_t pos = 0;
+    while (t->owner >= 0 && t->count < SESS_QUEUE_CAP) {
+        char *nl = memchr(c->in + pos, '\n', c->in_len - pos);
+        if (!nl)
+            break;
+        size_t n = (size_t)(nl - (c->in + pos));
+        if (!stream_line(s, c->in + pos, n)) {
+            sess_stream_fail(s, PA10_EPROTO, "malformed stream line from the client");
+            return;
+        }
+        pos += n + 1;
+    }
+    memmove(c->in, c->in + pos, c->in_len - pos);
+    c->in_len -= pos;
+}
+
+/* Before the cycle: apply the record that is due. */
+void sess_stream_before(server_t *s)
+{
+    stream_t *t = &s->st;
+    t->applied_now = false;
+    if (t->owner < 0)
+        return;
+    sess_stream_pull(s);
+    if (t->owner < 0)
+        return;
+    pa10_state_t state = pa10_get_state(&s->arm);
+    if (state != PA10_STATE_ACTIVE) {
+        char msg[128];
+        if (state == PA10_STATE_FAULT) {
+            pa10_fault_info_t f;
+            pa10_get_fault(&s->arm, &f);
+            strbuf_t b;
+            sb_init(&b);
+            ctl_out_fault(&b, &f);
+            snprintf(msg, sizeof msg, "the arm is in fault: %s", b.p);
+            sb_free(&b);
+            sess_stream_fail(s, PA10_EFAULT, msg);
+        } else {
+            snprintf(msg, sizeof msg, "the arm left 'active' (now '%s')", pa10_state_name(state));
+            sess_stream_fail(s, PA10_ESTATE, msg);
+        }
+        return;
+    }
+    if (!t->playing) {
+        bool enough = t->count >= PREFILL_RECORDS || t->input_ended ||
+                      (t->count > 0 &&
+                       (double)(t->q[(t->head + t->count - 1) % SESS_QUEUE_CAP].c - t->q[t->head].c) >=
+                           PREFILL_S * s->rate);
+        if (!enough)
+            return;
+        t->playing = true;
+        t->n = 0;
+        /* the first record's cycle is the stream's time zero */
+        t->shift = 0;
+        if (t->count)
+            t->shift = 0 - t->q[t->head].c; /* wraps: due = n - shift = n + c0 */
+    }
+    if (t->stopping)
+        return;
+    uint64_t due = t->n - t->shift;
+    if (t->count) {
+        srec_t *r = &t->q[t->head];
+        if (r->c <= due) {
+            if (r->c < due) {
+                t->late += due - r->c;
+                t->shift += due - r->c;
+            }
+            int rc = pa10_set_velocity(&s->arm, r->v);
+            if (rc)
+                sess_log("set_velocity: %s", pa10_strerror(rc));
+            t->head = (t->head + 1) % SESS_QUEUE_CAP;
+            t->count--;
+            t->applied++;
+            t->applied_now = true;
+        }
+    } else if (t->input_ended && due >= t->end_c) {
+        sess_command_zero(s);
+        t->stopping = true;
+        t->stop_cycles = 0;
+    }
+}
+
+/* After the cycle: angle records back, and the end of a stream. */
+void sess_stream_after(server_t *s)
+{
+    stream_t *t = &s->st;
+    if (t->owner < 0 || !t->playing)
+        return;
+    if (!t->stopping) {
+        bool emit = t->every ? (t->n % t->every == 0) : t->applied_now;
+        if (emit) {
+            double th[PA10_AXES];
+            pa10_get_angles(&s->arm, th);
+            strbuf_t b;
+            sb_init(&b);
+            ctl_out_vector(&b, th, t->deg);
+            if (s->conn[t->owner].out.len + b.len + 4 > SESS_OUT_MAX)
+                s->conn[t->owner].dropped++;
+            else
+                sess_reply(s, t->owner, "d %s", b.p);
+            sb_free(&b);
+        }
+        t->n++;
+        return;
+    }
+    t->stop_cycles++;
+    pa10_feedback_t fb;
+    pa10_get_feedback(&s->arm, &fb);
+    bool still = true;
+    for (int i = 0; i < PA10_AXES; i++)
+        if (fabs(fb.speed[i]) > STOP_SPEED)
+            still = false;
+    if ((still && t->stop_cycles >= 2) || (double)t->stop_cycles >= STOP_MAX_S * s->rate) {
+        conn_t *c = &s->conn[t->owner];
+        sess_reply(s, t->owner, "ok applied=%llu late=%llu dropped=%lu",
+              (unsigned long long)t->applied, (unsigned long long)t->late, c->dropped);
+        sess_log("stream done: %llu records, %llu cycles late", (unsigned long long)t->applied,
+             (unsigned long long)t->late);
+        sess_stream_clear(s);
+    }
+}
+

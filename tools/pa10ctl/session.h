@@ -1,0 +1,131 @@
+/*
+ * The pa10ctl session (`pa10ctl serve`): its state and the interfaces
+ * between its modules. Internal to the session:
+ *   server.c       set-up, the cycle loop, shutdown, the socket-path watch
+ *   sess_cmd.c     the request table (one handler per request) and the
+ *                  bookkeeping of the one multi-cycle service request
+ *   sess_stream.c  the stream scheduler (records queued, one applied per due cycle)
+ *   sess_io.c      the UNIX socket: listen, accept, read, write, replies
+ *
+ * The loop (server.c, ctl_serve) runs, per iteration:
+ *   sess_stream_before()   apply the record due in this cycle
+ *   pa10_cycle()           the cycle itself (waits for its deadline)
+ *   sess_stream_after()    angles back, the end of a stream
+ *   sess_check_request()   progress of the pending service request
+ *   --- after the cycle, outside its critical window ---
+ *   trace flush, the socket-path watch, sess_poll_io() (accept, read, write)
+ */
+#ifndef PA10CTL_SESSION_H
+#define PA10CTL_SESSION_H
+
+#include <stdbool.h>
+#include <stdint.h>
+#include <sys/types.h>
+
+#include "pa10ctl.h"
+
+#define SESS_MAX_CONNS 16
+#define SESS_CONN_IN 8192               /* longest line a client may send, newline included */
+#define SESS_OUT_MAX ((size_t)4 << 20)  /* most output queued for one client */
+#define SESS_QUEUE_CAP 1024             /* stream records queued in the session */
+
+/* One client connection. */
+typedef struct conn {
+    int fd; /* -1: free slot */
+    size_t in_len;
+    strbuf_t out;
+    unsigned long dropped; /* output lines dropped: client not reading */
+    bool closing;          /* read nothing more; close once `out` is sent */
+    char in[SESS_CONN_IN];
+} conn_t;
+
+/* One queued stream record: the cycle it is due in and its velocities. */
+typedef struct srec {
+    uint64_t c;
+    double v[PA10_AXES];
+} srec_t;
+
+/* The one stream a session plays at a time. */
+typedef struct stream {
+    int owner; /* conn index, -1: no stream */
+    size_t head, count;
+    bool playing, input_ended, stopping, applied_now, deg, have_last;
+    uint64_t end_c, last_c, n, shift, applied, late, stop_cycles;
+    unsigned long every;
+    srec_t q[SESS_QUEUE_CAP];
+} stream_t;
+
+/* The whole session. */
+typedef struct server {
+    const ctl_opts_t *o;
+    ctl_paths_t paths;
+    pa10_t arm;
+    bool arm_open;
+    double rate, timeout;
+    int lock_fd, listen_fd, ready_fd;
+    bool req_pending;
+    uint32_t req_waiters; /* conns waiting for the request (bit per conn index) */
+    pa10_op_t req_op;
+    bool ending, quit;
+    int signo;
+    double t0;
+    /* the socket path as bound: a session whose path was removed or replaced ends */
+    dev_t sock_dev;
+    ino_t sock_ino;
+    bool sock_lost;      /* the path is no longer ours: do not unlink it */
+    double sock_checked; /* ctl_now() of the last check */
+    ctl_trace_t trace;
+    char trace_path[4096];
+    conn_t conn[SESS_MAX_CONNS];
+    stream_t st;
+} server_t;
+
+/* ---- server.c ------------------------------------------------------------ */
+
+/* A timestamped line "DATE TIME pa10ctl[PID]: message" in the session's log (stderr). */
+void sess_log(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+
+/* ---- sess_io.c ----------------------------------------------------------- */
+
+/* Queue one line (a newline is added) for client ci; dropped and counted if it is full. */
+void sess_reply(server_t *s, int ci, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+/* "err CODE what: message", with the state or detail that explains rc. */
+void sess_reply_err(server_t *s, int ci, int rc, const char *what);
+/* Multi-line text as "d " lines. */
+void sess_reply_text(server_t *s, int ci, const strbuf_t *b);
+/* Close client ci (a stream it owned is released: the setpoint watchdog holds the arm). */
+void sess_close_conn(server_t *s, int ci);
+/* Non-blocking: accept, read and handle, write. */
+void sess_poll_io(server_t *s);
+/* Last words: blocking writes of what is queued, bounded to one second; then close all. */
+void sess_flush_all(server_t *s);
+/* Bind and listen on s->paths.sock (0600); records its device and inode. fd or -1. */
+int sess_listen(server_t *s, char *err, size_t cap);
+
+/* ---- sess_cmd.c ---------------------------------------------------------- */
+
+/* One request line (without its newline) from client ci. */
+void sess_handle_line(server_t *s, int ci, char *line);
+/* Reply to every client waiting for the pending request, and forget them. */
+void sess_reply_waiters(server_t *s, int rc, const char *text);
+/* After the cycle: has the pending request finished? Replies and sets quit after `end`. */
+void sess_check_request(server_t *s);
+
+/* ---- sess_stream.c ------------------------------------------------------- */
+
+/* No stream. */
+void sess_stream_clear(server_t *s);
+/* Command zero velocity if the arm is active (it decelerates within the limits, then holds). */
+void sess_command_zero(server_t *s);
+/* Stop the stream safely (zero, decelerate, hold), tell its client why, close it. */
+void sess_stream_fail(server_t *s, int rc, const char *msg);
+/* `stream [every=N] [deg=0|1]` from client ci. */
+void sess_stream_begin(server_t *s, int ci, char **tok, int ntok);
+/* Move complete lines of the streaming client into the record queue while there is room. */
+void sess_stream_pull(server_t *s);
+/* Before the cycle: apply the record that is due. */
+void sess_stream_before(server_t *s);
+/* After the cycle: angle records back, and the end of a stream. */
+void sess_stream_after(server_t *s);
+
+#endif
