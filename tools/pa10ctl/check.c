@@ -237,8 +237,8 @@ int ctl_check(const ctl_opts_t *o, const char *path)
             free(in);
             return CTL_EXIT_USAGE;
         }
-        double k = floor(o->rate / o->pace + 0.5);
-        c->hold = k < 1 ? 1 : (uint64_t)k;
+        double k = floor(o->rate / o->pace + 0.5); /* <= 2e7 with the option's range */
+        c->hold = k < 1 ? 1 : k < 1e9 ? (uint64_t)k : 1000000000u;
         if ((double)c->hold / o->rate > o->setpoint_timeout * (1 + 1e-9)) {
             ctl_err("--pace %g Hz holds each record %g s, longer than the setpoint timeout (%g s)",
                     o->pace, (double)c->hold / o->rate, o->setpoint_timeout);

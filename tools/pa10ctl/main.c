@@ -187,10 +187,8 @@ static int number_opt(const char *name, const char *arg, double lo, double hi, b
         return bad_usage("%s", msg);
     }
     if ((lo_open ? v <= lo : v < lo) || v > hi) {
-        snprintf(msg, sizeof msg, "%s %s: out of range (%s%g .. %g]", name, arg,
-                 lo_open ? "" : "[", lo, hi);
-        if (!lo_open)
-            msg[strlen(msg) - 1] = ']';
+        snprintf(msg, sizeof msg, "%s %s: out of range %s%g .. %g]", name, arg,
+                 lo_open ? "(" : "[", lo, hi);
         return bad_usage("%s", msg);
     }
     *out = v;
@@ -203,6 +201,40 @@ static bool looks_numeric(const char *s)
     return s[0] == '-' && ((s[1] >= '0' && s[1] <= '9') || s[1] == '.');
 }
 
+/* The options that set a configuration key (checked when the configuration is made). */
+static const struct key_opt {
+    int code;
+    const char *opt, *key;
+} key_opts[] = {
+    {'d', "--device", "arm.device"},
+    {OPT_RATE, "--rate", "arm.rate"},
+    {OPT_SPEED_SCALE, "--speed-scale", "arm.speed_scale"},
+    {OPT_TIMEOUT, "--setpoint-timeout", "arm.setpoint_timeout"},
+    {OPT_TRACE, "--trace", "session.trace"},
+    {OPT_PRIORITY, "--priority", "session.priority"},
+};
+
+/* Option c if it sets a key: 0 or a usage exit code; -1 if it is another option. */
+static int setting_opt(ctl_opts_t *o, int c)
+{
+    const struct key_opt *k = NULL;
+    for (size_t i = 0; i < sizeof key_opts / sizeof key_opts[0]; i++)
+        if (key_opts[i].code == c)
+            k = &key_opts[i];
+    if (!k)
+        return -1;
+    unsigned long u;
+    if (c == 'd' && !*optarg)
+        return bad_usage("%s", "--device: empty URI");
+    if (c == OPT_PRIORITY && ctl_parse_ulong(optarg, 0, 99, &u) != 0)
+        return bad_usage("--priority %s: want 0 (normal scheduling) to 99", optarg);
+    if (add_setting(o, k->opt, k->key, optarg, NULL))
+        return CTL_EXIT_USAGE;
+    if (c == 'd')
+        o->device_set = true;
+    return 0;
+}
+
 /* One option pass (stops at the first argument). Returns -1 to go on, or an exit code. */
 static int parse_opts(int argc, char **argv, ctl_opts_t *o)
 {
@@ -212,27 +244,14 @@ static int parse_opts(int argc, char **argv, ctl_opts_t *o)
         int c = getopt_long(argc, argv, "+:d:hV", long_opts, NULL);
         if (c == -1)
             break;
+        int ex = setting_opt(o, c);
+        if (ex != -1) {
+            if (ex)
+                return ex;
+            continue;
+        }
         unsigned long u;
         switch (c) {
-        case 'd':
-            if (!*optarg)
-                return bad_usage("%s", "--device: empty URI");
-            if (add_setting(o, "--device", "arm.device", optarg, NULL))
-                return CTL_EXIT_USAGE;
-            o->device_set = true;
-            break;
-        case OPT_RATE:
-            if (add_setting(o, "--rate", "arm.rate", optarg, NULL))
-                return CTL_EXIT_USAGE;
-            break;
-        case OPT_SPEED_SCALE:
-            if (add_setting(o, "--speed-scale", "arm.speed_scale", optarg, NULL))
-                return CTL_EXIT_USAGE;
-            break;
-        case OPT_TIMEOUT:
-            if (add_setting(o, "--setpoint-timeout", "arm.setpoint_timeout", optarg, NULL))
-                return CTL_EXIT_USAGE;
-            break;
         case OPT_CONFIG:
             if (!*optarg)
                 return bad_usage("%s", "--config: empty file name");
@@ -250,15 +269,12 @@ static int parse_opts(int argc, char **argv, ctl_opts_t *o)
         case OPT_JSON:
             o->json = true;
             break;
-        case OPT_TRACE:
-            if (add_setting(o, "--trace", "session.trace", optarg, NULL))
-                return CTL_EXIT_USAGE;
-            break;
         case OPT_LOG:
             o->log = optarg;
             break;
         case OPT_PACE:
-            if (number_opt("--pace", optarg, 0.0, 1e6, true, &o->pace))
+            /* below 0.001 Hz a record would be held longer than any setpoint timeout */
+            if (number_opt("--pace", optarg, CTL_PACE_MIN, CTL_PACE_MAX, false, &o->pace))
                 return CTL_EXIT_USAGE;
             break;
         case OPT_TIMED:
@@ -278,12 +294,6 @@ static int parse_opts(int argc, char **argv, ctl_opts_t *o)
             break;
         case OPT_STRICT:
             o->strict = true;
-            break;
-        case OPT_PRIORITY:
-            if (ctl_parse_ulong(optarg, 0, 99, &u) != 0)
-                return bad_usage("--priority %s: want 0 (normal scheduling) to 99", optarg);
-            if (add_setting(o, "--priority", "session.priority", optarg, NULL))
-                return CTL_EXIT_USAGE;
             break;
         case OPT_READY_FD:
             if (ctl_parse_ulong(optarg, 3, 1023, &u) != 0)

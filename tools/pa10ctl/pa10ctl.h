@@ -38,6 +38,10 @@
 /* How long a client waits for a session to start or to answer (s). */
 #define CTL_START_TIMEOUT 5.0
 
+/* The range of --pace (Hz), checked before any conversion. */
+#define CTL_PACE_MIN 0.001
+#define CTL_PACE_MAX 1e6
+
 /* Most settings one command line may give (options that map to keys, --set). */
 #define CTL_SETTINGS_MAX 64
 

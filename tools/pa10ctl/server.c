@@ -143,7 +143,8 @@ static int serve_setup(server_t *s)
 static void serve_teardown(server_t *s)
 {
     if (s->listen_fd >= 0) {
-        unlink(s->paths.sock);
+        if (!s->sock_lost)
+            unlink(s->paths.sock); /* not another session's */
         close(s->listen_fd);
         s->listen_fd = -1;
     }
@@ -161,17 +162,21 @@ static void serve_teardown(server_t *s)
     }
 }
 
-/* A signal: end the arm cleanly (bounded), then exit. */
+/* A signal (sig > 0) or a lost socket (sig 0): end the arm cleanly (bounded), then exit. */
 static void begin_end(server_t *s, int sig)
 {
     s->ending = true;
     s->signo = sig;
-    sess_log("signal %d: ending", sig);
+    if (sig)
+        sess_log("signal %d: ending", sig);
     if (s->req_pending && s->req_op == PA10_OP_END)
         return;
     if (s->req_pending) {
         char why[64];
-        snprintf(why, sizeof why, "the session is ending (signal %d)", sig);
+        if (sig)
+            snprintf(why, sizeof why, "the session is ending (signal %d)", sig);
+        else
+            snprintf(why, sizeof why, "the session is ending (its socket is gone)");
         sess_reply_waiters(s, PA10_ECANCELED, why);
     }
     if (s->st.owner >= 0)
@@ -184,6 +189,67 @@ static void begin_end(server_t *s, int sig)
     s->req_pending = true;
     s->req_waiters = 0;
     s->req_op = PA10_OP_END;
+}
+
+/*
+ * About once a second: is the socket path still the socket this session
+ * bound? If it was removed or replaced (another session, a user's rm), no
+ * client can reach this session any more: it ends the arm as `end` would.
+ */
+static bool socket_lost(server_t *s)
+{
+    double now = ctl_now();
+    if (now - s->sock_checked < 1.0)
+        return false;
+    s->sock_checked = now;
+    struct stat sb;
+    int r = lstat(s->paths.sock, &sb);
+    if (r == 0 && sb.st_dev == s->sock_dev && sb.st_ino == s->sock_ino)
+        return false;
+    s->sock_lost = true;
+    sess_log("the socket %s was %s: nobody can reach this session; ending the arm", s->paths.sock,
+             r != 0 ? "removed" : "replaced");
+    return true;
+}
+
+/*
+ * The session's loop, until `end`, a signal or a lost socket has ended the
+ * arm. Per iteration: the stream's record for this cycle, the cycle, then
+ * what follows it (the stream's answers, the pending request); then, after
+ * the cycle and outside its critical window, the trace, the socket-path
+ * watch and the clients' I/O.
+ */
+static void run_cycles(server_t *s)
+{
+    double end_deadline = 0.0;
+    int last_rc = 0;
+    while (!s->quit) {
+        if (!s->ending && (ctl_signal || s->sock_lost)) {
+            begin_end(s, (int)ctl_signal);
+            end_deadline = ctl_now() + 5.0;
+        }
+        if (s->ending && ctl_now() > end_deadline) {
+            sess_log("end did not finish in time");
+            break;
+        }
+        /* ---- the cycle ---- */
+        sess_stream_before(s);
+        int rc = pa10_cycle(&s->arm);
+        if (rc != last_rc && rc != 0) {
+            char m[300];
+            sess_log("cycle: %s", ctl_pa10_msg(&s->arm, rc, m, sizeof m));
+        }
+        last_rc = rc;
+        if (rc == PA10_ESTATE || rc == PA10_EINVAL)
+            break; /* the handle is closed: nothing more to run */
+        sess_stream_after(s);
+        sess_check_request(s);
+        /* ---- after the cycle, outside its critical window ---- */
+        ctl_trace_tick(&s->trace);
+        if (!s->sock_lost)
+            socket_lost(s);
+        sess_poll_io(s);
+    }
 }
 
 int ctl_serve(const ctl_opts_t *o)
@@ -209,42 +275,21 @@ int ctl_serve(const ctl_opts_t *o)
         return ex;
     }
     sess_log("session for %s on %s: %g Hz, setpoint timeout %g s, speed scale %g, priority %d",
-         o->device, s->paths.sock, s->rate, s->timeout, o->speed_scale, o->priority);
+             o->device, s->paths.sock, s->rate, s->timeout, o->speed_scale, o->priority);
     if (strcmp(o->uri, o->device) != 0)
         sess_log("device opened as %s (options from the configuration)", o->uri);
     for (unsigned f = 0; f < o->cfg.nfiles; f++)
         sess_log("configuration file %s", o->cfg.files[f]);
     ready_msg(s, "ok\n");
 
-    double end_deadline = 0.0;
-    int last_rc = 0;
-    while (!s->quit) {
-        if (ctl_signal && !s->ending) {
-            begin_end(s, (int)ctl_signal);
-            end_deadline = ctl_now() + 5.0;
-        }
-        if (s->ending && ctl_now() > end_deadline) {
-            sess_log("end did not finish in time");
-            break;
-        }
-        sess_stream_before(s);
-        int rc = pa10_cycle(&s->arm);
-        if (rc != last_rc && rc != 0) {
-            char m[300];
-            sess_log("cycle: %s", ctl_pa10_msg(&s->arm, rc, m, sizeof m));
-        }
-        last_rc = rc;
-        if (rc == PA10_ESTATE || rc == PA10_EINVAL)
-            break; /* the handle is closed: nothing more to run */
-        sess_stream_after(s);
-        sess_check_request(s);
-        ctl_trace_tick(&s->trace);
-        sess_poll_io(s);
-    }
+    run_cycles(s);
     sess_log("session ends (%s)", pa10_state_name(pa10_get_state(&s->arm)));
     serve_teardown(s);
     sess_flush_all(s);
     int signo = s->signo;
+    bool lost = s->sock_lost;
     free(s);
-    return signo ? 128 + signo : CTL_EXIT_OK;
+    if (signo)
+        return 128 + signo;
+    return lost ? CTL_EXIT_FAIL : CTL_EXIT_OK;
 }

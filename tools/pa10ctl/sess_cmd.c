@@ -100,7 +100,8 @@ void sess_check_request(server_t *s)
     char pid[32];
     snprintf(pid, sizeof pid, "%ld", (long)getpid()); /* `end` waits for this pid to go */
     if (st == 0)
-        sess_log("%s done: %s", ctl_op_name(s->req_op), pa10_state_name(pa10_get_state(&s->arm)));
+        sess_log("%s done: %s", ctl_op_name(s->req_op),
+                 pa10_state_name(pa10_get_state(&s->arm)));
     else
         sess_log("%s failed: %s", ctl_op_name(s->req_op), pa10_strerror(st));
     sess_reply_waiters(s, st, pid);

@@ -140,6 +140,30 @@ static void accept_conns(server_t *s)
     }
 }
 
+/*
+ * A full input buffer without a newline holds a line longer than a client
+ * may send: answer with an error and close the connection. A stream it
+ * owned is stopped safely first (zero commanded: the arm decelerates and
+ * holds) and released, so that another client can stream.
+ */
+static void too_long(server_t *s, int ci)
+{
+    conn_t *c = &s->conn[ci];
+    if (c->fd < 0 || c->closing || c->in_len < sizeof c->in || memchr(c->in, '\n', c->in_len))
+        return;
+    char msg[96];
+    snprintf(msg, sizeof msg, "line too long (more than %d bytes without a newline)",
+             SESS_CONN_IN - 1);
+    if (s->st.owner == ci) {
+        sess_stream_fail(s, PA10_ELONG, msg); /* replies, marks the connection closing */
+    } else {
+        sess_log("client %d: %s: closing it", ci, msg);
+        sess_reply(s, ci, "err %d %s", PA10_ELONG, msg);
+        c->closing = true;
+    }
+    c->in_len = 0;
+}
+
 static void read_conn(server_t *s, int ci)
 {
     conn_t *c = &s->conn[ci];
@@ -161,6 +185,7 @@ static void read_conn(server_t *s, int ci)
     c->in_len += (size_t)r;
     if (s->st.owner == ci) {
         sess_stream_pull(s);
+        too_long(s, ci);
         return;
     }
     size_t pos = 0;
@@ -183,10 +208,7 @@ static void read_conn(server_t *s, int ci)
     }
     memmove(c->in, c->in + pos, c->in_len - pos);
     c->in_len -= pos;
-    if (c->in_len == sizeof c->in) {
-        sess_reply(s, ci, "err %d request line too long", PA10_ELONG);
-        c->in_len = 0;
-    }
+    too_long(s, ci);
 }
 
 static void write_conn(server_t *s, int ci)
@@ -278,10 +300,14 @@ int sess_listen(server_t *s, char *err, size_t cap)
     mode_t old = umask(0177);
     int rc = bind(fd, (struct sockaddr *)&sa, sizeof sa);
     umask(old);
-    if (rc != 0 || chmod(s->paths.sock, 0600) != 0 || listen(fd, SESS_MAX_CONNS) != 0) {
+    struct stat sb;
+    if (rc != 0 || chmod(s->paths.sock, 0600) != 0 || listen(fd, SESS_MAX_CONNS) != 0 ||
+        lstat(s->paths.sock, &sb) != 0) {
         snprintf(err, cap, "%s: %s", s->paths.sock, strerror(errno));
         close(fd);
         return -1;
     }
+    s->sock_dev = sb.st_dev;
+    s->sock_ino = sb.st_ino;
     return fd;
 }

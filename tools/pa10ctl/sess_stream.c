@@ -82,8 +82,8 @@ void sess_stream_begin(server_t *s, int ci, char **tok, int ntok)
         return;
     }
     if (state != PA10_STATE_ACTIVE) {
-        sess_reply(s, ci, "err %d the arm is '%s', not 'active': run `pa10ctl on` first", PA10_ESTATE,
-              pa10_state_name(state));
+        sess_reply(s, ci, "err %d the arm is '%s', not 'active': run `pa10ctl on` first",
+                   PA10_ESTATE, pa10_state_name(state));
         return;
     }
     sess_stream_clear(s);
@@ -137,7 +137,8 @@ static bool stream_line(server_t *s, const char *line, size_t n)
         return true;
     }
     if (n == 5 && memcmp(line, "abort", 5) == 0) {
-        sess_log("stream aborted by the client after %llu records", (unsigned long long)t->applied);
+        sess_log("stream aborted by the client after %llu records",
+                 (unsigned long long)t->applied);
         sess_command_zero(s);
         sess_reply(s, t->owner, "ok aborted");
         sess_stream_clear(s);
@@ -198,10 +199,9 @@ void sess_stream_before(server_t *s)
         return;
     }
     if (!t->playing) {
+        const srec_t *last = &t->q[(t->head + t->count - 1) % SESS_QUEUE_CAP];
         bool enough = t->count >= PREFILL_RECORDS || t->input_ended ||
-                      (t->count > 0 &&
-                       (double)(t->q[(t->head + t->count - 1) % SESS_QUEUE_CAP].c - t->q[t->head].c) >=
-                           PREFILL_S * s->rate);
+                      (t->count > 0 && (double)(last->c - t->q[t->head].c) >= PREFILL_S * s->rate);
         if (!enough)
             return;
         t->playing = true;

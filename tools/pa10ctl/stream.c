@@ -212,8 +212,8 @@ static int handshake(streamer_t *s)
             abort_now(s);
             return CTL_EXIT_USAGE;
         }
-        double k = floor(s->rate / s->o->pace + 0.5);
-        s->hold = k < 1 ? 1 : (uint64_t)k;
+        double k = floor(s->rate / s->o->pace + 0.5); /* <= 2e7 with the option's range */
+        s->hold = k < 1 ? 1 : k < 1e9 ? (uint64_t)k : 1000000000u;
         double held = (double)s->hold / s->rate;
         if (held > s->timeout * (1 + 1e-9)) {
             ctl_err("--pace %g Hz holds each record %g s, longer than the setpoint timeout "
