@@ -7,12 +7,15 @@
  * arguments, so that `move-to 0 -0.5 ...` takes -0.5 as a number).
  * Exit codes: 0 success, 1 runtime failure, 2 usage error, 128+signal.
  */
+#include <errno.h>
+#include <fcntl.h>
 #include <getopt.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "pa10ctl.h"
 
@@ -370,6 +373,21 @@ static int check_args(const struct command *c, char **args, int n, const ctl_opt
     return -1;
 }
 
+/* serve --log FILE: stderr appended to FILE, created 0600, never through a symlink. */
+static int log_to(const char *path)
+{
+    int fd = open(path, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC | O_NOFOLLOW, 0600);
+    if (fd < 0) {
+        ctl_err("--log %s: %s", path, strerror(errno));
+        return -1;
+    }
+    int rc = dup2(fd, STDERR_FILENO) < 0 ? -1 : 0;
+    if (rc)
+        ctl_err("--log %s: %s", path, strerror(errno));
+    close(fd);
+    return rc;
+}
+
 int main(int argc, char **argv)
 {
     ctl_opts_t o;
@@ -422,7 +440,7 @@ int main(int argc, char **argv)
     case K_CHECK:
         return ctl_check(&o, args[0]);
     case K_SERVE:
-        if (o.log && !freopen(o.log, "a", stderr))
+        if (o.log && log_to(o.log) != 0)
             return CTL_EXIT_FAIL;
         return ctl_serve(&o);
     case K_MONITOR:

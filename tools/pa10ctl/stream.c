@@ -226,6 +226,21 @@ static int handshake(streamer_t *s)
     return -1; /* go on */
 }
 
+/*
+ * A send failed (EPIPE, ECONNRESET): the session closed the connection,
+ * usually right after it sent why (the fault that ended the stream). Read
+ * and report what it sent before saying only that it closed.
+ */
+static int closed_by_session(streamer_t *s)
+{
+    char line[8192];
+    while (ctl_conn_line(&s->conn, line, sizeof line, 1.0) == 1)
+        if (session_line(s, line) == 0)
+            return s->exit_code;
+    ctl_err("stream: the session closed the connection");
+    return CTL_EXIT_FAIL;
+}
+
 static int run(streamer_t *s)
 {
     int ex = handshake(s);
@@ -270,10 +285,8 @@ static int run(streamer_t *s)
             ssize_t w = send(s->conn.fd, s->out.p, s->out.len, MSG_NOSIGNAL | MSG_DONTWAIT);
             if (w > 0)
                 sb_consume(&s->out, (size_t)w);
-            else if (w < 0 && errno != EAGAIN && errno != EINTR) {
-                ctl_err("stream: the session closed the connection");
-                return CTL_EXIT_FAIL;
-            }
+            else if (w < 0 && errno != EAGAIN && errno != EINTR)
+                return closed_by_session(s);
         }
         if (p[0].revents & (POLLIN | POLLHUP | POLLERR)) {
             ssize_t k = read(s->conn.fd, s->conn.in + s->conn.len, sizeof s->conn.in - s->conn.len);

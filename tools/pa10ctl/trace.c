@@ -10,12 +10,15 @@
  * virtual-time transport it is the simulated time since the link opened.
  * ">" is host to cabinet, "<" cabinet to host; then the payload (sequence
  * number, command character, data) as uppercase hex, two digits a byte.
- * The file is appended to and flushed at least every 50 ms and on exit.
+ * The file is appended to and flushed at least every 50 ms and on exit. It
+ * is created 0600 and never opened through a symbolic link.
  */
 #include <errno.h>
+#include <fcntl.h>
 #include <stdio.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <pa10/transport.h>
 
@@ -52,9 +55,16 @@ static void on_frame(void *ctx, char dir, uint64_t time_ns, const uint8_t *buf, 
 int ctl_trace_open(ctl_trace_t *t, pa10_t *arm, const char *path)
 {
     memset(t, 0, sizeof *t);
-    t->f = fopen(path, "ae");
-    if (!t->f)
+    /* never through a symlink (another user's planted link), never readable by others */
+    int fd = open(path, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC | O_NOFOLLOW, 0600);
+    if (fd < 0)
         return -errno;
+    t->f = fdopen(fd, "a");
+    if (!t->f) {
+        int e = errno;
+        close(fd);
+        return -e;
+    }
     setvbuf(t->f, NULL, _IOFBF, 1 << 16);
     void *st;
     const pa10_transport_ops_t *ops = pa10_get_transport(arm, &st);
