@@ -102,7 +102,7 @@ void sess_close_conn(server_t *s, int ci)
     close(c->fd);
     c->fd = -1;
     c->in_len = 0;
-    c->closing = false;
+    c->closing = c->shut = false;
     sb_free(&c->out);
 }
 
@@ -135,7 +135,7 @@ static void accept_conns(server_t *s)
         s->conn[ci].fd = fd;
         s->conn[ci].in_len = 0;
         s->conn[ci].dropped = 0;
-        s->conn[ci].closing = false;
+        s->conn[ci].closing = s->conn[ci].shut = false;
         sb_init(&s->conn[ci].out);
     }
 }
@@ -168,8 +168,9 @@ static void read_conn(server_t *s, int ci)
 {
     conn_t *c = &s->conn[ci];
     if (c->closing) {
-        char sink[512];
-        if (recv(c->fd, sink, sizeof sink, 0) == 0)
+        char sink[4096];
+        ssize_t r = recv(c->fd, sink, sizeof sink, 0);
+        if (r == 0 || (r < 0 && errno != EAGAIN && errno != EINTR))
             sess_close_conn(s, ci);
         return;
     }
@@ -221,8 +222,14 @@ static void write_conn(server_t *s, int ci)
         sb_consume(&c->out, (size_t)w);
     else if (w < 0 && errno != EAGAIN && errno != EINTR)
         sess_close_conn(s, ci);
-    if (c->fd >= 0 && c->closing && !c->out.len)
-        sess_close_conn(s, ci);
+    if (c->fd >= 0 && c->closing && !c->out.len && !c->shut) {
+        /* The client sees the end after the last line; what it still sends
+         * is read and dropped until it closes (closing at once with unread
+         * input would reset the connection and lose the last line). */
+        shutdown(c->fd, SHUT_WR);
+        c->shut = true;
+        c->close_by = ctl_now() + SESS_LINGER_S;
+    }
 }
 
 /* Non-blocking: accept, read, handle, write. */
@@ -236,6 +243,8 @@ void sess_poll_io(server_t *s)
     who[n++] = -1;
     for (int i = 0; i < SESS_MAX_CONNS; i++) {
         conn_t *c = &s->conn[i];
+        if (c->fd >= 0 && c->shut && ctl_now() > c->close_by)
+            sess_close_conn(s, i); /* it does not close its end: enough */
         if (c->fd < 0)
             continue;
         short ev = 0;

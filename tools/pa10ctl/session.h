@@ -28,6 +28,7 @@
 #define SESS_CONN_IN 8192               /* longest line a client may send, newline included */
 #define SESS_OUT_MAX ((size_t)4 << 20)  /* most output queued for one client */
 #define SESS_QUEUE_CAP 1024             /* stream records queued in the session */
+#define SESS_LINGER_S 2.0               /* a closing client's time to close its end */
 
 /* One client connection. */
 typedef struct conn {
@@ -36,6 +37,8 @@ typedef struct conn {
     strbuf_t out;
     unsigned long dropped; /* output lines dropped: client not reading */
     bool closing;          /* read nothing more; close once `out` is sent */
+    bool shut;             /* `out` sent and our end shut: drop input until the client closes */
+    double close_by;       /* ctl_now() after which a shut connection is closed anyway */
     char in[SESS_CONN_IN];
 } conn_t;
 

@@ -1,0 +1,202 @@
+#!/usr/bin/env bash
+# Integration test of the pa10ctl session's defences: numeric options
+# range-checked before conversion, an over-long line on the session socket,
+# the stream client naming the fault that ended its stream, a session whose
+# socket was removed or replaced, and --trace/--log files that never follow
+# a symlink. The real binary $O/pa10ctl against the built-in simulator,
+# sockets in a private XDG_RUNTIME_DIR. It waits for conditions, never for a
+# fixed time, and asserts no timing. Every session it starts is ended in the
+# EXIT trap: by `end`, else by the pid in its lock file.
+#
+#   O=build bash tests/it_pa10ctl_session.sh
+set -u
+
+O=${O:-build}
+P="$O/pa10ctl"
+[ -x "$P" ] || { echo "it_pa10ctl_session: $P not built" >&2; exit 1; }
+P=$(cd "$(dirname "$P")" && pwd)/$(basename "$P")
+
+T=$(mktemp -d "${TMPDIR:-/tmp}/it_pa10ctl_session.XXXXXX")
+export XDG_RUNTIME_DIR="$T/run"
+mkdir -m 700 "$XDG_RUNTIME_DIR"
+RT="$XDG_RUNTIME_DIR/pa10"
+unset PA10_DEVICE
+export XDG_CONFIG_HOME="$T/config"
+export PA10_CONFIG_SYSTEM="$T/no-system.conf"
+
+# A longer cabinet watchdog than the simulator's 6 ms: a loaded machine
+# must not trip it. Each string is a different device (its own session).
+D1='sim:?watchdog=100ms'
+D2='sim:?watchdog=100ms&lag=5ms'
+D3='sim:?watchdog=100ms&lag=2ms'
+D4='fault:sim:?watchdog=100ms#cut=4000'
+DEVICES=("$D1" "$D2" "$D3" "$D4")
+passed=0
+failed=0
+
+ok()   { passed=$((passed + 1)); echo "ok   - $1"; }
+fail() { failed=$((failed + 1)); echo "FAIL - $1"; }
+check() { local name=$1; shift; if "$@"; then ok "$name"; else fail "$name"; fi; }
+rc_is() { local want=$1; shift; "$@" >/dev/null 2>&1; [ $? -eq "$want" ]; }
+
+running() {
+    local st
+    st=$(sed 's/^.*) //' "/proc/$1/stat" 2>/dev/null | cut -d' ' -f1)
+    [ -n "$st" ] && [ "$st" != Z ]
+}
+wait_for() {
+    local limit=$1; shift
+    local end=$((SECONDS + limit + 1))
+    while [ $SECONDS -lt $end ]; do
+        "$@" && return 0
+        sleep 0.02
+    done
+    return 1
+}
+# The pids of the sessions in the runtime directory (their lock files say "PID URI").
+lock_pids() {
+    local f
+    for f in "$RT"/*.lock; do
+        [ -e "$f" ] && cut -d' ' -f1 "$f"
+    done
+}
+# A session's socket, from its lock file.
+sock_of() {
+    local f
+    for f in "$RT"/*.lock; do
+        [ "$(cut -d' ' -f2- "$f")" = "$1" ] && { echo "${f%.lock}.sock"; return 0; }
+    done
+    return 1
+}
+
+cleanup() {
+    local pids pid
+    pids=$(lock_pids)
+    for d in "${DEVICES[@]}"; do
+        "$P" -d "$d" end >/dev/null 2>&1
+    done
+    for pid in $pids; do
+        if running "$pid" && grep -qa pa10ctl "/proc/$pid/cmdline" 2>/dev/null; then
+            kill -TERM "$pid" 2>/dev/null
+            wait_for 3 bash -c "$(declare -f running); ! running $pid"
+            running "$pid" && kill -KILL "$pid" 2>/dev/null
+        fi
+    done
+    [ -n "${KEEP:-}" ] || rm -rf "$T"
+}
+trap cleanup EXIT
+trap 'exit 130' INT TERM
+
+pa() { "$P" "$@"; }
+
+# ---- numeric options: range-checked before any conversion, usage errors -------------
+for v in 1e-300 1e-20 0 -1 1e7 1e400; do
+    pa --pace "$v" check /dev/null >/dev/null 2>"$T/pace.err"; rc=$?
+    check "--pace $v check is a usage error (exit $rc)" \
+        bash -c "[ $rc -eq 2 ] && grep -q -- '--pace' '$T/pace.err'"
+done
+pa -d "$D1" --pace 1e-20 stream /dev/null >/dev/null 2>"$T/pace.err"; rc=$?
+check "--pace 1e-20 stream is a usage error before any session (exit $rc)" \
+    bash -c "[ $rc -eq 2 ] && grep -q 'out of range' '$T/pace.err' && ! grep -q malformed '$T/pace.err'"
+check "... and started no session" bash -c "! ls '$RT'/*.sock >/dev/null 2>&1"
+for o in --every --count --priority; do
+    check "$o 1e300 is a usage error" rc_is 2 pa "$o" 1e300 status
+    check "$o 99999999999999999999999 is a usage error" rc_is 2 pa "$o" 99999999999999999999999 status
+done
+
+# ---- an over-long line on the session socket ---------------------------------------
+pa --log "$T/s1.log" -d "$D1" reset >/dev/null && pa -d "$D1" on >/dev/null
+check "session 1 is active" bash -c "'$P' -d '$D1' status | grep -q 'active'"
+S1SOCK=$(sock_of "$D1")
+check "session 1 has a socket" test -S "$S1SOCK"
+
+# A raw client: MODE stream starts a stream first; then 8 KiB without a newline.
+cat >"$T/longline.py" <<'EOF'
+import socket, sys
+path, mode = sys.argv[1], sys.argv[2]
+s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+s.settimeout(10)
+s.connect(path)
+f = s.makefile("rb")
+if mode == "stream":
+    s.sendall(b"stream every=0 deg=0\n")
+    line = f.readline().decode()
+    if not line.startswith("s "):
+        print("no stream: " + line.strip()); sys.exit(1)
+    s.sendall(b"r 0 0 0 0 0 0 0 0.01\n")
+try:
+    s.sendall(b"x" * 9000)
+except OSError:
+    pass
+out = []
+while True:
+    line = f.readline()
+    if not line:
+        break
+    out.append(line.decode().strip())
+print("\n".join(out))
+print("EOF")
+EOF
+python3 "$T/longline.py" "$S1SOCK" stream >"$T/long1.out" 2>&1
+check "a streaming client's 8 KiB line is answered with an error" \
+    grep -q '^err -4 stream stopped: line too long' "$T/long1.out"
+check "... and its connection is closed" grep -qx EOF "$T/long1.out"
+check "... the stream is released: another client streams (exit 0)" \
+    bash -c "printf '0 0 0 0 0 0 0\n%.0s' \$(seq 50) | '$P' -d '$D1' stream - >/dev/null"
+check "... the arm is still active, held" bash -c "'$P' -d '$D1' status | grep -q 'active'"
+check "... the session logged it" grep -q 'stream stopped: line too long' "$T/s1.log"
+python3 "$T/longline.py" "$S1SOCK" request >"$T/long2.out" 2>&1
+check "an over-long request line is answered with an error and closed" \
+    bash -c "grep -q '^err -4 line too long' '$T/long2.out' && grep -qx EOF '$T/long2.out'"
+check "... and the session still answers" rc_is 0 pa -d "$D1" status
+
+# ---- the stream client names the fault that ended its stream -----------------------
+# fault: cuts the link after 4000 commands: the arm goes to FAULT (link lost)
+# while the client is still sending a long stream.
+awk 'BEGIN { for (i = 0; i < 60000; i++) print "0.01 0 0 0 0 0 0" }' >"$T/long.txt"
+pa -d "$D4" reset >/dev/null && pa -d "$D4" on >/dev/null
+pa -d "$D4" stream "$T/long.txt" >/dev/null 2>"$T/fault.err"; rc=$?
+check "a stream ended by a fault exits 1 (exit $rc)" [ $rc -eq 1 ]
+check "... and the client names the fault" grep -qi 'fault' "$T/fault.err"
+check "... not just that the session closed the connection" \
+    bash -c "! grep -q 'closed the connection\|went away' '$T/fault.err'"
+pa -d "$D4" end >/dev/null 2>&1
+
+# ---- a session whose socket is removed or replaced ends the arm and exits ----------
+pa --log "$T/s2.log" -d "$D2" reset >/dev/null
+S2SOCK=$(sock_of "$D2")
+S2PID=$(cut -d' ' -f1 "${S2SOCK%.sock}.lock")
+rm -f "$S2SOCK"
+check "a session whose socket was removed exits" \
+    wait_for 10 bash -c "$(declare -f running); ! running $S2PID"
+check "... after ending the arm, and says why in its log" \
+    bash -c "grep -q 'was removed' '$T/s2.log' && grep -q 'end done' '$T/s2.log'"
+
+pa --log "$T/s3.log" -d "$D3" reset >/dev/null
+S3SOCK=$(sock_of "$D3")
+S3PID=$(cut -d' ' -f1 "${S3SOCK%.sock}.lock")
+mv "$S3SOCK" "$T/old.sock" && : >"$S3SOCK"
+check "a session whose socket was replaced exits" \
+    wait_for 10 bash -c "$(declare -f running); ! running $S3PID"
+check "... after ending the arm, and says why in its log" \
+    bash -c "grep -q 'was replaced' '$T/s3.log' && grep -q 'end done' '$T/s3.log'"
+check "... leaving the replacement in place" test -f "$S3SOCK"
+rm -f "$S3SOCK" "$T/old.sock"
+
+# ---- --trace and --log never follow a symlink, are created 0600 --------------------
+echo precious >"$T/victim"
+ln -s "$T/victim" "$T/trace-link"
+ln -s "$T/victim" "$T/log-link"
+check "--trace through a symlink is refused (exit 1)" rc_is 1 pa --trace "$T/trace-link" -d "$D2" reset
+check "--log through a symlink is refused (exit 1)" rc_is 1 pa --log "$T/log-link" -d "$D2" reset
+check "serve --log through a symlink is refused (exit 1)" \
+    rc_is 1 pa --log "$T/log-link" -d "$D2" serve
+check "... the symlinks' target is untouched" bash -c "[ \"\$(cat '$T/victim')\" = precious ]"
+check "... and no session is left" bash -c "! '$P' -d '$D2' status >/dev/null 2>&1"
+(umask 022; pa --trace "$T/t.trace" --log "$T/t.log" -d "$D2" reset >/dev/null)
+check "a new trace file is created 0600" bash -c "[ \"\$(stat -c %a '$T/t.trace')\" = 600 ]"
+check "a new log file is created 0600" bash -c "[ \"\$(stat -c %a '$T/t.log')\" = 600 ]"
+pa -d "$D2" end >/dev/null
+
+echo "pa10ctl session: $passed passed, $failed failed"
+[ $failed -eq 0 ]
