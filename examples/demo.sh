@@ -16,7 +16,20 @@ export XDG_RUNTIME_DIR
 # machine give it more slack (a real cabinet's watchdog is not negotiable).
 PA10_DEVICE=${PA10_DEVICE:-'sim:?watchdog=50ms'}
 export PA10_DEVICE
-trap '"$PA10CTL" end >/dev/null 2>&1 || true; rm -rf "$XDG_RUNTIME_DIR"' EXIT
+# On exit: `end`; if that fails, stop the session by the pid in its lock
+# file. (Once its socket is removed with the directory, a session would
+# also end the arm and exit by itself within a second.)
+cleanup() {
+    if ! "$PA10CTL" end >/dev/null 2>&1; then
+        for f in "$XDG_RUNTIME_DIR"/pa10/*.lock; do
+            [ -e "$f" ] || continue
+            pid=$(cut -d' ' -f1 "$f")
+            grep -qa pa10ctl "/proc/$pid/cmdline" 2>/dev/null && kill -TERM "$pid" 2>/dev/null
+        done
+    fi
+    rm -rf "$XDG_RUNTIME_DIR"
+}
+trap cleanup EXIT
 
 run() {
     echo "\$ pa10ctl $*"

@@ -56,6 +56,14 @@ wait_for() {
 }
 
 cleanup() {
+    # Every session's pid, from its lock file ("PID URI"), before `end`:
+    # a session that `end` cannot reach (its socket gone) is killed by it.
+    local f
+    for f in "$XDG_RUNTIME_DIR"/pa10/*.lock; do
+        [ -e "$f" ] || continue
+        pid=$(cut -d' ' -f1 "$f")
+        grep -qa pa10ctl "/proc/$pid/cmdline" 2>/dev/null && PIDS+=("$pid")
+    done
     for d in sim: "$D1" "$D2" "$D3" "$D4"; do
         "$P" -d "$d" end >/dev/null 2>&1
     done
