@@ -198,5 +198,9 @@ check "a new trace file is created 0600" bash -c "[ \"\$(stat -c %a '$T/t.trace'
 check "a new log file is created 0600" bash -c "[ \"\$(stat -c %a '$T/t.log')\" = 600 ]"
 pa -d "$D2" end >/dev/null
 
+# ---- a build with sanitizers (O=build-san) reports into the sessions' logs ----------
+check "no sanitizer report in the session logs or the clients' messages" \
+    bash -c "! grep -l 'runtime error\|AddressSanitizer\|LeakSanitizer' '$T'/*.log '$T'/*.err 2>/dev/null"
+
 echo "pa10ctl session: $passed passed, $failed failed"
 [ $failed -eq 0 ]
