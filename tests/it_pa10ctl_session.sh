@@ -150,6 +150,42 @@ check "an over-long request line is answered with an error and closed" \
     bash -c "grep -q '^err -4 line too long' '$T/long2.out' && grep -qx EOF '$T/long2.out'"
 check "... and the session still answers" rc_is 0 pa -d "$D1" status
 
+# ---- stream --live: no prefill, the newest record at the next cycle -----------------
+check "--live with --pace is a usage error" rc_is 2 pa -d "$D1" --live --pace 10 stream /dev/null
+check "--live with --timed is a usage error" rc_is 2 pa -d "$D1" --live --timed stream /dev/null
+awk 'BEGIN { for (i = 0; i < 500; i++) print "0.1 0 0 0 0 0 0" }' >"$T/live.txt"
+pa -d "$D1" --live stream "$T/live.txt" >"$T/live.out" 2>"$T/live.err"; rc=$?
+check "stream --live of a file exits 0 (exit $rc)" [ $rc -eq 0 ]
+# what the session played, from its log: "stream done: A records, L cycles late, S skipped"
+last_done() { grep 'stream done' "$T/s1.log" | tail -n 1; }
+read -r A S < <(last_done | sed -n 's/.*done: \([0-9]*\) records, [0-9]* cycles late, \([0-9]*\) skipped.*/\1 \2/p')
+A=${A:-0}; S=${S:-0}
+check "... every record was applied or superseded by a newer one ($A + $S = 500)" \
+    [ $((A + S)) -eq 500 ]
+check "... one angle record per record applied ($(wc -l <"$T/live.out") = $A)" \
+    [ "$(wc -l <"$T/live.out")" -eq "$A" ]
+if [ "$S" -gt 0 ]; then
+    check "... the client reports the superseded records" \
+        grep -q "live: $S of 500 records superseded" "$T/live.err"
+fi
+# A source that writes one record and waits for its angles: each one is applied.
+cat >"$T/live.py" <<'EOF'
+import subprocess, sys
+p = subprocess.Popen(sys.argv[1:], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+for i in range(20):
+    p.stdin.write("0.05 0 0 0 0 0 0\n"); p.stdin.flush()
+    if not p.stdout.readline():
+        sys.exit("no angles for record %d" % i)
+p.stdin.close()
+rest = p.stdout.read()
+sys.exit(p.wait() or (1 if rest.strip() else 0))
+EOF
+check "stream --live: a source that waits for each answer gets one per record, exit 0" \
+    python3 "$T/live.py" "$P" -d "$D1" --live stream -
+check "... no record superseded" \
+    bash -c "grep 'stream done' '$T/s1.log' | tail -n 1 | grep -q '20 records, 0 cycles late, 0 skipped'"
+check "... the arm is still active, held" bash -c "'$P' -d '$D1' status | grep -q 'active'"
+
 # ---- the stream client names the fault that ended its stream -----------------------
 # fault: cuts the link after 4000 commands: the arm goes to FAULT (link lost)
 # while the client is still sending a long stream.

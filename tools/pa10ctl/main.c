@@ -29,6 +29,7 @@ enum {
     OPT_LOG,
     OPT_PACE,
     OPT_TIMED,
+    OPT_LIVE,
     OPT_EVERY,
     OPT_COUNT,
     OPT_CONFIRM,
@@ -50,6 +51,7 @@ static const struct option long_opts[] = {
     {"log", required_argument, NULL, OPT_LOG},
     {"pace", required_argument, NULL, OPT_PACE},
     {"timed", no_argument, NULL, OPT_TIMED},
+    {"live", no_argument, NULL, OPT_LIVE},
     {"every", required_argument, NULL, OPT_EVERY},
     {"count", required_argument, NULL, OPT_COUNT},
     {"yes-the-arm-can-fall", no_argument, NULL, OPT_CONFIRM},
@@ -110,6 +112,8 @@ static void usage(FILE *f)
         "                          (20; 0: none): session.priority\n"
         "      --pace HZ           stream: one record every rate/HZ cycles\n"
         "      --timed             stream: the first column is a time in seconds\n"
+        "      --live              stream: no prefill; each record is the setpoint at the\n"
+        "                          next cycle after it arrives, the newest wins\n"
         "      --every N           stream/monitor: print angles every N cycles\n"
         "      --count N           monitor: stop after N records\n"
         "      --strict            check: clamped lines and limits are errors too\n"
@@ -283,6 +287,9 @@ static int parse_opts(int argc, char **argv, ctl_opts_t *o)
         case OPT_TIMED:
             o->timed = true;
             break;
+        case OPT_LIVE:
+            o->live = true;
+            break;
         case OPT_EVERY:
             if (ctl_parse_ulong(optarg, 1, 1000000000ul, &o->every) != 0)
                 return bad_usage("--every %s: want a whole number of cycles, 1 or more", optarg);
@@ -370,6 +377,8 @@ static int check_args(const struct command *c, char **args, int n, const ctl_opt
         return bad_usage("flag %s: want 1 (interrupt), 0 or 2 (resume)", args[0]);
     if (o->pace > 0 && o->timed)
         return bad_usage("%s", "--pace and --timed exclude each other");
+    if (o->live && (o->pace > 0 || o->timed))
+        return bad_usage("%s", "--live excludes --pace and --timed (records play as they come)");
     return -1;
 }
 

@@ -85,6 +85,7 @@ typedef struct ctl_opts {
     const char *log;          /* --log FILE: background session's stderr */
     double pace;              /* stream --pace HZ (0 = one record per cycle) */
     bool timed;               /* stream --timed */
+    bool live;                /* stream --live: no prefill, the newest record at the next cycle */
     unsigned long every;      /* --every N cycles (0 = one per record) */
     bool every_set;
     unsigned long count;      /* monitor --count N (0 = until a signal) */

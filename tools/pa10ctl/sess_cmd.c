@@ -281,7 +281,7 @@ static const struct request {
     {"end", 1, 1, do_request, PA10_OP_END},
     {"move-to", 1 + PA10_AXES, 1 + PA10_AXES, do_move_to, PA10_OP_MOVE_TO},
     {"brake-release", 2, 2, do_brake_release, PA10_OP_NONE},
-    {"stream", 1, 3, do_stream, PA10_OP_NONE},
+    {"stream", 1, 4, do_stream, PA10_OP_NONE},
 };
 
 void sess_handle_line(server_t *s, int ci, char *line)

@@ -60,8 +60,12 @@ void sess_stream_begin(server_t *s, int ci, char **tok, int ntok)
         return;
     }
     unsigned long every = 0;
-    bool deg = false;
+    bool deg = false, live = false;
     for (int i = 1; i < ntok; i++) {
+        if (strcmp(tok[i], "live=1") == 0 || strcmp(tok[i], "live=0") == 0) {
+            live = tok[i][5] == '1';
+            continue;
+        }
         if (strncmp(tok[i], "every=", 6) == 0 &&
             ctl_parse_ulong(tok[i] + 6, 0, 1000000000, &every) == 0)
             continue;
@@ -90,12 +94,13 @@ void sess_stream_begin(server_t *s, int ci, char **tok, int ntok)
     t->owner = ci;
     t->every = every;
     t->deg = deg;
-    t->n = t->shift = t->applied = t->late = t->stop_cycles = 0;
+    t->live = live;
+    t->n = t->shift = t->applied = t->late = t->stop_cycles = t->skipped = 0;
     t->end_c = t->last_c = 0;
     if (pa10_get_flg(&s->arm))
         sess_reply(s, ci, "w the interrupt flag is on: records are dropped until `pa10ctl flag 0`");
     sess_reply(s, ci, "s rate=%.17g timeout=%.17g", s->rate, s->timeout);
-    sess_log("stream started (every=%lu)", every);
+    sess_log("stream started (every=%lu%s)", every, live ? ", live" : "");
 }
 
 /* A cycle number sent as a number: a non-negative integer below 2^53. */
@@ -118,6 +123,11 @@ static bool stream_line(server_t *s, const char *line, size_t n)
             !cycle_number(rec.v[0], &c) || (t->have_last && c <= t->last_c) ||
             t->count >= SESS_QUEUE_CAP)
             return false;
+        if (t->live && t->count) {
+            /* live: the newest record wins over one not applied yet */
+            t->count = 0;
+            t->skipped++;
+        }
         srec_t *r = &t->q[(t->head + t->count) % SESS_QUEUE_CAP];
         r->c = c;
         memcpy(r->v, rec.v + 1, sizeof r->v);
@@ -170,6 +180,28 @@ void sess_stream_pull(server_t *s)
     c->in_len -= pos;
 }
 
+/* Live: the newest record that arrived since the last cycle, at once. */
+static void live_before(server_t *s)
+{
+    stream_t *t = &s->st;
+    t->playing = true;
+    if (t->stopping)
+        return;
+    if (t->count) {
+        srec_t *r = &t->q[t->head];
+        int rc = pa10_set_velocity(&s->arm, r->v);
+        if (rc)
+            sess_log("set_velocity: %s", pa10_strerror(rc));
+        t->count = 0;
+        t->applied++;
+        t->applied_now = true;
+    } else if (t->input_ended) {
+        sess_command_zero(s);
+        t->stopping = true;
+        t->stop_cycles = 0;
+    }
+}
+
 /* Before the cycle: apply the record that is due. */
 void sess_stream_before(server_t *s)
 {
@@ -196,6 +228,10 @@ void sess_stream_before(server_t *s)
             snprintf(msg, sizeof msg, "the arm left 'active' (now '%s')", pa10_state_name(state));
             sess_stream_fail(s, PA10_ESTATE, msg);
         }
+        return;
+    }
+    if (t->live) {
+        live_before(s);
         return;
     }
     if (!t->playing) {
@@ -268,10 +304,12 @@ void sess_stream_after(server_t *s)
             still = false;
     if ((still && t->stop_cycles >= 2) || (double)t->stop_cycles >= STOP_MAX_S * s->rate) {
         conn_t *c = &s->conn[t->owner];
-        sess_reply(s, t->owner, "ok applied=%llu late=%llu dropped=%lu",
-              (unsigned long long)t->applied, (unsigned long long)t->late, c->dropped);
-        sess_log("stream done: %llu records, %llu cycles late", (unsigned long long)t->applied,
-             (unsigned long long)t->late);
+        sess_reply(s, t->owner, "ok applied=%llu late=%llu dropped=%lu skipped=%llu",
+                   (unsigned long long)t->applied, (unsigned long long)t->late, c->dropped,
+                   (unsigned long long)t->skipped);
+        sess_log("stream done: %llu records, %llu cycles late, %llu skipped",
+                 (unsigned long long)t->applied, (unsigned long long)t->late,
+                 (unsigned long long)t->skipped);
         sess_stream_clear(s);
     }
 }

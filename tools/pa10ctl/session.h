@@ -53,7 +53,9 @@ typedef struct stream {
     int owner; /* conn index, -1: no stream */
     size_t head, count;
     bool playing, input_ended, stopping, applied_now, deg, have_last;
+    bool live; /* live=1: no prefill, each record at the next cycle, the newest wins */
     uint64_t end_c, last_c, n, shift, applied, late, stop_cycles;
+    uint64_t skipped; /* live: records superseded by a newer one before their cycle */
     unsigned long every;
     srec_t q[SESS_QUEUE_CAP];
 } stream_t;
@@ -122,7 +124,7 @@ void sess_stream_clear(server_t *s);
 void sess_command_zero(server_t *s);
 /* Stop the stream safely (zero, decelerate, hold), tell its client why, close it. */
 void sess_stream_fail(server_t *s, int rc, const char *msg);
-/* `stream [every=N] [deg=0|1]` from client ci. */
+/* `stream [every=N] [deg=0|1] [live=0|1]` from client ci. */
 void sess_stream_begin(server_t *s, int ci, char **tok, int ntok);
 /* Move complete lines of the streaming client into the record queue while there is room. */
 void sess_stream_pull(server_t *s);

@@ -9,7 +9,10 @@
  *               applied once and held K cycles by the library
  *   --timed     record i at cycle round((t_i - t_0) * rate)
  * and sends them in bulk; the session queues them and applies one in each
- * due cycle, so the timing does not depend on this process. A hold longer
+ * due cycle, so the timing does not depend on this process.
+ *   --live      record i numbered i, sent as soon as it is read: the session
+ *               applies the newest record that arrived at the next cycle (no
+ *               prefill), and counts those superseded before their cycle A hold longer
  * than the session's setpoint timeout is refused (exit 2 for --pace, exit 1
  * for a file's gap). A malformed record stops the stream: "abort" makes the
  * session command zero (the arm decelerates and holds), exit 1.
@@ -146,9 +149,14 @@ static int session_line(streamer_t *s, const char *line)
         return 1;
     }
     if (strncmp(line, "ok", 2) == 0) {
-        unsigned long long applied = 0, late = 0;
+        unsigned long long applied = 0, late = 0, skipped = 0;
         unsigned long dropped = 0;
-        if (sscanf(line, "ok applied=%llu late=%llu dropped=%lu", &applied, &late, &dropped) == 3) {
+        int k = sscanf(line, "ok applied=%llu late=%llu dropped=%lu skipped=%llu", &applied, &late,
+                       &dropped, &skipped);
+        if (k == 4 && skipped)
+            ctl_warn("live: %llu of %llu records superseded by newer ones before their cycle",
+                     skipped, skipped + applied);
+        if (k >= 3) {
             if (late)
                 ctl_warn("the input came %llu cycles late: playback was stretched", late);
             if (dropped)
@@ -175,7 +183,8 @@ static int session_line(streamer_t *s, const char *line)
 static int handshake(streamer_t *s)
 {
     char req[64];
-    snprintf(req, sizeof req, "stream every=%lu deg=%d\n", s->o->every, s->o->deg ? 1 : 0);
+    snprintf(req, sizeof req, "stream every=%lu deg=%d%s\n", s->o->every, s->o->deg ? 1 : 0,
+             s->o->live ? " live=1" : "");
     sb_puts(&s->out, req);
     if (ctl_write_all(s->conn.fd, s->out.p, s->out.len) != 0) {
         ctl_err("stream: the session closed the connection");
