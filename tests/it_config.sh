@@ -45,9 +45,23 @@ check() { local name=$1; shift; if "$@"; then ok "$name"; else fail "$name"; fi;
 rc_is() { local want=$1; shift; "$@" >/dev/null 2>&1; [ $? -eq "$want" ]; }
 
 cleanup() {
+    # the sessions' pids from their lock files ("PID URI"): killed if `end` cannot reach them
+    local f pid pids=""
+    for f in "$XDG_RUNTIME_DIR"/pa10/*.lock "$T"/rt/*.lock; do
+        [ -e "$f" ] && pids="$pids $(cut -d' ' -f1 "$f")"
+    done
     for d in "${DEVICES[@]}"; do
         "$P" --set "session.runtime_dir=$T/rt" -d "$d" end >/dev/null 2>&1
         "$P" -d "$d" end >/dev/null 2>&1
+    done
+    for pid in $pids; do
+        grep -qa pa10ctl "/proc/$pid/cmdline" 2>/dev/null || continue
+        kill -TERM "$pid" 2>/dev/null # a session ends the arm on SIGTERM
+        for _ in $(seq 150); do
+            grep -qa pa10ctl "/proc/$pid/cmdline" 2>/dev/null || break
+            sleep 0.02
+        done
+        kill -KILL "$pid" 2>/dev/null
     done
     rm -rf "$T"
 }
