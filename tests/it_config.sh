@@ -50,7 +50,7 @@ cleanup() {
         "$P" --set "session.runtime_dir=$T/rt" -d "$d" end >/dev/null 2>&1
         "$P" -d "$d" end >/dev/null 2>&1
     done
-    it_reap "$T"
+    it_reap "$T" # any session that `end` could not reach (its environment names $T)
     rm -rf "$T"
 }
 trap cleanup EXIT

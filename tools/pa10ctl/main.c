@@ -7,12 +7,15 @@
  * arguments, so that `move-to 0 -0.5 ...` takes -0.5 as a number).
  * Exit codes: 0 success, 1 runtime failure, 2 usage error, 128+signal.
  */
+#include <errno.h>
+#include <fcntl.h>
 #include <getopt.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "pa10ctl.h"
 
@@ -26,6 +29,7 @@ enum {
     OPT_LOG,
     OPT_PACE,
     OPT_TIMED,
+    OPT_LIVE,
     OPT_EVERY,
     OPT_COUNT,
     OPT_CONFIRM,
@@ -47,6 +51,7 @@ static const struct option long_opts[] = {
     {"log", required_argument, NULL, OPT_LOG},
     {"pace", required_argument, NULL, OPT_PACE},
     {"timed", no_argument, NULL, OPT_TIMED},
+    {"live", no_argument, NULL, OPT_LIVE},
     {"every", required_argument, NULL, OPT_EVERY},
     {"count", required_argument, NULL, OPT_COUNT},
     {"yes-the-arm-can-fall", no_argument, NULL, OPT_CONFIRM},
@@ -107,6 +112,8 @@ static void usage(FILE *f)
         "                          (20; 0: none): session.priority\n"
         "      --pace HZ           stream: one record every rate/HZ cycles\n"
         "      --timed             stream: the first column is a time in seconds\n"
+        "      --live              stream: no prefill; each record is the setpoint at the\n"
+        "                          next cycle after it arrives, the newest wins\n"
         "      --every N           stream/monitor: print angles every N cycles\n"
         "      --count N           monitor: stop after N records\n"
         "      --strict            check: clamped lines and limits are errors too\n"
@@ -187,10 +194,8 @@ static int number_opt(const char *name, const char *arg, double lo, double hi, b
         return bad_usage("%s", msg);
     }
     if ((lo_open ? v <= lo : v < lo) || v > hi) {
-        snprintf(msg, sizeof msg, "%s %s: out of range (%s%g .. %g]", name, arg,
-                 lo_open ? "" : "[", lo, hi);
-        if (!lo_open)
-            msg[strlen(msg) - 1] = ']';
+        snprintf(msg, sizeof msg, "%s %s: out of range %s%g .. %g]", name, arg,
+                 lo_open ? "(" : "[", lo, hi);
         return bad_usage("%s", msg);
     }
     *out = v;
@@ -203,6 +208,40 @@ static bool looks_numeric(const char *s)
     return s[0] == '-' && ((s[1] >= '0' && s[1] <= '9') || s[1] == '.');
 }
 
+/* The options that set a configuration key (checked when the configuration is made). */
+static const struct key_opt {
+    int code;
+    const char *opt, *key;
+} key_opts[] = {
+    {'d', "--device", "arm.device"},
+    {OPT_RATE, "--rate", "arm.rate"},
+    {OPT_SPEED_SCALE, "--speed-scale", "arm.speed_scale"},
+    {OPT_TIMEOUT, "--setpoint-timeout", "arm.setpoint_timeout"},
+    {OPT_TRACE, "--trace", "session.trace"},
+    {OPT_PRIORITY, "--priority", "session.priority"},
+};
+
+/* Option c if it sets a key: 0 or a usage exit code; -1 if it is another option. */
+static int setting_opt(ctl_opts_t *o, int c)
+{
+    const struct key_opt *k = NULL;
+    for (size_t i = 0; i < sizeof key_opts / sizeof key_opts[0]; i++)
+        if (key_opts[i].code == c)
+            k = &key_opts[i];
+    if (!k)
+        return -1;
+    unsigned long u;
+    if (c == 'd' && !*optarg)
+        return bad_usage("%s", "--device: empty URI");
+    if (c == OPT_PRIORITY && ctl_parse_ulong(optarg, 0, 99, &u) != 0)
+        return bad_usage("--priority %s: want 0 (normal scheduling) to 99", optarg);
+    if (add_setting(o, k->opt, k->key, optarg, NULL))
+        return CTL_EXIT_USAGE;
+    if (c == 'd')
+        o->device_set = true;
+    return 0;
+}
+
 /* One option pass (stops at the first argument). Returns -1 to go on, or an exit code. */
 static int parse_opts(int argc, char **argv, ctl_opts_t *o)
 {
@@ -212,27 +251,14 @@ static int parse_opts(int argc, char **argv, ctl_opts_t *o)
         int c = getopt_long(argc, argv, "+:d:hV", long_opts, NULL);
         if (c == -1)
             break;
+        int ex = setting_opt(o, c);
+        if (ex != -1) {
+            if (ex)
+                return ex;
+            continue;
+        }
         unsigned long u;
         switch (c) {
-        case 'd':
-            if (!*optarg)
-                return bad_usage("%s", "--device: empty URI");
-            if (add_setting(o, "--device", "arm.device", optarg, NULL))
-                return CTL_EXIT_USAGE;
-            o->device_set = true;
-            break;
-        case OPT_RATE:
-            if (add_setting(o, "--rate", "arm.rate", optarg, NULL))
-                return CTL_EXIT_USAGE;
-            break;
-        case OPT_SPEED_SCALE:
-            if (add_setting(o, "--speed-scale", "arm.speed_scale", optarg, NULL))
-                return CTL_EXIT_USAGE;
-            break;
-        case OPT_TIMEOUT:
-            if (add_setting(o, "--setpoint-timeout", "arm.setpoint_timeout", optarg, NULL))
-                return CTL_EXIT_USAGE;
-            break;
         case OPT_CONFIG:
             if (!*optarg)
                 return bad_usage("%s", "--config: empty file name");
@@ -250,19 +276,19 @@ static int parse_opts(int argc, char **argv, ctl_opts_t *o)
         case OPT_JSON:
             o->json = true;
             break;
-        case OPT_TRACE:
-            if (add_setting(o, "--trace", "session.trace", optarg, NULL))
-                return CTL_EXIT_USAGE;
-            break;
         case OPT_LOG:
             o->log = optarg;
             break;
         case OPT_PACE:
-            if (number_opt("--pace", optarg, 0.0, 1e6, true, &o->pace))
+            /* below 0.001 Hz a record would be held longer than any setpoint timeout */
+            if (number_opt("--pace", optarg, CTL_PACE_MIN, CTL_PACE_MAX, false, &o->pace))
                 return CTL_EXIT_USAGE;
             break;
         case OPT_TIMED:
             o->timed = true;
+            break;
+        case OPT_LIVE:
+            o->live = true;
             break;
         case OPT_EVERY:
             if (ctl_parse_ulong(optarg, 1, 1000000000ul, &o->every) != 0)
@@ -278,12 +304,6 @@ static int parse_opts(int argc, char **argv, ctl_opts_t *o)
             break;
         case OPT_STRICT:
             o->strict = true;
-            break;
-        case OPT_PRIORITY:
-            if (ctl_parse_ulong(optarg, 0, 99, &u) != 0)
-                return bad_usage("--priority %s: want 0 (normal scheduling) to 99", optarg);
-            if (add_setting(o, "--priority", "session.priority", optarg, NULL))
-                return CTL_EXIT_USAGE;
             break;
         case OPT_READY_FD:
             if (ctl_parse_ulong(optarg, 3, 1023, &u) != 0)
@@ -357,7 +377,24 @@ static int check_args(const struct command *c, char **args, int n, const ctl_opt
         return bad_usage("flag %s: want 1 (interrupt), 0 or 2 (resume)", args[0]);
     if (o->pace > 0 && o->timed)
         return bad_usage("%s", "--pace and --timed exclude each other");
+    if (o->live && (o->pace > 0 || o->timed))
+        return bad_usage("%s", "--live excludes --pace and --timed (records play as they come)");
     return -1;
+}
+
+/* serve --log FILE: stderr appended to FILE, created 0600, never through a symlink. */
+static int log_to(const char *path)
+{
+    int fd = open(path, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC | O_NOFOLLOW, 0600);
+    if (fd < 0) {
+        ctl_err("--log %s: %s", path, strerror(errno));
+        return -1;
+    }
+    int rc = dup2(fd, STDERR_FILENO) < 0 ? -1 : 0;
+    if (rc)
+        ctl_err("--log %s: %s", path, strerror(errno));
+    close(fd);
+    return rc;
 }
 
 int main(int argc, char **argv)
@@ -412,7 +449,7 @@ int main(int argc, char **argv)
     case K_CHECK:
         return ctl_check(&o, args[0]);
     case K_SERVE:
-        if (o.log && !freopen(o.log, "a", stderr))
+        if (o.log && log_to(o.log) != 0)
             return CTL_EXIT_FAIL;
         return ctl_serve(&o);
     case K_MONITOR:

@@ -8,7 +8,9 @@
  *   record.c   the stream-record parser (pure; also fuzzed)
  *   input.c    line-oriented reader of stream files
  *   paths.c    runtime directory, per-device socket and lock file
- *   server.c   the background session (`serve`)
+ *   server.c   the background session (`serve`): set-up, the cycle loop,
+ *              shutdown; with sess_cmd.c (the request table), sess_stream.c
+ *              (the stream scheduler) and sess_io.c (the socket), session.h
  *   client.c   talking to a session, starting one
  *   stream.c   `stream`: velocity records to the session, angles back
  *   output.c   status, angles and joint table as text and JSON
@@ -37,6 +39,10 @@
 #define CTL_DEFAULT_DEVICE "sim:"
 /* How long a client waits for a session to start or to answer (s). */
 #define CTL_START_TIMEOUT 5.0
+
+/* The range of --pace (Hz), checked before any conversion. */
+#define CTL_PACE_MIN 0.001
+#define CTL_PACE_MAX 1e6
 
 /* Most settings one command line may give (options that map to keys, --set). */
 #define CTL_SETTINGS_MAX 64
@@ -79,6 +85,7 @@ typedef struct ctl_opts {
     const char *log;          /* --log FILE: background session's stderr */
     double pace;              /* stream --pace HZ (0 = one record per cycle) */
     bool timed;               /* stream --timed */
+    bool live;                /* stream --live: no prefill, the newest record at the next cycle */
     unsigned long every;      /* --every N cycles (0 = one per record) */
     bool every_set;
     unsigned long count;      /* monitor --count N (0 = until a signal) */

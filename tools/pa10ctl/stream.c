@@ -9,7 +9,10 @@
  *               applied once and held K cycles by the library
  *   --timed     record i at cycle round((t_i - t_0) * rate)
  * and sends them in bulk; the session queues them and applies one in each
- * due cycle, so the timing does not depend on this process. A hold longer
+ * due cycle, so the timing does not depend on this process.
+ *   --live      record i numbered i, sent as soon as it is read: the session
+ *               applies the newest record that arrived at the next cycle (no
+ *               prefill), and counts those superseded before their cycle A hold longer
  * than the session's setpoint timeout is refused (exit 2 for --pace, exit 1
  * for a file's gap). A malformed record stops the stream: "abort" makes the
  * session command zero (the arm decelerates and holds), exit 1.
@@ -146,9 +149,14 @@ static int session_line(streamer_t *s, const char *line)
         return 1;
     }
     if (strncmp(line, "ok", 2) == 0) {
-        unsigned long long applied = 0, late = 0;
+        unsigned long long applied = 0, late = 0, skipped = 0;
         unsigned long dropped = 0;
-        if (sscanf(line, "ok applied=%llu late=%llu dropped=%lu", &applied, &late, &dropped) == 3) {
+        int k = sscanf(line, "ok applied=%llu late=%llu dropped=%lu skipped=%llu", &applied, &late,
+                       &dropped, &skipped);
+        if (k == 4 && skipped)
+            ctl_warn("live: %llu of %llu records superseded by newer ones before their cycle",
+                     skipped, skipped + applied);
+        if (k >= 3) {
             if (late)
                 ctl_warn("the input came %llu cycles late: playback was stretched", late);
             if (dropped)
@@ -175,7 +183,8 @@ static int session_line(streamer_t *s, const char *line)
 static int handshake(streamer_t *s)
 {
     char req[64];
-    snprintf(req, sizeof req, "stream every=%lu deg=%d\n", s->o->every, s->o->deg ? 1 : 0);
+    snprintf(req, sizeof req, "stream every=%lu deg=%d%s\n", s->o->every, s->o->deg ? 1 : 0,
+             s->o->live ? " live=1" : "");
     sb_puts(&s->out, req);
     if (ctl_write_all(s->conn.fd, s->out.p, s->out.len) != 0) {
         ctl_err("stream: the session closed the connection");
@@ -212,8 +221,8 @@ static int handshake(streamer_t *s)
             abort_now(s);
             return CTL_EXIT_USAGE;
         }
-        double k = floor(s->rate / s->o->pace + 0.5);
-        s->hold = k < 1 ? 1 : (uint64_t)k;
+        double k = floor(s->rate / s->o->pace + 0.5); /* <= 2e7 with the option's range */
+        s->hold = k < 1 ? 1 : k < 1e9 ? (uint64_t)k : 1000000000u;
         double held = (double)s->hold / s->rate;
         if (held > s->timeout * (1 + 1e-9)) {
             ctl_err("--pace %g Hz holds each record %g s, longer than the setpoint timeout "
@@ -224,6 +233,21 @@ static int handshake(streamer_t *s)
         }
     }
     return -1; /* go on */
+}
+
+/*
+ * A send failed (EPIPE, ECONNRESET): the session closed the connection,
+ * usually right after it sent why (the fault that ended the stream). Read
+ * and report what it sent before saying only that it closed.
+ */
+static int closed_by_session(streamer_t *s)
+{
+    char line[8192];
+    while (ctl_conn_line(&s->conn, line, sizeof line, 1.0) == 1)
+        if (session_line(s, line) == 0)
+            return s->exit_code;
+    ctl_err("stream: the session closed the connection");
+    return CTL_EXIT_FAIL;
 }
 
 static int run(streamer_t *s)
@@ -270,10 +294,8 @@ static int run(streamer_t *s)
             ssize_t w = send(s->conn.fd, s->out.p, s->out.len, MSG_NOSIGNAL | MSG_DONTWAIT);
             if (w > 0)
                 sb_consume(&s->out, (size_t)w);
-            else if (w < 0 && errno != EAGAIN && errno != EINTR) {
-                ctl_err("stream: the session closed the connection");
-                return CTL_EXIT_FAIL;
-            }
+            else if (w < 0 && errno != EAGAIN && errno != EINTR)
+                return closed_by_session(s);
         }
         if (p[0].revents & (POLLIN | POLLHUP | POLLERR)) {
             ssize_t k = read(s->conn.fd, s->conn.in + s->conn.len, sizeof s->conn.in - s->conn.len);
