@@ -7,6 +7,8 @@
 #include <stdio.h>
 #include <string.h>
 
+#include <pa10/arcnet.h>
+#include <pa10/can.h>
 #include <pa10/fault.h>
 #include <pa10/serial.h>
 #include <pa10/sim_link.h>
@@ -25,6 +27,8 @@ static const struct driver {
     {"fault", pa10_fault_open},
     {"udp", pa10_udp_open},
     {"serial", pa10_serial_open},
+    {"arcnet", pa10_arcnet_open},
+    {"can", pa10_can_open},
 };
 
 int pa10_transport_open_uri(pa10_t *arm, void *storage, size_t size, const char *uri,
@@ -41,7 +45,7 @@ int pa10_transport_open_uri(pa10_t *arm, void *storage, size_t size, const char 
         if (strlen(drivers[i].scheme) == n && !memcmp(drivers[i].scheme, uri, n))
             return drivers[i].open(arm, storage, size, colon + 1, ops);
     snprintf(arm->detail, sizeof arm->detail, "unknown transport scheme '%.*s:' (known: %s)",
-             (int)(n > 40 ? 40 : n), uri, "sim: fault: udp: serial:");
+             (int)(n > 40 ? 40 : n), uri, "sim: fault: udp: serial: arcnet: can:");
     return PA10_EURI;
 }
 

@@ -1,0 +1,431 @@
+/* libpa10 `arcnet:` transport: kernel ARCNET raw mode over PF_PACKET (see <pa10/arcnet.h>). */
+#include <errno.h>
+#include <fcntl.h>
+#include <linux/if_ether.h>
+#include <linux/if_packet.h>
+#include <net/if.h>
+#include <net/if_arp.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <pa10/arcnet.h>
+
+#include "internal.h"
+
+#ifndef ETH_P_ARCNET
+#define ETH_P_ARCNET 0x001A
+#endif
+#ifndef PACKET_IGNORE_OUTGOING
+#define PACKET_IGNORE_OUTGOING 23
+#endif
+
+/* Bit times of the link-level pieces (11 per byte: a 3-bit delimiter and 8 data bits). */
+#define ARC_BYTE 11u
+#define ARC_ALERT 6u
+#define ARC_SHORT_MAX 253u
+
+typedef struct arc_link {
+    int fd;
+    int err;
+    char ifname[IFNAMSIZ];
+    uint64_t timeout_ns, t_send;
+    double max_rate;
+    pa10_arcnet_info_t info;
+} arc_link_t;
+
+uint32_t pa10_arcnet_exchange_bits(size_t len_cmd, size_t len_reply)
+{
+    /* Per packet: free-buffer enquiry (alert, ENQ, DID, DID), its ACK, the
+     * packet (alert, SOH, SID, DID, DID, COUNT, data, CRC x2), its ACK, and
+     * the token pass (alert, EOT, DID, DID). */
+    const uint32_t fbe = ARC_ALERT + 3 * ARC_BYTE, ack = ARC_ALERT + ARC_BYTE;
+    const uint32_t itt = ARC_ALERT + 3 * ARC_BYTE;
+    uint32_t pc = ARC_ALERT + ARC_BYTE * (uint32_t)(7 + len_cmd);
+    uint32_t pr = ARC_ALERT + ARC_BYTE * (uint32_t)(7 + len_reply);
+    return 2 * (fbe + ack + ack + itt) + pc + pr;
+}
+
+static int arc_send(void *st, const uint8_t *buf, size_t len)
+{
+    arc_link_t *a = st;
+    if (a->fd < 0)
+        return PA10_ECLOSED;
+    if (len < 1 || len > ARC_SHORT_MAX)
+        return PA10_EINVAL;
+    uint8_t frame[PA10_ARCNET_HDR + ARC_SHORT_MAX];
+    frame[0] = a->info.host;
+    frame[1] = a->info.servo;
+    frame[2] = 0; /* the kernel writes 256 - N */
+    frame[3] = 0;
+    memcpy(frame + PA10_ARCNET_HDR, buf, len);
+    a->t_send = pa10_mono_ns();
+    for (;;) {
+        ssize_t n = send(a->fd, frame, len + PA10_ARCNET_HDR, MSG_DONTWAIT);
+        if (n == (ssize_t)(len + PA10_ARCNET_HDR)) {
+            a->info.sent++;
+            return PA10_OK;
+        }
+        if (n < 0 && errno == EINTR)
+            continue;
+        /* ENOBUFS or a full queue: this cycle's command did not go out. */
+        a->err = n < 0 ? errno : EMSGSIZE;
+        a->info.send_errors++;
+        return PA10_EIO;
+    }
+}
+
+/* Check one received frame of n bytes; returns the payload length or PA10_EPROTO. */
+static int arc_accept(arc_link_t *a, const uint8_t *f, ssize_t n, size_t cap)
+{
+    if (n < PA10_ARCNET_HDR + 2) {
+        a->info.short_frames++;
+        return PA10_EPROTO;
+    }
+    size_t len = (size_t)n - PA10_ARCNET_HDR;
+    if (f[0] != a->info.servo || f[1] != a->info.host) {
+        a->info.foreign_node++;
+        return PA10_EPROTO;
+    }
+    if (len > ARC_SHORT_MAX || f[2] != (uint8_t)(256u - len) || len > cap) {
+        a->info.bad_count++;
+        return PA10_EPROTO;
+    }
+    a->info.received++;
+    return (int)len;
+}
+
+static int arc_recv(void *st, uint8_t *buf, size_t cap, uint64_t deadline)
+{
+    arc_link_t *a = st;
+    if (a->fd < 0)
+        return PA10_ECLOSED;
+    if (a->timeout_ns && a->t_send + a->timeout_ns < deadline)
+        deadline = a->t_send + a->timeout_ns;
+    uint8_t f[PA10_ARCNET_HDR + ARC_SHORT_MAX + 1];
+    for (;;) {
+        ssize_t n = recv(a->fd, f, sizeof f, MSG_TRUNC | MSG_DONTWAIT);
+        if (n >= 0) {
+            int r = arc_accept(a, f, n, cap);
+            if (r > 0)
+                memcpy(buf, f + PA10_ARCNET_HDR, (size_t)r);
+            return r;
+        }
+        if (errno == EINTR)
+            continue;
+        if (errno != EAGAIN && errno != EWOULDBLOCK) {
+            a->err = errno; /* ENETDOWN: the interface went down */
+            return PA10_EIO;
+        }
+        uint64_t now = pa10_mono_ns();
+        if (now >= deadline)
+            return PA10_ETIMEDOUT;
+        struct timespec ts = pa10_ns_to_timespec(deadline - now);
+        struct pollfd pfd = {.fd = a->fd, .events = POLLIN};
+        if (ppoll(&pfd, 1, &ts, NULL) < 0 && errno != EINTR) {
+            a->err = errno;
+            return PA10_EIO;
+        }
+    }
+}
+
+static void arc_close(void *st)
+{
+    arc_link_t *a = st;
+    if (a->fd >= 0)
+        close(a->fd);
+    a->fd = -1;
+}
+
+static int arc_poll_fd(const void *st)
+{
+    return ((const arc_link_t *)st)->fd;
+}
+
+static int arc_props(const void *st, pa10_link_props_t *p)
+{
+    const arc_link_t *a = st;
+    memset(p, 0, sizeof *p);
+    p->bit_rate = a->info.bit_rate;
+    p->bits_per_cycle = a->info.bits_per_exchange;
+    p->max_rate = a->max_rate;
+    return PA10_OK;
+}
+
+static int arc_os_error(const void *st)
+{
+    return ((const arc_link_t *)st)->err;
+}
+
+static int arc_open_socket(pa10_t *arm, arc_link_t *a);
+
+static int arc_reopen(void *st)
+{
+    arc_link_t *a = st;
+    if (a->info.adopted)
+        return PA10_ENOTSUP; /* the helper's descriptor is gone */
+    arc_close(a);
+    return arc_open_socket(NULL, a);
+}
+
+static const pa10_transport_ops_t arc_ops = {
+    .name = "arcnet",
+    .send = arc_send,
+    .recv = arc_recv,
+    .close = arc_close,
+    .poll_fd = arc_poll_fd,
+    .props = arc_props,
+    .os_error = arc_os_error,
+    .reopen = arc_reopen,
+};
+
+/* A bit rate: a number of bit/s with an optional k or M suffix. */
+static int arc_rate_value(const pa10_uri_opt_t *o, double *out)
+{
+    pa10_uri_opt_t v = *o;
+    double mul = 1.0;
+    if (v.vlen > 1 && (v.val[v.vlen - 1] == 'M' || v.val[v.vlen - 1] == 'k')) {
+        mul = v.val[v.vlen - 1] == 'M' ? 1e6 : 1e3;
+        v.vlen--;
+    }
+    double d;
+    int e = pa10_uri_double(&v, 0.0, 1e12, &d);
+    if (e)
+        return e;
+    d *= mul;
+    if (d != 10e6 && d != 5e6 && d != 2.5e6)
+        return PA10_ERANGE; /* the COM20020 rates the cabinet can use */
+    *out = d;
+    return PA10_OK;
+}
+
+/* The option table of arcnet: (docs/transports.md). */
+static int arc_option(void *ctx, const pa10_uri_opt_t *o)
+{
+    arc_link_t *a = ctx;
+    unsigned long u = 0;
+    double d = 0.0;
+    int e;
+    if (pa10_uri_key_is(o, "host")) {
+        e = pa10_uri_uint(o, 0, 255, &u);
+        a->info.host = (uint8_t)u;
+    } else if (pa10_uri_key_is(o, "servo")) {
+        e = pa10_uri_uint(o, 0, 255, &u);
+        a->info.servo = (uint8_t)u;
+    } else if (pa10_uri_key_is(o, "bit_rate")) {
+        e = arc_rate_value(o, &a->info.bit_rate);
+    } else if (pa10_uri_key_is(o, "timeout")) {
+        e = pa10_uri_duration(o, 0.0, 10.0, &d);
+        a->timeout_ns = (uint64_t)(d * 1e9 + 0.5);
+    } else if (pa10_uri_key_is(o, "sock")) {
+        e = pa10_uri_uint(o, 0, 65535, &u);
+        a->fd = (int)u;
+        a->info.adopted = true;
+    } else {
+        e = PA10_URI_UNKNOWN;
+    }
+    return e;
+}
+
+/* Write the handle's detail; arm may be NULL (reopen has no handle to report to). */
+__attribute__((format(printf, 2, 3))) static void arc_detail(pa10_t *arm, const char *fmt, ...)
+{
+    if (!arm)
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(arm->detail, sizeof arm->detail, fmt, ap);
+    va_end(ap);
+}
+
+/* Fail with errno kept and a detail naming the interface. */
+static int arc_fail(pa10_t *arm, arc_link_t *a, int fd, const char *what)
+{
+    a->err = errno;
+    if (arm)
+        arm->os_error = errno;
+    if (errno == EPERM || errno == EACCES)
+        arc_detail(arm,
+                 "arcnet: %s on '%s': no CAP_NET_RAW (setcap cap_net_raw+ep the program, or "
+                 "run it with that capability)",
+                 what, a->ifname);
+    else if (errno == ENODEV || errno == ENXIO)
+        arc_detail(arm, "arcnet: no interface '%s' (%s)", a->ifname,
+                 what);
+    else
+        arc_detail(arm, "arcnet: %s on '%s': %s", what, a->ifname,
+                 strerror(errno));
+    if (fd >= 0)
+        close(fd);
+    return PA10_EIO;
+}
+
+/* The interface's index, after checking it is ARCNET with the host's node id. */
+static int arc_check_iface(pa10_t *arm, arc_link_t *a, int fd, int *ifindex)
+{
+    struct ifreq ifr;
+    memset(&ifr, 0, sizeof ifr);
+    memcpy(ifr.ifr_name, a->ifname, sizeof ifr.ifr_name);
+    if (ioctl(fd, SIOCGIFINDEX, &ifr) < 0)
+        return arc_fail(arm, a, fd, "SIOCGIFINDEX");
+    *ifindex = ifr.ifr_ifindex;
+    if (ioctl(fd, SIOCGIFHWADDR, &ifr) < 0)
+        return arc_fail(arm, a, fd, "SIOCGIFHWADDR");
+    if (ifr.ifr_hwaddr.sa_family != ARPHRD_ARCNET) {
+        arc_detail(arm,
+                 "arcnet: '%s' is not an ARCNET interface (hardware type %u)", a->ifname,
+                 (unsigned)ifr.ifr_hwaddr.sa_family);
+        close(fd);
+        return PA10_ECONFIG;
+    }
+    uint8_t node = (uint8_t)ifr.ifr_hwaddr.sa_data[0];
+    if (node != a->info.host) {
+        arc_detail(arm,
+                 "arcnet: '%s' has node id 0x%02X, the host must be 0x%02X (set it with the "
+                 "card driver's node= parameter, or host=)",
+                 a->ifname, node, a->info.host);
+        close(fd);
+        return PA10_ECONFIG;
+    }
+    return PA10_OK;
+}
+
+static int arc_open_socket(pa10_t *arm, arc_link_t *a)
+{
+    int fd = socket(AF_PACKET, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, htons(ETH_P_ARCNET));
+    if (fd < 0)
+        return arc_fail(arm, a, -1, "packet socket");
+    int ifindex = 0;
+    int rc = arc_check_iface(arm, a, fd, &ifindex);
+    if (rc)
+        return rc;
+    struct sockaddr_ll sll;
+    memset(&sll, 0, sizeof sll);
+    sll.sll_family = AF_PACKET;
+    sll.sll_protocol = htons(ETH_P_ARCNET);
+    sll.sll_ifindex = ifindex;
+    if (bind(fd, (const struct sockaddr *)&sll, sizeof sll) < 0)
+        return arc_fail(arm, a, fd, "bind");
+    int one = 1;
+    if (setsockopt(fd, SOL_PACKET, PACKET_IGNORE_OUTGOING, &one, sizeof one) < 0 &&
+        errno != ENOPROTOOPT)
+        return arc_fail(arm, a, fd, "PACKET_IGNORE_OUTGOING");
+    a->fd = fd;
+    return PA10_OK;
+}
+
+/* True when the module `name` is listed in /proc/modules. */
+static bool module_loaded(const char *name)
+{
+    int fd = open("/proc/modules", O_RDONLY | O_CLOEXEC);
+    if (fd < 0)
+        return false;
+    char buf[4096];
+    size_t nl = strlen(name), keep = 0;
+    bool found = false, bol = true;
+    for (;;) {
+        ssize_t n = read(fd, buf + keep, sizeof buf - 1 - keep);
+        if (n <= 0)
+            break;
+        size_t end = keep + (size_t)n;
+        buf[end] = '\0';
+        size_t i = 0;
+        for (; i + nl < end; i++) {
+            if (bol && !memcmp(buf + i, name, nl) && buf[i + nl] == ' ')
+                found = true;
+            bol = buf[i] == '\n';
+        }
+        /* Keep the tail that may hold the start of a match. */
+        keep = end - i;
+        memmove(buf, buf + i, keep);
+    }
+    close(fd);
+    return found;
+}
+
+/* The budget and the rate check against the arm's options. */
+static int arc_budget(pa10_t *arm, arc_link_t *a)
+{
+    a->info.bits_per_exchange = pa10_arcnet_exchange_bits(PA10_LEN_C, PA10_LEN_C_REPLY_EXT);
+    double frac = arm->opt.reply_deadline > 0.0 ? arm->opt.reply_deadline : 0.8;
+    double wire = a->info.bits_per_exchange / a->info.bit_rate;
+    a->max_rate = frac / wire;
+    a->info.max_rate = a->max_rate;
+    if (!arm->opt.force_rate && arm->opt.rate > a->max_rate) {
+        snprintf(arm->detail, sizeof arm->detail,
+                 "arcnet: %.0f Hz beyond the budget at %.1f Mbit/s (%u bits, %.0f us of a "
+                 "%.0f%% deadline: at most %.0f Hz); force the rate to override",
+                 arm->opt.rate, a->info.bit_rate / 1e6, a->info.bits_per_exchange, wire * 1e6,
+                 frac * 100.0, a->max_rate);
+        return PA10_ERATE;
+    }
+    return PA10_OK;
+}
+
+int pa10_arcnet_open(pa10_t *arm, void *storage, size_t size, const char *rest,
+                     const pa10_transport_ops_t **ops)
+{
+    if (!arm || !storage || !rest || !ops)
+        return PA10_EINVAL;
+    if (size < sizeof(arc_link_t))
+        return PA10_ENOSPC;
+    arc_link_t *a = storage;
+    memset(a, 0, sizeof *a);
+    a->fd = -1;
+    a->info.host = PA10_ARCNET_HOST;
+    a->info.servo = PA10_ARCNET_SERVO;
+    a->info.bit_rate = 10e6;
+    const char *q = strchr(rest, '?');
+    size_t n = q ? (size_t)(q - rest) : strlen(rest);
+    if (n >= IFNAMSIZ) {
+        pa10_uri_error(arm, "interface name too long", NULL, "arcnet");
+        return PA10_EURI;
+    }
+    memcpy(a->ifname, rest, n);
+    a->ifname[n] = '\0';
+    int rc = pa10_uri_each(arm, "arcnet", q ? q + 1 : rest + n, arc_option, a);
+    if (rc)
+        return rc;
+    if (!a->info.adopted && n == 0) {
+        pa10_uri_error(arm, "want arcnet:IFACE (e.g. arcnet:arc0)", NULL, "arcnet");
+        return PA10_EURI;
+    }
+    if (a->info.host == a->info.servo) {
+        pa10_uri_error(arm, "host and servo node ids must differ", NULL, "arcnet");
+        return PA10_ERANGE;
+    }
+    rc = arc_budget(arm, a);
+    if (rc)
+        return rc;
+    if (a->info.adopted) {
+        int fl = fcntl(a->fd, F_GETFL);
+        if (fl < 0 || fcntl(a->fd, F_SETFL, fl | O_NONBLOCK) < 0) {
+            int fd = -1;
+            a->fd = -1;
+            return arc_fail(arm, a, fd, "sock= descriptor");
+        }
+    } else {
+        rc = arc_open_socket(arm, a);
+        if (rc)
+            return rc;
+    }
+    a->info.arc_cap_loaded = module_loaded("arc_cap");
+    *ops = &arc_ops;
+    return PA10_OK;
+}
+
+int pa10_arcnet_get_info(pa10_t *arm, pa10_arcnet_info_t *info)
+{
+    if (!arm || !info)
+        return PA10_EINVAL;
+    const arc_link_t *a = pa10_transport_layer(arm, &arc_ops);
+    if (!a)
+        return PA10_ENOTSUP;
+    *info = a->info;
+    return PA10_OK;
+}
