@@ -1,0 +1,144 @@
+#!/bin/bash
+# End-to-end test of the `can:` transport against an adapter written from
+# docs/pa10.dbc with cantools (PyPI, in the venv scripts/venv.sh makes):
+# tests/can_adapter.py holds one end of a SOCK_SEQPACKET socketpair, the host
+# program (tests/it_pa10sim_host.c, the real driver through can:?sock=N) the
+# other; the adapter forwards every reassembled payload to pa10-sim over UDP.
+# Scenarios: CAN FD at 5 Mbit/s data, classic CAN (forced below its budget),
+# and the rate refusal of classic CAN at 1 kHz. Skipped, with a message,
+# when the venv cannot be made (no network). Every process started here is
+# ended on every path (trap).
+set -u
+O=${O:-build}
+CC=${CC:-cc}
+SIM=$O/pa10-sim
+pass=0
+fail=0
+pids=()
+
+TMP=$(mktemp -d "${TMPDIR:-/tmp}/it_can_dbc.XXXXXX")
+export XDG_CONFIG_HOME=$TMP/config
+export PA10_CONFIG_SYSTEM=$TMP/no-system.conf
+cleanup() {
+    for p in "${pids[@]}"; do
+        kill -TERM "$p" 2>/dev/null
+    done
+    for p in "${pids[@]}"; do
+        wait "$p" 2>/dev/null
+    done
+    rm -rf "$TMP"
+}
+trap cleanup EXIT
+
+ok() { pass=$((pass + 1)); echo "ok - $1"; }
+bad() { fail=$((fail + 1)); echo "FAIL - $1"; }
+
+VENV=$O/venv
+if ! scripts/venv.sh "$VENV" >"$TMP/venv.log" 2>&1 || ! "$VENV/bin/python" -c 'import cantools'; then
+    echo "can-dbc: SKIP: cannot make the Python venv with cantools (no network?):"
+    tail -3 "$TMP/venv.log"
+    exit 0
+fi
+PY=$VENV/bin/python
+
+HOST=$TMP/host
+if ! $CC -std=c11 -D_GNU_SOURCE -Iinclude ${CFLAGS:-} tests/it_pa10sim_host.c "$O/libpa10.a" \
+    ${LDFLAGS:-} -lm -o "$HOST"; then
+    echo "can-dbc: cannot build the host program"
+    echo "can-dbc: 0 passed, 1 failed"
+    exit 1
+fi
+
+# start_sim: pa10-sim on a free UDP port; sets SIM_PID and SIM_ADDR (HOST:PORT).
+start_sim() {
+    rm -f "$TMP/sim.ready"
+    "$SIM" -q -l udp://127.0.0.1:0 --ready-file "$TMP/sim.ready" --watchdog 50ms \
+        --duration 120 >"$TMP/sim.log" 2>&1 &
+    SIM_PID=$!
+    pids+=("$SIM_PID")
+    for _ in $(seq 1 100); do
+        if [ -s "$TMP/sim.ready" ]; then
+            SIM_ADDR=$(sed 's|^udp://||' "$TMP/sim.ready")
+            return 0
+        fi
+        sleep 0.05
+    done
+    return 1
+}
+
+stop_sim() {
+    kill -TERM "$SIM_PID" 2>/dev/null
+    wait "$SIM_PID" 2>/dev/null
+}
+
+# json FILE KEY: one number of the adapter's summary.
+json() { "$PY" -c 'import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])' "$1" "$2"; }
+
+# scenario NAME RATE FD? URI-OPTIONS: the host's whole scenario through the adapter.
+scenario() {
+    local name=$1 rate=$2 fd=$3 opts=$4 sum=$TMP/$1.json
+    if ! start_sim; then
+        bad "$name: pa10-sim never became ready"
+        return
+    fi
+    local fdflag=()
+    [ "$fd" = 1 ] && fdflag=(--fd)
+    timeout 60 "$PY" tests/can_adapter.py --dbc docs/pa10.dbc --sim "$SIM_ADDR" "${fdflag[@]}" \
+        --summary "$sum" -- "$HOST" scenario "can:adapter?sock={fd}$opts" "$rate" 20 \
+        >"$TMP/$name.out" 2>&1
+    local rc=$?
+    stop_sim
+    if [ "$rc" -ne 0 ] || [ ! -s "$sum" ]; then
+        bad "$name: host and adapter (exit $rc)"
+        sed 's/^/    /' "$TMP/$name.out" | tail -20
+        return
+    fi
+    ok "$name: reset, init, on, 1 s stream, off, end through the DBC adapter"
+    local c s1 mism fdn
+    c=$("$PY" -c 'import json,sys; print(json.load(open(sys.argv[1]))["commands"].get("C",0))' "$sum")
+    s1=$(json "$sum" max_s1_speed_cmd)
+    mism=$(json "$sum" dbc_mismatch)
+    fdn=$(json "$sum" fd_frames_in)
+    if [ "$c" -gt 100 ] && [ "$mism" -eq 0 ]; then
+        ok "$name: $c C commands, every frame's bytes covered by the DBC's signals"
+    else
+        bad "$name: C commands $c, DBC mismatches $mism"
+    fi
+    # The DBC's scaled S1_SpeedCmd shows the streamed 0.2 rad/s.
+    if "$PY" -c "import sys; sys.exit(0 if abs($s1 - 0.2) < 0.01 else 1)"; then
+        ok "$name: S1_SpeedCmd decoded from the DBC peaks at $s1 rad/s"
+    else
+        bad "$name: S1_SpeedCmd peaks at $s1 rad/s, want 0.2"
+    fi
+    if [ "$fd" = 1 ] && [ "$fdn" -eq 0 ]; then
+        bad "$name: no CAN FD frame seen"
+    elif [ "$fd" = 0 ] && [ "$fdn" -ne 0 ]; then
+        bad "$name: CAN FD frames in the classic layout"
+    else
+        ok "$name: frame format as configured ($fdn CAN FD frames)"
+    fi
+}
+
+scenario fd5 500 1 "&fd=1&data_rate=5M"
+scenario classic 250 0 ""
+
+# Classic CAN at 1 kHz: refused at open, with the reason and the recommendation.
+if start_sim; then
+    timeout 30 "$PY" tests/can_adapter.py --dbc docs/pa10.dbc --sim "$SIM_ADDR" \
+        --summary "$TMP/refuse.json" -- "$HOST" scenario "can:adapter?sock={fd}" 1000 \
+        >"$TMP/refuse.out" 2>&1
+    rc=$?
+    stop_sim
+    if [ "$rc" -ne 0 ] && grep -q "PA10_ERATE" "$TMP/refuse.out" &&
+        grep -q "CAN FD at 5 Mbit/s" "$TMP/refuse.out"; then
+        ok "classic CAN at 1 kHz refused, CAN FD at 5 Mbit/s recommended"
+    else
+        bad "classic CAN at 1 kHz (exit $rc)"
+        sed 's/^/    /' "$TMP/refuse.out" | tail -5
+    fi
+else
+    bad "refusal: pa10-sim never became ready"
+fi
+
+echo "can-dbc: $pass passed, $fail failed"
+[ "$fail" -eq 0 ]
