@@ -185,10 +185,11 @@ static int can_send(void *st, const uint8_t *buf, size_t len)
         return PA10_ECLOSED;
     if (len < 1 || len > (c->info.fd ? FD_MAX : CLASSIC_MAX))
         return PA10_EINVAL;
-    if (c->busy) /* the last reply never completed */
+    /* A reply still incomplete is lost; what is left of it is dropped. */
+    if (c->busy)
         c->info.rejected[PA10_CAN_LOST]++;
+    c->discard = c->busy;
     c->busy = false;
-    c->discard = false;
     c->counter = (uint8_t)(c->counter + 1);
     c->t_send = pa10_mono_ns();
     return c->info.fd ? send_fd(c, buf, len) : send_classic(c, buf, len);
@@ -672,21 +673,22 @@ int pa10_can_open(pa10_t *arm, void *storage, size_t size, const char *rest,
     c->info.bitrate = 1e6;
     c->info.data_rate = 2e6;
     int rc = can_parse(arm, c, rest);
-    if (!rc)
-        rc = can_budget(arm, c);
     if (rc) {
-        if (c->info.adopted)
-            c->fd = -1; /* not ours until the open succeeds */
+        c->fd = -1; /* an adopted descriptor is not ours until the open succeeds */
         return rc;
     }
     if (c->info.adopted) {
-        int fl = fcntl(c->fd, F_GETFL);
-        if (fl < 0 || fcntl(c->fd, F_SETFL, fl | O_NONBLOCK) < 0) {
+        rc = can_budget(arm, c);
+        int fl = rc ? 0 : fcntl(c->fd, F_GETFL);
+        if (rc || fl < 0 || fcntl(c->fd, F_SETFL, fl | O_NONBLOCK) < 0) {
             c->fd = -1;
-            return can_fail(arm, c, -1, "sock= descriptor");
+            return rc ? rc : can_fail(arm, c, -1, "sock= descriptor");
         }
     } else {
+        /* The interface first: a missing one is named before any budget. */
         rc = can_open_socket(arm, c);
+        if (!rc && (rc = can_budget(arm, c)) != 0)
+            can_close(c);
         if (rc)
             return rc;
     }
