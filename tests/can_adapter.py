@@ -9,7 +9,10 @@ reassembles the payload (head + segments, or the CAN FD frames), checks the
 length, counter and CRC the DBC's comments prescribe, forwards the payload to
 pa10-sim over UDP, and sends the reply back encoded from the DBC's signals.
 
-    can_adapter.py --dbc FILE --sim HOST:PORT [--fd] --summary FILE -- HOST-ARGS...
+    can_adapter.py --dbc FILE --sim HOST:PORT [--fd] [--iface IF] --summary FILE -- HOST-ARGS...
+
+With --iface IF the adapter uses a real CAN_RAW socket on IF (a vcan
+interface) instead of the socketpair, and the host opens can:IF itself.
 
 Exit status: the host program's, or 1 when the adapter saw something wrong.
 The summary (JSON) counts what the adapter saw.
@@ -168,11 +171,18 @@ class Adapter:
                                                                      scaling=False))
 
     def serve(self, proc):
+        idle = 0.0
         while True:
-            rd, _, _ = select.select([self.sock], [], [], 30.0)
+            rd, _, _ = select.select([self.sock], [], [], 0.5)
             if not rd:
-                sys.stderr.write("can_adapter: no frame for 30 s\n")
-                return
+                if proc.poll() is not None:
+                    return  # the host has ended (a real interface never reads empty)
+                idle += 0.5
+                if idle >= 30.0:
+                    sys.stderr.write("can_adapter: no frame for 30 s\n")
+                    return
+                continue
+            idle = 0.0
             data = self.sock.recv(CANFD_MTU)
             if not data:
                 return  # the host closed the link
@@ -192,22 +202,39 @@ class Adapter:
             self.s["replies"] += 1
 
 
+def can_socket(iface, fd, lay):
+    """A CAN_RAW socket on iface that receives the host's identifiers only."""
+    s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
+    if fd:
+        s.setsockopt(socket.SOL_CAN_RAW, socket.CAN_RAW_FD_FRAMES, 1)
+    ids = [lay.cmd_fd.frame_id] if fd else [lay.cmd_head] + lay.cmd_segs
+    flt = b"".join(struct.pack("=II", i, socket.CAN_SFF_MASK) for i in ids)
+    s.setsockopt(socket.SOL_CAN_RAW, socket.CAN_RAW_FILTER, flt)
+    s.bind((iface,))
+    return s
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--dbc", required=True)
     ap.add_argument("--sim", required=True, help="HOST:PORT of pa10-sim -l udp://...")
     ap.add_argument("--fd", action="store_true")
+    ap.add_argument("--iface", help="a real CAN interface (vcan) instead of the socketpair")
     ap.add_argument("--summary", required=True)
     ap.add_argument("host", nargs="+")
     a = ap.parse_args()
     db = cantools.database.load_file(a.dbc)
-    ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
     host, port = a.sim.rsplit(":", 1)
     sim = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sim.connect((host, int(port)))
-    argv = [x.replace("{fd}", str(theirs.fileno())) for x in a.host]
-    proc = subprocess.Popen(argv, pass_fds=[theirs.fileno()])
-    theirs.close()
+    if a.iface:
+        ours = can_socket(a.iface, a.fd, Layout(db))
+        proc = subprocess.Popen(a.host)
+    else:
+        ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
+        argv = [x.replace("{fd}", str(theirs.fileno())) for x in a.host]
+        proc = subprocess.Popen(argv, pass_fds=[theirs.fileno()])
+        theirs.close()
     ad = Adapter(db, ours, sim, a.fd)
     try:
         ad.serve(proc)

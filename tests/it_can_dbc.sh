@@ -19,7 +19,9 @@ pids=()
 TMP=$(mktemp -d "${TMPDIR:-/tmp}/it_can_dbc.XXXXXX")
 export XDG_CONFIG_HOME=$TMP/config
 export PA10_CONFIG_SYSTEM=$TMP/no-system.conf
+vcan_up=0
 cleanup() {
+    [ "$vcan_up" = 1 ] && ip link del "$VCAN" 2>/dev/null
     for p in "${pids[@]}"; do
         kill -TERM "$p" 2>/dev/null
     done
@@ -32,6 +34,17 @@ trap cleanup EXIT
 
 ok() { pass=$((pass + 1)); echo "ok - $1"; }
 bad() { fail=$((fail + 1)); echo "FAIL - $1"; }
+
+# An interface that does not exist: pa10ctl -d says which, for both links, and never hangs.
+for uri in can:nosuch9 "can:nosuch9?fd=1" arcnet:nosuch9; do
+    out=$(timeout 20 "$O/pa10ctl" -d "$uri" monitor --count 1 2>&1)
+    rc=$?
+    if [ "$rc" -ne 0 ] && [ "$rc" -ne 124 ] && printf '%s' "$out" | grep -q "'nosuch9'"; then
+        ok "pa10ctl -d $uri: refused, naming the interface"
+    else
+        bad "pa10ctl -d $uri (exit $rc): $out"
+    fi
+done
 
 VENV=$O/venv
 if ! scripts/venv.sh "$VENV" >"$TMP/venv.log" 2>&1 || ! "$VENV/bin/python" -c 'import cantools'; then
@@ -138,6 +151,32 @@ if start_sim; then
     fi
 else
     bad "refusal: pa10-sim never became ready"
+fi
+
+# The real sockets, where the kernel has vcan (and this user may create one).
+VCAN=pa10vcan$$
+if ip link add dev "$VCAN" type vcan 2>/dev/null; then
+    vcan_up=1
+    ip link set "$VCAN" mtu 72 && ip link set "$VCAN" txqueuelen 64 && ip link set "$VCAN" up
+    if start_sim; then
+        timeout 60 "$PY" tests/can_adapter.py --dbc docs/pa10.dbc --sim "$SIM_ADDR" --fd \
+            --iface "$VCAN" --summary "$TMP/vcan.json" -- \
+            "$HOST" scenario "can:$VCAN?fd=1&data_rate=5M" 500 20 >"$TMP/vcan.out" 2>&1
+        rc=$?
+        stop_sim
+        if [ "$rc" -eq 0 ]; then
+            ok "vcan: the whole scenario over real CAN FD sockets on $VCAN"
+        else
+            bad "vcan: the scenario on $VCAN (exit $rc)"
+            sed 's/^/    /' "$TMP/vcan.out" | tail -10
+        fi
+    else
+        bad "vcan: pa10-sim never became ready"
+    fi
+    ip link del "$VCAN"
+    vcan_up=0
+else
+    echo "can-dbc: SKIP vcan: this kernel (or user) cannot create a vcan interface"
 fi
 
 echo "can-dbc: $pass passed, $fail failed"
