@@ -65,7 +65,7 @@ extern "C" {
 
 /** Why an exchange was rejected (counted in pa10_can_info_t). */
 typedef enum pa10_can_reject {
-    PA10_CAN_OK = 0,
+    PA10_CAN_OK = 0,       /**< not rejected */
     PA10_CAN_SHORT,        /**< short frame (read or data length) */
     PA10_CAN_WRONG_ID,     /**< identifier not one of the adapter's, or beyond the length */
     PA10_CAN_FOREIGN,      /**< counter not the command's: another exchange */
@@ -75,7 +75,7 @@ typedef enum pa10_can_reject {
     PA10_CAN_CRC,          /**< CRC-16 of the reassembled payload wrong */
     PA10_CAN_LENGTH,       /**< in-band length impossible for the layout */
     PA10_CAN_ERROR_FRAME,  /**< an error frame (see last_link_error) */
-    PA10_CAN_REJECT_COUNT
+    PA10_CAN_REJECT_COUNT  /**< the number of reasons (array size) */
 } pa10_can_reject_t;
 
 /** What an open `can:` link assumes and has seen. */
