@@ -399,18 +399,18 @@ int pa10_arcnet_open(pa10_t *arm, void *storage, size_t size, const char *rest,
         pa10_uri_error(arm, "host and servo node ids must differ", NULL, "arcnet");
         return PA10_ERANGE;
     }
-    rc = arc_budget(arm, a);
-    if (rc)
-        return rc;
     if (a->info.adopted) {
-        int fl = fcntl(a->fd, F_GETFL);
-        if (fl < 0 || fcntl(a->fd, F_SETFL, fl | O_NONBLOCK) < 0) {
-            int fd = -1;
-            a->fd = -1;
-            return arc_fail(arm, a, fd, "sock= descriptor");
+        rc = arc_budget(arm, a);
+        int fl = rc ? 0 : fcntl(a->fd, F_GETFL);
+        if (rc || fl < 0 || fcntl(a->fd, F_SETFL, fl | O_NONBLOCK) < 0) {
+            a->fd = -1; /* not ours until the open succeeds */
+            return rc ? rc : arc_fail(arm, a, -1, "sock= descriptor");
         }
     } else {
+        /* The interface first: a missing one is named before any budget. */
         rc = arc_open_socket(arm, a);
+        if (!rc && (rc = arc_budget(arm, a)) != 0)
+            arc_close(a);
         if (rc)
             return rc;
     }
