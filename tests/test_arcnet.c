@@ -229,27 +229,37 @@ static int drv_open(const char *rest, const pa10_options_t *o, const pa10_transp
 typedef struct pair {
     int peer;
     const pa10_transport_ops_t *ops;
+    void *st;
 } pair_t;
 
-/* The driver on one end of a socketpair (?sock=N plus `opts`), the test on the other. */
+/* An arm on arcnet:arc0?sock=N plus `opts`, the test on the other end of the pair. */
 static void pair_up(pair_t *p, const char *opts)
 {
     int sv[2];
     assert_int_equal(socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_CLOEXEC, 0, sv), 0);
-    char rest[128];
-    snprintf(rest, sizeof rest, "arc0?sock=%d%s", sv[0], opts ? opts : "");
-    int rc = drv_open(rest, NULL, &p->ops);
+    char uri[128];
+    snprintf(uri, sizeof uri, "arcnet:arc0?sock=%d%s", sv[0], opts ? opts : "");
+    int rc = pa10_open(&arm, uri);
     if (rc)
-        print_error("open %s: %s (%s)\n", rest, pa10_strerror(rc), arm.detail);
+        print_error("open %s: %s (%s)\n", uri, pa10_strerror(rc), pa10_error_detail(&arm));
     assert_int_equal(rc, 0);
+    p->ops = pa10_get_transport(&arm, &p->st);
+    assert_non_null(p->ops);
     assert_string_equal(p->ops->name, "arcnet");
     p->peer = sv[1];
 }
 
 static void pair_down(pair_t *p)
 {
-    p->ops->close(storage);
+    pa10_close(&arm);
     close(p->peer);
+}
+
+static pa10_arcnet_info_t info(void)
+{
+    pa10_arcnet_info_t in;
+    assert_int_equal(pa10_arcnet_get_info(&arm, &in), 0);
+    return in;
 }
 
 static void peer_write(int fd, const uint8_t *f, size_t n)
@@ -270,7 +280,7 @@ static size_t servo_frame(uint8_t *f, uint8_t src, uint8_t dst, const uint8_t *p
 
 static int drv_recv(pair_t *p, uint8_t *buf, size_t cap)
 {
-    return p->ops->recv(storage, buf, cap, now_ns() + 2000000000u);
+    return p->ops->recv(p->st, buf, cap, now_ns() + 2000000000u);
 }
 
 /* ---- URI and budget ---------------------------------------------------------------- */
@@ -355,7 +365,7 @@ static void test_frames_byte_exact(void **state)
     pair_t p;
     pair_up(&p, NULL);
     const uint8_t s[] = {0x05, 'S'};
-    assert_int_equal(p.ops->send(storage, s, sizeof s), 0);
+    assert_int_equal(p.ops->send(p.st, s, sizeof s), 0);
     uint8_t f[300];
     const uint8_t want_s[] = {0xFF, 0xFE, 0x00, 0x00, 0x05, 'S'};
     assert_int_equal(read(p.peer, f, sizeof f), (ssize_t)sizeof want_s);
@@ -364,7 +374,7 @@ static void test_frames_byte_exact(void **state)
     uint8_t c[46];
     for (size_t i = 0; i < sizeof c; i++)
         c[i] = (uint8_t)(i * 7 + 3);
-    assert_int_equal(p.ops->send(storage, c, sizeof c), 0);
+    assert_int_equal(p.ops->send(p.st, c, sizeof c), 0);
     assert_int_equal(read(p.peer, f, sizeof f), 50);
     assert_memory_equal(f, "\xFF\xFE\x00\x00", 4);
     assert_memory_equal(f + 4, c, sizeof c);
@@ -379,9 +389,9 @@ static void test_frames_byte_exact(void **state)
     assert_memory_equal(got, rep, 84);
     /* Nothing more: the deadline is kept. */
     uint64_t dl = now_ns() + 20000000u;
-    assert_int_equal(p.ops->recv(storage, got, sizeof got, dl), PA10_ETIMEDOUT);
+    assert_int_equal(p.ops->recv(p.st, got, sizeof got, dl), PA10_ETIMEDOUT);
     assert_true(now_ns() >= dl);
-    assert_int_equal(p.ops->poll_fd(storage) >= 0, 1);
+    assert_int_equal(p.ops->poll_fd(p.st) >= 0, 1);
     pair_down(&p);
 }
 
@@ -395,31 +405,40 @@ static void test_receive_error_paths(void **state)
     /* short frame: a header and one byte */
     peer_write(p.peer, (const uint8_t *)"\x20\x10\xFF\x00\x01", 5);
     assert_int_equal(drv_recv(&p, got, sizeof got), PA10_EPROTO);
+    assert_int_equal(info().short_frames, 1);
     /* foreign node: from 0xFE (the default servo), not the configured 0x20 */
     peer_write(p.peer, f, servo_frame(f, 0xFE, 0x10, two, 2));
     assert_int_equal(drv_recv(&p, got, sizeof got), PA10_EPROTO);
+    assert_int_equal(info().foreign_node, 1);
     /* foreign node: to another destination */
     peer_write(p.peer, f, servo_frame(f, 0x20, 0x11, two, 2));
     assert_int_equal(drv_recv(&p, got, sizeof got), PA10_EPROTO);
+    assert_int_equal(info().foreign_node, 2);
     /* inconsistent COUNT */
     servo_frame(f, 0x20, 0x10, two, 2);
     f[2] = 200;
     peer_write(p.peer, f, 6);
     assert_int_equal(drv_recv(&p, got, sizeof got), PA10_EPROTO);
+    assert_int_equal(info().bad_count, 1);
     /* longer than a short packet (254 bytes) */
     memset(f, 0, sizeof f);
     f[0] = 0x20;
     f[1] = 0x10;
     peer_write(p.peer, f, 4 + 254);
     assert_int_equal(drv_recv(&p, got, sizeof got), PA10_EPROTO);
+    assert_int_equal(info().bad_count, 2);
     /* longer than the caller's buffer */
     peer_write(p.peer, f, servo_frame(f, 0x20, 0x10, two, 2));
     assert_int_equal(drv_recv(&p, got, 1), PA10_EPROTO);
+    assert_int_equal(info().bad_count, 3);
     /* then a good one is taken */
     peer_write(p.peer, f, servo_frame(f, 0x20, 0x10, two, 2));
     assert_int_equal(drv_recv(&p, got, sizeof got), 2);
     assert_memory_equal(got, two, 2);
-    /* the peer goes away: an empty read is a short frame, not a hang */
+    pa10_arcnet_info_t in = info();
+    assert_int_equal(in.received, 1);
+    assert_int_equal(in.host, 0x10);
+    assert_int_equal(in.servo, 0x20);
     pair_down(&p);
 }
 
@@ -430,13 +449,14 @@ static void test_enobufs_is_an_error(void **state)
     pair_up(&p, NULL);
     const uint8_t s[] = {0x05, 'S'};
     mk.send_errno = ENOBUFS;
-    assert_int_equal(p.ops->send(storage, s, sizeof s), PA10_EIO);
-    assert_int_equal(p.ops->os_error(storage), ENOBUFS);
+    assert_int_equal(p.ops->send(p.st, s, sizeof s), PA10_EIO);
+    assert_int_equal(p.ops->os_error(p.st), ENOBUFS);
     mk.send_errno = EAGAIN;
-    assert_int_equal(p.ops->send(storage, s, sizeof s), PA10_EIO);
-    assert_int_equal(p.ops->os_error(storage), EAGAIN);
+    assert_int_equal(p.ops->send(p.st, s, sizeof s), PA10_EIO);
+    assert_int_equal(p.ops->os_error(p.st), EAGAIN);
+    assert_int_equal(info().send_errors, 2);
     mk.send_errno = 0;
-    assert_int_equal(p.ops->send(storage, s, sizeof s), 0);
+    assert_int_equal(p.ops->send(p.st, s, sizeof s), 0);
     pair_down(&p);
 }
 
