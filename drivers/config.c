@@ -104,6 +104,11 @@ static bool is_text(const cfg_key_t *k)
 #define NKEYS (sizeof keys / sizeof keys[0])
 _Static_assert(NKEYS <= PA10_CONFIG_KEYS, "the origin table must hold every key");
 
+/* A number as %g writes it in the C locale, for messages (a buffer per use). */
+#define G(d) pa10_num_format((char[32]){0}, 32, 6, (d))
+
+static void msg(char *err, size_t cap, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+
 static void msg(char *err, size_t cap, const char *fmt, ...)
 {
     if (!err || !cap)
@@ -199,14 +204,7 @@ static bool known_section(const char *section)
 /* Parse one number strictly; false if it is not a finite number. */
 static bool parse_number(const char *s, double *out, const char **end)
 {
-    char *e;
-    errno = 0;
-    double d = strtod(s, &e);
-    if (e == s || errno == ERANGE || !isfinite(d))
-        return false;
-    *out = d;
-    *end = e;
-    return true;
+    return pa10_num_parse(s, out, end) == PA10_OK;
 }
 
 /* A whole number in decimal (a leading zero is not octal); `hex` also takes 0x. */
@@ -265,7 +263,8 @@ static bool parse_value(const cfg_key_t *k, const char *value, pa10_config_value
             *num(v, k) = d;
             return true;
         }
-        msg(why, cap, "%g is not a line rate serial: supports (docs/transports.md lists them)", d);
+        msg(why, cap, "%s is not a line rate serial: supports (docs/transports.md lists them)",
+            G(d));
         return false;
     case T_VARIANT:
         if (!strcasecmp(value, "7c") || !strcasecmp(value, "6c")) {
@@ -304,8 +303,8 @@ static bool parse_value(const cfg_key_t *k, const char *value, pa10_config_value
                 return false;
             }
             if (vec[i] < k->min || vec[i] > k->max) {
-                msg(why, cap, "value %d (%g) out of range [%g, %g] %s", i + 1, vec[i], k->min,
-                    k->max, k->unit);
+                msg(why, cap, "value %d (%s) out of range [%s, %s] %s", i + 1, G(vec[i]),
+                    G(k->min), G(k->max), k->unit);
                 return false;
             }
             p = end;
@@ -336,7 +335,7 @@ static bool parse_value(const cfg_key_t *k, const char *value, pa10_config_value
             return false;
         }
         if (d < k->min || d > k->max) {
-            msg(why, cap, "out of range [%g, %g]", k->min, k->max);
+            msg(why, cap, "out of range [%s, %s]", G(k->min), G(k->max));
             return false;
         }
         if (k->type == T_SERVO_OFF &&
@@ -354,7 +353,7 @@ static bool parse_value(const cfg_key_t *k, const char *value, pa10_config_value
             return false;
         }
         if (k->type == T_NUMBER && (d < k->min || d > k->max)) {
-            msg(why, cap, "%g out of range [%g, %g] %s", d, k->min, k->max, k->unit);
+            msg(why, cap, "%s out of range [%s, %s] %s", G(d), G(k->min), G(k->max), k->unit);
             return false;
         }
         if (k->type != T_NUMBER) {
@@ -365,9 +364,9 @@ static bool parse_value(const cfg_key_t *k, const char *value, pa10_config_value
                 return false;
             }
             if (d > top) {
-                msg(why, cap, "%g is above the built-in %s of %s (%g %s): a configuration may only lower it",
-                    d, k->type == T_AXIS_SPEED ? "maximum speed" : "maximum acceleration",
-                    j->name, top, k->unit);
+                msg(why, cap, "%s is above the built-in %s of %s (%s %s): a configuration may only lower it",
+                    G(d), k->type == T_AXIS_SPEED ? "maximum speed" : "maximum acceleration",
+                    j->name, G(top), k->unit);
                 return false;
             }
         }
@@ -396,6 +395,8 @@ typedef struct load {
 } load_t;
 
 /* Record the first error of a load as "FILE:LINE: what" (later ones are dropped). */
+static void fail(load_t *l, unsigned line, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+
 static void fail(load_t *l, unsigned line, const char *fmt, ...)
 {
     if (l->failed)
@@ -733,8 +734,8 @@ int pa10_config_options(const pa10_config_t *c, pa10_options_t *o, char *err, si
                 n += (size_t)snprintf(how + n, sizeof how - n, ", default");
             if (c->set[ko]) {
                 where(c, ko, loc, sizeof loc);
-                n += (size_t)snprintf(how + n, sizeof how - n, ", %s.offset %g at %s", axis,
-                                      o->offset[i], loc);
+                n += (size_t)snprintf(how + n, sizeof how - n, ", %s.offset %s at %s", axis,
+                                      G(o->offset[i]), loc);
             }
             if (c->set[kg] && n < sizeof how) {
                 where(c, kg, loc, sizeof loc);
@@ -743,10 +744,10 @@ int pa10_config_options(const pa10_config_t *c, pa10_options_t *o, char *err, si
             where(c, c->set[ks] || !(c->set[ko] || c->set[kg]) ? ks : c->set[ko] ? ko : kg, at,
                   sizeof at);
             msg(err, cap,
-                "%s: arm.standby: %s standby %g rad (%s) is %g rad in the cabinet's frame, "
-                "beyond its software limit of %g rad",
-                at, axis, o->standby[i], how[0] ? how + 2 : "no offset", cab,
-                o->joints.joint[i].soft_limit);
+                "%s: arm.standby: %s standby %s rad (%s) is %s rad in the cabinet's frame, "
+                "beyond its software limit of %s rad",
+                at, axis, G(o->standby[i]), how[0] ? how + 2 : "no offset", G(cab),
+                G(o->joints.joint[i].soft_limit));
             return PA10_ECONFIG;
         }
     }
@@ -789,15 +790,7 @@ int pa10_config_sim_params(const pa10_config_t *c, pa10_sim_params_t *sp)
 /* The shortest decimal text that reads back as exactly d (whole numbers without exponent). */
 static void shortest(char *buf, size_t cap, double d)
 {
-    if (d == floor(d) && fabs(d) < 1e15) {
-        snprintf(buf, cap, "%.0f", d);
-        return;
-    }
-    for (int prec = 1; prec <= 17; prec++) {
-        snprintf(buf, cap, "%.*g", prec, d);
-        if (strtod(buf, NULL) == d)
-            return;
-    }
+    pa10_num_shortest(buf, cap, d);
 }
 
 /* Does the option list [p, end) ("k=v&k=v") give `key`? */
@@ -943,15 +936,15 @@ int pa10_config_describe(const pa10_config_t *c, unsigned i, char *name, size_t 
         break;
     case T_VECTOR: {
         const double *vec = f;
-        snprintf(value, vcap, "%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g", vec[0], vec[1], vec[2],
-                 vec[3], vec[4], vec[5], vec[6]);
+        snprintf(value, vcap, "%s,%s,%s,%s,%s,%s,%s", G(vec[0]), G(vec[1]), G(vec[2]),
+                 G(vec[3]), G(vec[4]), G(vec[5]), G(vec[6]));
         break;
     }
     default:
         if (!strcmp(k->name, "trailer_word"))
             snprintf(value, vcap, "0x%04x", (unsigned)d);
         else
-            snprintf(value, vcap, "%.10g", d);
+            pa10_num_format(value, vcap, 10, d);
         break;
     }
     where(c, i, origin, ocap);

@@ -54,6 +54,23 @@ int pa10_uri_each(pa10_t *arm, const char *scheme, const char *opts, pa10_uri_op
 /** Write "unknown option 'key' for scheme" (or another message) into the handle's detail. */
 void pa10_uri_error(pa10_t *arm, const char *what, const pa10_uri_opt_t *o, const char *scheme);
 
+/*
+ * Numbers in the C syntax whatever the locale (drivers/num.c): the drivers
+ * never use strtod or printf's %g, which follow LC_NUMERIC.
+ */
+/**
+ * Parse [+-]digits[.digits][(e|E)[+-]digits] at s (no space, no hex, no
+ * inf/nan). Returns 0 with *out and *end (the first byte not taken),
+ * PA10_EINVAL (no number there) or PA10_ERANGE (beyond a double).
+ */
+int pa10_num_parse(const char *s, double *out, const char **end);
+/** pa10_num_parse of the whole string s (trailing bytes: PA10_EINVAL). */
+int pa10_num_parse_all(const char *s, double *out);
+/** Write d as printf("%.*g", prec, d) does in the C locale; returns buf. */
+const char *pa10_num_format(char *buf, size_t cap, int prec, double d);
+/** The shortest text that pa10_num_parse reads back as d (whole numbers plain); returns buf. */
+const char *pa10_num_shortest(char *buf, size_t cap, double d);
+
 /** The host's CLOCK_MONOTONIC clock (drivers/clock.c). */
 void pa10_host_clock(pa10_clock_t *clk);
 /** CLOCK_MONOTONIC now, in nanoseconds. */

@@ -128,9 +128,9 @@ static int parse_angles(const pa10_uri_opt_t *o, double out[PA10_AXES])
     buf[o->vlen] = '\0';
     const char *p = buf;
     for (int i = 0; i < PA10_AXES; i++) {
-        char *e;
-        double v = strtod(p, &e);
-        if (e == p || !isfinite(v))
+        const char *e;
+        double v;
+        if (pa10_num_parse(p, &v, &e))
             return PA10_EURI;
         out[i] = v * (3.14159265358979323846 / 180.0);
         p = e;

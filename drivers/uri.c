@@ -43,14 +43,7 @@ static int copy_val(const pa10_uri_opt_t *o, char *buf, size_t cap)
 
 static int parse_num(const char *s, double *out, const char **rest)
 {
-    char *e;
-    errno = 0;
-    double v = strtod(s, &e);
-    if (e == s || errno == ERANGE || !isfinite(v))
-        return PA10_EURI;
-    *out = v;
-    *rest = e;
-    return PA10_OK;
+    return pa10_num_parse(s, out, rest) ? PA10_EURI : PA10_OK;
 }
 
 int pa10_uri_double(const pa10_uri_opt_t *o, double lo, double hi, double *out)

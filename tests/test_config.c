@@ -24,6 +24,7 @@
 #include <arpa/inet.h>
 #include <errno.h>
 #include <fcntl.h>
+#include <locale.h>
 #include <ftw.h>
 #include <math.h>
 #include <stdbool.h>
@@ -1711,6 +1712,74 @@ static void test_environment_source(void **state)
     assert_memory_equal(&before, &c, sizeof c);
 }
 
+/* ---- the locale: numbers read and written in the C syntax in every locale -------- */
+
+/* Build de_DE.UTF-8 (decimal comma) into a LOCPATH under the directory and switch to it. */
+static void enter_comma_locale(void)
+{
+    char dir[256], cmd[600];
+    snprintf(dir, sizeof dir, "%s/locale", tmpdir);
+    mkdirs(dir);
+    snprintf(cmd, sizeof cmd, "localedef -i de_DE -f UTF-8 '%s/de_DE.UTF-8' >/dev/null 2>&1",
+             dir);
+    int rc = system(cmd);
+    if (rc != 0)
+        fail_msg("localedef -i de_DE -f UTF-8 failed (%d): install the Debian package 'locales' "
+                 "(scripts/install-deps.sh)", rc);
+    setenv("LOCPATH", dir, 1);
+    if (!setlocale(LC_ALL, "de_DE.UTF-8"))
+        fail_msg("setlocale(de_DE.UTF-8) with LOCPATH=%s failed", dir);
+    /* the C library itself now writes and reads a decimal comma */
+    char buf[32];
+    snprintf(buf, sizeof buf, "%g", 0.5);
+    assert_string_equal(buf, "0,5");
+    assert_string_equal(localeconv()->decimal_point, ",");
+}
+
+static void test_locale_independent(void **state)
+{
+    (void)state;
+    enter_comma_locale();
+    pa10_t arm;
+    /* the URI parser */
+    assert_int_equal(pa10_open(&arm, "sim:?lag=0.02&watchdog=6.5ms"), 0);
+    assert_int_equal(pa10_close(&arm), 0);
+    assert_int_equal(pa10_open(&arm, "sim:?lag=0,5"), PA10_EURI);
+    assert_int_equal(pa10_open(&arm, "sim:?angles=0.5,1,2,3,4,5,6"), 0);
+    assert_int_equal(pa10_close(&arm), 0);
+    /* the configuration: parsing, the device URI, describing */
+    pa10_config_t c;
+    char err[512], uri[300], v[300], or[300];
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(pa10_config_set(&c, "udp.timeout", "0,005", PA10_CONFIG_COMMAND_LINE, err,
+                                     sizeof err),
+                     PA10_ECONFIG);
+    assert_int_equal(pa10_config_set(&c, "udp.timeout", "0.005", PA10_CONFIG_COMMAND_LINE, err,
+                                     sizeof err),
+                     0);
+    assert_int_equal(pa10_config_set(&c, "arm.device", "udp://127.0.0.1:9",
+                                     PA10_CONFIG_COMMAND_LINE, err, sizeof err),
+                     0);
+    assert_int_equal(pa10_config_device(&c, uri, sizeof uri, err, sizeof err), 0);
+    assert_string_equal(uri, "udp://127.0.0.1:9?timeout=0.005");
+    assert_int_equal(pa10_config_set(&c, "arm.init_speed", "0.125", PA10_CONFIG_COMMAND_LINE,
+                                     err, sizeof err),
+                     0);
+    assert_true(describe(&c, "arm.init_speed", v, sizeof v, or, sizeof or));
+    assert_string_equal(v, "0.125");
+    assert_int_equal(pa10_config_set(&c, "arm.standby", "0.5, 0, 0, 0, 0, 0, 0",
+                                     PA10_CONFIG_COMMAND_LINE, err, sizeof err),
+                     0);
+    assert_true(describe(&c, "arm.standby", v, sizeof v, or, sizeof or));
+    assert_string_equal(v, "0.5,0,0,0,0,0,0");
+    /* a message with a number in it */
+    assert_int_equal(pa10_config_set(&c, "arm.init_speed", "1.5", PA10_CONFIG_COMMAND_LINE, err,
+                                     sizeof err),
+                     PA10_ECONFIG);
+    assert_non_null(strstr(err, "1.5 out of range [0.01, 1]"));
+    setlocale(LC_ALL, "C");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1742,6 +1811,7 @@ int main(void)
         cmocka_unit_test_setup(test_pa10sim_keys, test_setup),
         cmocka_unit_test_setup(test_sim_params, test_setup),
         cmocka_unit_test_setup(test_environment_source, test_setup),
+        cmocka_unit_test_setup(test_locale_independent, test_setup),
     };
     return cmocka_run_group_tests(tests, group_setup, group_teardown);
 }

@@ -1,0 +1,159 @@
+/*
+ * libpa10: numbers read and written the same way in every locale.
+ *
+ * strtod and printf's %g follow LC_NUMERIC, so a program that calls
+ * setlocale(LC_ALL, "") under a comma-decimal locale would refuse
+ * "lag=0.02", accept "0,5" and write "timeout=0,005". The drivers use these
+ * helpers instead: the C syntax alone, in every locale.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "internal.h"
+
+static bool is_digit(char c)
+{
+    return c >= '0' && c <= '9';
+}
+
+/* 10^e, exact for 0 <= e <= 22. */
+static double pow10_exact(int e)
+{
+    double p = 1.0;
+    for (int i = 0; i < e; i++)
+        p *= 10.0;
+    return p;
+}
+
+/* Digits of [p, ...) into *m (the first 19 significant), *drop counts the others. */
+static const char *digits(const char *p, uint64_t *m, int *nsig, int *drop, bool *any)
+{
+    for (; is_digit(*p); p++) {
+        *any = true;
+        if (*nsig < 19) {
+            *m = *m * 10u + (uint64_t)(*p - '0');
+            if (*m)
+                (*nsig)++;
+        } else {
+            (*drop)++;
+        }
+    }
+    return p;
+}
+
+/* The value m * 10^e, correctly rounded when both are small (the common case). */
+static double scale10(uint64_t m, int e)
+{
+    if (m == 0)
+        return 0.0;
+    if (m < (1ull << 53) && e >= -22 && e <= 22)
+        return e >= 0 ? (double)m * pow10_exact(e) : (double)m / pow10_exact(-e);
+    if (e > 400)
+        return HUGE_VAL;
+    if (e < -400)
+        return 0.0;
+    return (double)((long double)m * powl(10.0L, (long double)e));
+}
+
+int pa10_num_parse(const char *s, double *out, const char **end)
+{
+    const char *p = s;
+    bool neg = false, any = false;
+    if (*p == '-' || *p == '+')
+        neg = *p++ == '-';
+    uint64_t m = 0;
+    int nsig = 0, drop = 0, frac0 = 0;
+    p = digits(p, &m, &nsig, &drop, &any);
+    int e = drop;
+    if (*p == '.') {
+        const char *f = ++p;
+        int before = drop;
+        p = digits(p, &m, &nsig, &drop, &any);
+        /* fraction digits kept lower the exponent; dropped ones do not count */
+        frac0 = (int)(p - f) - (drop - before);
+        e = before;
+    }
+    if (!any)
+        return PA10_EINVAL;
+    e -= frac0;
+    if (*p == 'e' || *p == 'E') {
+        const char *q = p + 1;
+        bool eneg = false;
+        if (*q == '-' || *q == '+')
+            eneg = *q++ == '-';
+        if (is_digit(*q)) {
+            int x = 0;
+            for (; is_digit(*q); q++)
+                if (x < 10000)
+                    x = x * 10 + (*q - '0');
+            e += eneg ? -x : x;
+            p = q;
+        }
+    }
+    double v = scale10(m, e);
+    if (!isfinite(v))
+        return PA10_ERANGE;
+    *out = neg ? -v : v;
+    if (end)
+        *end = p;
+    return PA10_OK;
+}
+
+int pa10_num_parse_all(const char *s, double *out)
+{
+    const char *e;
+    double v;
+    int rc = pa10_num_parse(s, &v, &e);
+    if (rc)
+        return rc;
+    if (*e)
+        return PA10_EINVAL;
+    *out = v;
+    return PA10_OK;
+}
+
+const char *pa10_num_format(char *buf, size_t cap, int prec, double d)
+{
+    if (!cap)
+        return buf;
+    char tmp[64];
+    int n = snprintf(tmp, sizeof tmp, "%.*g", prec, d);
+    if (n < 0 || (size_t)n >= sizeof tmp) {
+        buf[0] = '\0';
+        return buf;
+    }
+    /* %g writes [-]digits[POINT digits][e±digits]; POINT is the locale's
+     * (one or more bytes that are not digits): write '.' instead. */
+    size_t o = 0;
+    const char *p = tmp;
+    if (*p == '-')
+        buf[o++ % cap] = *p++;
+    while (is_digit(*p) && o + 1 < cap)
+        buf[o++] = *p++;
+    if (*p && *p != 'e' && !is_digit(*p) && (isfinite(d))) {
+        while (*p && *p != 'e' && !is_digit(*p))
+            p++;
+        if (o + 1 < cap)
+            buf[o++] = '.';
+    }
+    while (*p && o + 1 < cap)
+        buf[o++] = *p++;
+    buf[o < cap ? o : cap - 1] = '\0';
+    return buf;
+}
+
+const char *pa10_num_shortest(char *buf, size_t cap, double d)
+{
+    if (d == floor(d) && fabs(d) < 1e15) {
+        snprintf(buf, cap, "%.0f", d);
+        return buf;
+    }
+    for (int prec = 1; prec <= 17; prec++) {
+        double back;
+        pa10_num_format(buf, cap, prec, d);
+        if (pa10_num_parse_all(buf, &back) == PA10_OK && back == d)
+            break;
+    }
+    return buf;
+}
