@@ -14,6 +14,8 @@
 #include <sys/stat.h>
 
 #include <pa10/config.h>
+#include <pa10/serial.h>
+#include <pa10/sim_link.h>
 
 #include "internal.h"
 
@@ -42,57 +44,58 @@ typedef struct key {
     size_t off;
     int axis;
     const char *unit;
+    bool uri; /* a URI option of the driver whose scheme is the section's name */
 } cfg_key_t;
 
 #define V(field) offsetof(pa10_config_values_t, field)
 #define AXIS(sec, i)                                                                  \
-    {sec, "max_speed", T_AXIS_SPEED, 0, 0, V(max_speed[i]), i, "rad/s"},             \
-    {sec, "max_accel", T_AXIS_ACCEL, 0, 0, V(max_accel[i]), i, "rad/s^2"},           \
-    {sec, "offset", T_NUMBER, -3.141592653589793, 3.141592653589793, V(offset[i]), i, "rad"}, \
-    {sec, "sign", T_SIGN, -1, 1, V(sign[i]), i, ""}
+    {sec, "max_speed", T_AXIS_SPEED, 0, 0, V(max_speed[i]), i, "rad/s", false},             \
+    {sec, "max_accel", T_AXIS_ACCEL, 0, 0, V(max_accel[i]), i, "rad/s^2", false},           \
+    {sec, "offset", T_NUMBER, -3.141592653589793, 3.141592653589793, V(offset[i]), i, "rad", false}, \
+    {sec, "sign", T_SIGN, -1, 1, V(sign[i]), i, "", false}
 
 static const cfg_key_t keys[] = {
-    {"arm", "device", T_STRING, 0, 0, V(device), -1, "URI"},
-    {"arm", "rate", T_NUMBER, 1, 20000, V(rate), -1, "Hz"},
-    {"arm", "variant", T_VARIANT, 0, 0, V(variant), -1, ""},
-    {"arm", "standby", T_VECTOR, -4.72, 4.72, V(standby), -1, "rad"},
-    {"arm", "init_speed", T_NUMBER, 0.01, 1, V(init_speed), -1, "fraction"},
-    {"arm", "setpoint_timeout", T_NUMBER, 0.002, 60, V(setpoint_timeout), -1, "s"},
-    {"arm", "reply_deadline", T_NUMBER, 0.05, 1, V(reply_deadline), -1, "fraction"},
-    {"arm", "missed_replies", T_INTEGER, 1, 100, V(missed_replies), -1, "replies"},
-    {"arm", "brake_dwell", T_NUMBER, 0, 10, V(brake_dwell), -1, "s"},
-    {"arm", "servo_on_dwell", T_NUMBER, 0, 10, V(servo_on_dwell), -1, "s"},
-    {"arm", "servo_off_dwell", T_NUMBER, 0, 10, V(servo_off_dwell), -1, "s"},
-    {"arm", "hold_gain", T_NUMBER, 0.1, 100, V(hold_gain), -1, "1/s"},
-    {"arm", "hold_speed", T_NUMBER, 0.001, 1, V(hold_speed), -1, "fraction"},
-    {"arm", "speed_scale", T_NUMBER, 0.001, 1, V(speed_scale), -1, "fraction"},
-    {"arm", "servo_off_word", T_SERVO_OFF, 0, 0xFFFF, V(servo_off_word), -1, "word"},
-    {"arm", "trailer_word", T_INTEGER, 0, 0xFFFF, V(trailer_word), -1, "word"},
-    {"arm", "axis_base", T_INTEGER, 0, 1, V(axis_base), -1, ""},
+    {"arm", "device", T_STRING, 0, 0, V(device), -1, "URI", false},
+    {"arm", "rate", T_NUMBER, 1, 20000, V(rate), -1, "Hz", false},
+    {"arm", "variant", T_VARIANT, 0, 0, V(variant), -1, "", false},
+    {"arm", "standby", T_VECTOR, -4.72, 4.72, V(standby), -1, "rad", false},
+    {"arm", "init_speed", T_NUMBER, 0.01, 1, V(init_speed), -1, "fraction", false},
+    {"arm", "setpoint_timeout", T_NUMBER, 0.002, 60, V(setpoint_timeout), -1, "s", false},
+    {"arm", "reply_deadline", T_NUMBER, 0.05, 1, V(reply_deadline), -1, "fraction", false},
+    {"arm", "missed_replies", T_INTEGER, 1, 100, V(missed_replies), -1, "replies", false},
+    {"arm", "brake_dwell", T_NUMBER, 0, 10, V(brake_dwell), -1, "s", false},
+    {"arm", "servo_on_dwell", T_NUMBER, 0, 10, V(servo_on_dwell), -1, "s", false},
+    {"arm", "servo_off_dwell", T_NUMBER, 0, 10, V(servo_off_dwell), -1, "s", false},
+    {"arm", "hold_gain", T_NUMBER, 0.1, 100, V(hold_gain), -1, "1/s", false},
+    {"arm", "hold_speed", T_NUMBER, 0.001, 1, V(hold_speed), -1, "fraction", false},
+    {"arm", "speed_scale", T_NUMBER, 0.001, 1, V(speed_scale), -1, "fraction", false},
+    {"arm", "servo_off_word", T_SERVO_OFF, 0, 0xFFFF, V(servo_off_word), -1, "word", false},
+    {"arm", "trailer_word", T_INTEGER, 0, 0xFFFF, V(trailer_word), -1, "word", false},
+    {"arm", "axis_base", T_INTEGER, 0, 1, V(axis_base), -1, "", false},
     AXIS("S1", 0), AXIS("S2", 1), AXIS("S3", 2), AXIS("E1", 3),
     AXIS("E2", 4), AXIS("W1", 5), AXIS("W2", 6),
-    {"sim", "params", T_PARAMS, 0, 0, V(sim_params), -1, ""},
-    {"sim", "watchdog", T_NUMBER, 0.001, 10, V(sim_watchdog), -1, "s"},
-    {"sim", "lag", T_NUMBER, 0, 1, V(sim_lag), -1, "s"},
-    {"sim", "brake_engage_delay", T_NUMBER, 0, 1, V(sim_brake_engage_delay), -1, "s"},
-    {"sim", "brake_release_delay", T_NUMBER, 0, 1, V(sim_brake_release_delay), -1, "s"},
-    {"sim", "extended_reply", T_BOOL, 0, 1, V(sim_extended_reply), -1, ""},
-    {"sim", "axis_base", T_INTEGER, 0, 1, V(sim_axis_base), -1, ""},
-    {"session", "runtime_dir", T_STRING, 0, 0, V(runtime_dir), -1, "path"},
-    {"session", "trace", T_STRING, 0, 0, V(trace), -1, "path"},
-    {"session", "priority", T_INTEGER, 0, 99, V(session_priority), -1, ""},
-    {"udp", "timeout", T_NUMBER, 0, 10, V(udp_timeout), -1, "s"},
-    {"udp", "max_rate", T_NUMBER, 0, 1e6, V(udp_max_rate), -1, "Hz"},
-    {"serial", "baud", T_BAUD, 9600, 4000000, V(serial_baud), -1, "baud"},
-    {"serial", "timeout", T_NUMBER, 0, 10, V(serial_timeout), -1, "s"},
-    {"serial", "low_latency", T_BOOL, 0, 1, V(serial_low_latency), -1, ""},
-    {"pa10-sim", "listen", T_LISTEN, 0, 0, V(pa10sim_listen), -1, "URI"},
-    {"pa10-sim", "ready_file", T_STRING, 0, 0, V(pa10sim_ready_file), -1, "path"},
-    {"pa10-sim", "state_file", T_STRING, 0, 0, V(pa10sim_state_file), -1, "path"},
-    {"pa10-sim", "fault", T_STRING, 0, 0, V(pa10sim_fault), -1, ""},
-    {"pa10-sim", "priority", T_INTEGER, 0, 99, V(pa10sim_priority), -1, ""},
-    {"pa10-sim", "duration", T_NUMBER, 0, 1e6, V(pa10sim_duration), -1, "s"},
-    {"pa10-sim", "quiet", T_BOOL, 0, 1, V(pa10sim_quiet), -1, ""},
+    {"sim", "params", T_PARAMS, 0, 0, V(sim_params), -1, "", false},
+    {"sim", "watchdog", T_NUMBER, 0.001, 10, V(sim_watchdog), -1, "s", false},
+    {"sim", "lag", T_NUMBER, 0, 1, V(sim_lag), -1, "s", false},
+    {"sim", "brake_engage_delay", T_NUMBER, 0, 1, V(sim_brake_engage_delay), -1, "s", false},
+    {"sim", "brake_release_delay", T_NUMBER, 0, 1, V(sim_brake_release_delay), -1, "s", false},
+    {"sim", "extended_reply", T_BOOL, 0, 1, V(sim_extended_reply), -1, "", false},
+    {"sim", "axis_base", T_INTEGER, 0, 1, V(sim_axis_base), -1, "", false},
+    {"session", "runtime_dir", T_STRING, 0, 0, V(runtime_dir), -1, "path", false},
+    {"session", "trace", T_STRING, 0, 0, V(trace), -1, "path", false},
+    {"session", "priority", T_INTEGER, 0, 99, V(session_priority), -1, "", false},
+    {"udp", "timeout", T_NUMBER, 0, 10, V(udp_timeout), -1, "s", true},
+    {"udp", "max_rate", T_NUMBER, 0, 1e6, V(udp_max_rate), -1, "Hz", true},
+    {"serial", "baud", T_BAUD, 9600, 4000000, V(serial_baud), -1, "baud", true},
+    {"serial", "timeout", T_NUMBER, 0, 10, V(serial_timeout), -1, "s", true},
+    {"serial", "low_latency", T_BOOL, 0, 1, V(serial_low_latency), -1, "", true},
+    {"pa10-sim", "listen", T_LISTEN, 0, 0, V(pa10sim_listen), -1, "URI", false},
+    {"pa10-sim", "ready_file", T_STRING, 0, 0, V(pa10sim_ready_file), -1, "path", false},
+    {"pa10-sim", "state_file", T_STRING, 0, 0, V(pa10sim_state_file), -1, "path", false},
+    {"pa10-sim", "fault", T_STRING, 0, 0, V(pa10sim_fault), -1, "", false},
+    {"pa10-sim", "priority", T_INTEGER, 0, 99, V(pa10sim_priority), -1, "", false},
+    {"pa10-sim", "duration", T_NUMBER, 0, 1e6, V(pa10sim_duration), -1, "s", false},
+    {"pa10-sim", "quiet", T_BOOL, 0, 1, V(pa10sim_quiet), -1, "", false},
 };
 
 /* Keys whose value is text (the others are doubles, or the int variant/params). */
@@ -149,7 +152,7 @@ int pa10_config_init(pa10_config_t *c)
     pa10_sim_params_t sp;
     pa10_sim_params_default(&sp, PA10_VARIANT_7C);
     pa10_config_values_t *v = &c->v;
-    strcpy(v->device, "sim:");
+    snprintf(v->device, sizeof v->device, "%s:", pa10_sim_driver.scheme);
     v->rate = o.rate;
     v->variant = 7;
     v->init_speed = o.init_speed;
@@ -263,8 +266,8 @@ static bool parse_value(const cfg_key_t *k, const char *value, pa10_config_value
             *num(v, k) = d;
             return true;
         }
-        msg(why, cap, "%s is not a line rate serial: supports (docs/transports.md lists them)",
-            G(d));
+        msg(why, cap, "%s is not a line rate %s: supports (docs/transports.md lists them)",
+            G(d), pa10_serial_driver.scheme);
         return false;
     case T_VARIANT:
         if (!strcasecmp(value, "7c") || !strcasecmp(value, "6c")) {
@@ -832,14 +835,24 @@ static void puts_(outbuf_t *o, const char *s)
     put(o, s, strlen(s));
 }
 
+/* Does the configuration have the driver's URI options as keys of a [scheme] section? */
+static bool uri_section(const pa10_driver_t *drv)
+{
+    for (unsigned i = 0; i < NKEYS; i++)
+        if (keys[i].uri && !strcmp(keys[i].section, drv->scheme))
+            return true;
+    return false;
+}
+
 /* Append the URI [src, src+len) with its transport section's keys; *section names it. */
 static void expand_uri(const pa10_config_t *c, const char *src, size_t len, outbuf_t *o,
                        int depth, const char **section)
 {
     const char *colon = memchr(src, ':', len);
     const size_t slen = colon ? (size_t)(colon - src) : 0;
-    if (colon && slen == 5 && !memcmp(src, "fault", 5) && depth < 4) {
-        /* fault:INNER#options: the wrapper's options follow the last '#' */
+    const pa10_driver_t *drv = colon ? pa10_driver_find(src, slen) : NULL;
+    if (drv && drv->inner && depth < 4) {
+        /* wrapper:INNER#options: the wrapper's options follow the last '#' */
         const char *hash = NULL;
         for (const char *p = colon + 1; p < src + len; p++)
             if (*p == '#')
@@ -850,11 +863,8 @@ static void expand_uri(const pa10_config_t *c, const char *src, size_t len, outb
         put(o, inner_end, (size_t)(src + len - inner_end));
         return;
     }
-    const char *sec = NULL;
-    if (colon && slen == 3 && !memcmp(src, "udp", 3))
-        sec = "udp";
-    else if (colon && slen == 6 && !memcmp(src, "serial", 6))
-        sec = "serial";
+    /* the driver's section holds its URI options under the same names */
+    const char *sec = drv && !drv->inner && uri_section(drv) ? drv->scheme : NULL;
     put(o, src, len);
     if (!sec)
         return;
@@ -862,7 +872,7 @@ static void expand_uri(const pa10_config_t *c, const char *src, size_t len, outb
     const char *sep = q ? (q + 1 == src + len ? "" : "&") : "?";
     for (unsigned i = 0; i < NKEYS; i++) {
         const cfg_key_t *k = &keys[i];
-        if (strcmp(k->section, sec) || !c->set[i] || (q && has_option(q + 1, src + len, k->name)))
+        if (!k->uri || strcmp(k->section, sec) || !c->set[i] || (q && has_option(q + 1, src + len, k->name)))
             continue;
         char val[40];
         const double d = *(const double *)field(&c->v, k);

@@ -240,46 +240,53 @@ typedef struct fault_opts {
     bool delayp_set;
 } fault_opts_t;
 
-static int fault_option(void *ctx, const pa10_uri_opt_t *o)
+enum {
+    F_DROP, F_TXDROP, F_DELAY, F_DELAYP, F_DUP, F_REORDER, F_CORRUPT, F_TRUNCATE, F_BADCMD,
+    F_SEQ, F_CUT, F_SEED
+};
+
+#define PROB(key, doc) {key, PA10_OPT_REAL, 0.0, 1.0, NULL, "0", doc}
+static const pa10_driver_opt_t fault_opts[] = {
+    [F_DROP] = PROB("drop", "drop a reply with this probability (so for every probability below)"),
+    [F_TXDROP] = PROB("txdrop", "drop a command before it reaches the cabinet"),
+    [F_DELAY] = {"delay", PA10_OPT_DURATION, 0.0, 10.0, NULL, "0",
+                 "hold a reply back by this long (on the inner transport's clock)"},
+    [F_DELAYP] = {"delayp", PA10_OPT_REAL, 0.0, 1.0, NULL, "1 with delay",
+                  "probability that a reply is delayed"},
+    [F_DUP] = PROB("dup", "deliver a reply twice"),
+    [F_REORDER] = PROB("reorder", "hold a reply back and deliver it after the next one"),
+    [F_CORRUPT] = PROB("corrupt", "flip one bit in a reply's data (bytes 2..)"),
+    [F_TRUNCATE] = PROB("truncate", "drop a reply's last byte"),
+    [F_BADCMD] = PROB("badcmd", "replace a reply's command character"),
+    [F_SEQ] = PROB("seq", "replace a reply's sequence number (by seq + 64 mod 128)"),
+    [F_CUT] = {"cut", PA10_OPT_UINT, 1, 4294967295.0, NULL, "none",
+               "after this many commands nothing passes either way"},
+    [F_SEED] = {"seed", PA10_OPT_UINT, 0, 4294967295.0, NULL, "1",
+                "the generator's seed: the same seed, the same faults"},
+};
+#undef PROB
+
+static int fault_option(void *ctx, unsigned index, const pa10_opt_value_t *v)
 {
-    static const struct {
-        const char *key;
-        size_t off;
-    } probs[] = {
-        {"drop", offsetof(fault_t, p_drop)},       {"txdrop", offsetof(fault_t, p_txdrop)},
-        {"delayp", offsetof(fault_t, p_delay)},    {"dup", offsetof(fault_t, p_dup)},
-        {"reorder", offsetof(fault_t, p_reorder)}, {"corrupt", offsetof(fault_t, p_corrupt)},
-        {"truncate", offsetof(fault_t, p_trunc)},  {"badcmd", offsetof(fault_t, p_badcmd)},
-        {"seq", offsetof(fault_t, p_seq)},
-    };
     fault_opts_t *fo = ctx;
     fault_t *f = fo->f;
-    for (size_t k = 0; k < sizeof probs / sizeof probs[0]; k++) {
-        if (pa10_uri_key_is(o, probs[k].key)) {
-            if (probs[k].off == offsetof(fault_t, p_delay))
-                fo->delayp_set = true;
-            return pa10_uri_double(o, 0.0, 1.0, (double *)(void *)((char *)f + probs[k].off));
-        }
-    }
-    unsigned long u = 0;
-    double d = 0.0;
-    int e;
-    if (pa10_uri_key_is(o, "delay")) {
-        e = pa10_uri_duration(o, 0.0, 10.0, &d);
-        if (!e) /* d is set only on success */
-            f->delay_ns = (uint64_t)(d * 1e9 + 0.5);
-    } else if (pa10_uri_key_is(o, "cut")) {
-        e = pa10_uri_uint(o, 1, 0xFFFFFFFFul, &u);
-        if (!e)
-            f->stats.cut_after = u;
-    } else if (pa10_uri_key_is(o, "seed")) {
-        e = pa10_uri_uint(o, 0, 0xFFFFFFFFul, &u);
-        if (!e)
-            f->rng = (uint64_t)u * 0x9E3779B97F4A7C15ULL + 1;
-    } else {
-        e = PA10_URI_UNKNOWN;
-    }
-    return e;
+    double *prob[] = {
+        [F_DROP] = &f->p_drop,       [F_TXDROP] = &f->p_txdrop,   [F_DELAYP] = &f->p_delay,
+        [F_DUP] = &f->p_dup,         [F_REORDER] = &f->p_reorder, [F_CORRUPT] = &f->p_corrupt,
+        [F_TRUNCATE] = &f->p_trunc,  [F_BADCMD] = &f->p_badcmd,   [F_SEQ] = &f->p_seq,
+        [F_DELAY] = NULL,            [F_CUT] = NULL,              [F_SEED] = NULL,
+    };
+    if (prob[index])
+        *prob[index] = v->d;
+    if (index == F_DELAYP)
+        fo->delayp_set = true;
+    else if (index == F_DELAY)
+        f->delay_ns = (uint64_t)(v->d * 1e9 + 0.5);
+    else if (index == F_CUT)
+        f->stats.cut_after = v->u;
+    else if (index == F_SEED)
+        f->rng = (uint64_t)v->u * 0x9E3779B97F4A7C15ULL + 1;
+    return PA10_OK;
 }
 
 /* Fresh wrapper state with the options after '#' (NULL: none). */
@@ -290,7 +297,7 @@ static int fault_init(pa10_t *arm, fault_t *f, const char *opts)
     f->reorder_slot = -1;
     fault_opts_t fo = {f, false};
     if (opts) {
-        int rc = pa10_uri_each(arm, "fault", opts, fault_option, &fo);
+        int rc = pa10_uri_each(arm, &pa10_fault_driver, opts, fault_option, &fo);
         if (rc)
             return rc;
     }
@@ -350,15 +357,21 @@ int pa10_fault_wrap(pa10_t *arm, void *storage, size_t size, const char *opts,
     return PA10_OK;
 }
 
-const pa10_transport_ops_t *pa10_fault_inner(const pa10_transport_ops_t *ops, void *st,
-                                             void **inner_st)
+static const pa10_transport_ops_t *fault_inner(void *st, void **inner_st)
 {
-    if (ops != &fault_ops)
-        return NULL;
     fault_t *f = st;
     *inner_st = f->inner_st;
     return f->inner;
 }
+
+const pa10_driver_t pa10_fault_driver = {
+    .scheme = "fault",
+    .open = pa10_fault_open,
+    .ops = &fault_ops,
+    .opts = fault_opts,
+    .nopts = sizeof fault_opts / sizeof fault_opts[0],
+    .inner = fault_inner,
+};
 
 int pa10_fault_get_stats(pa10_t *arm, pa10_fault_stats_t *out)
 {

@@ -37,19 +37,24 @@ int pa10_uri_duration(const pa10_uri_opt_t *o, double lo, double hi, double *out
 int pa10_uri_uint(const pa10_uri_opt_t *o, unsigned long lo, unsigned long hi, unsigned long *out);
 /** Parse a boolean: 1/0, true/false, yes/no, on/off. */
 int pa10_uri_bool(const pa10_uri_opt_t *o, bool *out);
-/** An option handler's answer for a key it does not know. */
-#define PA10_URI_UNKNOWN 1
-
-/** Handles one option: 0, PA10_URI_UNKNOWN, or the parser's error for its value. */
-typedef int (*pa10_uri_opt_fn)(void *ctx, const pa10_uri_opt_t *o);
+/**
+ * Handles one option of a driver, parsed and range-checked as its table
+ * entry `index` says: 0, or PA10_EURI / PA10_ERANGE for a value the driver
+ * refuses beyond its table (e.g. a line rate the platform lacks).
+ */
+typedef int (*pa10_uri_opt_fn)(void *ctx, unsigned index, const pa10_opt_value_t *v);
 
 /**
- * Run `fn` over every option of "k=v&k=v" (up to '\0'). The first unknown
- * key, bad value or malformed list writes a detail naming the option and
- * `scheme` and returns PA10_EURI or the value's error.
+ * Run `fn` over every option of "k=v&k=v" (up to '\0'), each looked up in
+ * the driver's option table and parsed by its type. The first unknown key,
+ * bad value or malformed list writes a detail naming the option and the
+ * driver's scheme and returns PA10_EURI or PA10_ERANGE.
  */
-int pa10_uri_each(pa10_t *arm, const char *scheme, const char *opts, pa10_uri_opt_fn fn,
+int pa10_uri_each(pa10_t *arm, const pa10_driver_t *drv, const char *opts, pa10_uri_opt_fn fn,
                   void *ctx);
+
+/** Parse one value by the type and range of `d` (0, PA10_EURI, PA10_ERANGE). */
+int pa10_uri_value(const pa10_driver_opt_t *d, const pa10_uri_opt_t *o, pa10_opt_value_t *v);
 
 /** Write "unknown option 'key' for scheme" (or another message) into the handle's detail. */
 void pa10_uri_error(pa10_t *arm, const char *what, const pa10_uri_opt_t *o, const char *scheme);
@@ -93,9 +98,5 @@ bool pa10_serial_baud_supported(unsigned long baud);
  * `ops`, looking through wrappers; NULL if there is none.
  */
 void *pa10_transport_layer(pa10_t *arm, const pa10_transport_ops_t *ops);
-
-/** Wrappers: the transport a wrapper wraps (NULL if `ops` is not a wrapper). */
-const pa10_transport_ops_t *pa10_fault_inner(const pa10_transport_ops_t *ops, void *st,
-                                             void **inner_st);
 
 #endif

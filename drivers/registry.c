@@ -1,6 +1,8 @@
 /*
- * libpa10 URI registry and pa10_open: the one place that knows every
- * driver. docs/transports.md has the grammar:
+ * libpa10 driver registry: the list of drivers, nothing else. Each driver
+ * declares itself (scheme, constructor, options) in its own file; adding a
+ * transport is its .c, its header and one line here. URI grammar in
+ * docs/transports.md:
  *   scheme:path?key=value&key=value       a transport
  *   wrapper:URI#key=value&key=value       a wrapper around another URI
  */
@@ -14,34 +16,62 @@
 
 #include "internal.h"
 
-typedef int (*driver_open_fn)(pa10_t *arm, void *storage, size_t size, const char *rest,
-                              const pa10_transport_ops_t **ops);
-
-static const struct driver {
-    const char *scheme;
-    driver_open_fn open;
-} drivers[] = {
-    {"sim", pa10_sim_link_open},
-    {"fault", pa10_fault_open},
-    {"udp", pa10_udp_open},
-    {"serial", pa10_serial_open},
+static const pa10_driver_t *const drivers[] = {
+    &pa10_sim_driver,
+    &pa10_fault_driver,
+    &pa10_udp_driver,
+    &pa10_serial_driver,
 };
+
+#define NDRIVERS (sizeof drivers / sizeof drivers[0])
+
+const pa10_driver_t *const *pa10_drivers(size_t *n)
+{
+    if (n)
+        *n = NDRIVERS;
+    return drivers;
+}
+
+const pa10_driver_t *pa10_driver_find(const char *scheme, size_t len)
+{
+    if (!scheme)
+        return NULL;
+    for (size_t i = 0; i < NDRIVERS; i++)
+        if (strlen(drivers[i]->scheme) == len && !memcmp(drivers[i]->scheme, scheme, len))
+            return drivers[i];
+    return NULL;
+}
+
+/* "sim: fault: ..." from the list, for the unknown-scheme message. */
+static void known_schemes(char *buf, size_t cap)
+{
+    size_t n = 0;
+    buf[0] = '\0';
+    for (size_t i = 0; i < NDRIVERS && n < cap; i++) {
+        int w = snprintf(buf + n, cap - n, "%s%s:", i ? " " : "", drivers[i]->scheme);
+        if (w < 0)
+            break;
+        n += (size_t)w;
+    }
+}
 
 int pa10_transport_open_uri(pa10_t *arm, void *storage, size_t size, const char *uri,
                             const pa10_transport_ops_t **ops)
 {
     const char *colon = strchr(uri, ':');
+    char known[128];
+    known_schemes(known, sizeof known);
     if (!colon || colon == uri) {
         snprintf(arm->detail, sizeof arm->detail,
-                 "'%.60s' is not a URI (want scheme:..., e.g. sim: or udp://HOST:PORT)", uri);
+                 "'%.60s' is not a URI (want scheme:..., one of %s)", uri, known);
         return PA10_EURI;
     }
     size_t n = (size_t)(colon - uri);
-    for (size_t i = 0; i < sizeof drivers / sizeof drivers[0]; i++)
-        if (strlen(drivers[i].scheme) == n && !memcmp(drivers[i].scheme, uri, n))
-            return drivers[i].open(arm, storage, size, colon + 1, ops);
+    const pa10_driver_t *d = pa10_driver_find(uri, n);
+    if (d)
+        return d->open(arm, storage, size, colon + 1, ops);
     snprintf(arm->detail, sizeof arm->detail, "unknown transport scheme '%.*s:' (known: %s)",
-             (int)(n > 40 ? 40 : n), uri, "sim: fault: udp: serial:");
+             (int)(n > 40 ? 40 : n), uri, known);
     return PA10_EURI;
 }
 
@@ -79,13 +109,23 @@ int pa10_open(pa10_t *arm, const char *uri)
     return pa10_open_opts(arm, uri, NULL);
 }
 
+/* The wrapper driver whose layers have this ops table, or NULL. */
+static const pa10_driver_t *wrapper_of(const pa10_transport_ops_t *ops)
+{
+    for (size_t i = 0; i < NDRIVERS; i++)
+        if (drivers[i]->ops == ops && drivers[i]->inner)
+            return drivers[i];
+    return NULL;
+}
+
 void *pa10_transport_layer(pa10_t *arm, const pa10_transport_ops_t *want)
 {
     void *st = NULL;
     const pa10_transport_ops_t *ops = pa10_get_transport(arm, &st);
     while (ops && ops != want) {
+        const pa10_driver_t *w = wrapper_of(ops);
         void *in = NULL;
-        ops = pa10_fault_inner(ops, st, &in);
+        ops = w ? w->inner(st, &in) : NULL;
         st = in;
     }
     return ops ? st : NULL;

@@ -344,25 +344,41 @@ static const pa10_transport_ops_t serial_ops = {
     .reopen = serial_reopen,
 };
 
-static int serial_option(void *ctx, const pa10_uri_opt_t *o)
+enum { SERIAL_BAUD, SERIAL_TIMEOUT, SERIAL_LOW_LATENCY };
+
+static const pa10_driver_opt_t serial_opts[] = {
+    [SERIAL_BAUD] = {"baud", PA10_OPT_UINT, 1, 100000000, NULL, "3000000",
+                     "line rate: 9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, "
+                     "576000, 921600, 1000000, 1152000, 1500000, 2000000, 2500000, 3000000, "
+                     "3500000, 4000000 (as the platform defines them); any other value is "
+                     "`PA10_ERANGE`"},
+    [SERIAL_TIMEOUT] = {"timeout", PA10_OPT_DURATION, 0.0, 10.0, NULL, "0",
+                        "the longest a reply is waited for after its command was sent; it only "
+                        "ever shortens the core's reply deadline (0: that deadline alone)"},
+    [SERIAL_LOW_LATENCY] = {"low_latency", PA10_OPT_BOOL, 0, 1, NULL, "1",
+                            "ask the UART driver for low latency (`ASYNC_LOW_LATENCY`) where it has "
+                            "the flag"},
+};
+
+static int serial_option(void *ctx, unsigned index, const pa10_opt_value_t *v)
 {
     serial_link_t *s = ctx;
-    double d = 0.0;
-    unsigned long u = 0;
-    int e;
-    if (pa10_uri_key_is(o, "baud")) {
-        e = pa10_uri_uint(o, 1, 100000000ul, &u);
-        s->baud = u;
-    } else if (pa10_uri_key_is(o, "timeout")) {
-        e = pa10_uri_duration(o, 0.0, 10.0, &d);
-        s->timeout_ns = (uint64_t)(d * 1e9 + 0.5);
-    } else if (pa10_uri_key_is(o, "low_latency")) {
-        e = pa10_uri_bool(o, &s->low_latency);
-    } else {
-        e = PA10_URI_UNKNOWN;
-    }
-    return e;
+    if (index == SERIAL_BAUD)
+        s->baud = v->u;
+    else if (index == SERIAL_TIMEOUT)
+        s->timeout_ns = (uint64_t)(v->d * 1e9 + 0.5);
+    else
+        s->low_latency = v->b;
+    return PA10_OK;
 }
+
+const pa10_driver_t pa10_serial_driver = {
+    .scheme = "serial",
+    .open = pa10_serial_open,
+    .ops = &serial_ops,
+    .opts = serial_opts,
+    .nopts = sizeof serial_opts / sizeof serial_opts[0],
+};
 
 int pa10_serial_open(pa10_t *arm, void *storage, size_t size, const char *rest,
                      const pa10_transport_ops_t **ops)
@@ -387,7 +403,7 @@ int pa10_serial_open(pa10_t *arm, void *storage, size_t size, const char *rest,
     s->path[plen] = '\0';
 
     const char *cur = q ? q + 1 : rest + plen;
-    int orc = pa10_uri_each(arm, "serial", cur, serial_option, s);
+    int orc = pa10_uri_each(arm, &pa10_serial_driver, cur, serial_option, s);
     if (orc)
         return orc;
 

@@ -119,20 +119,21 @@ static const pa10_transport_ops_t sim_ops = {
     .reopen = sim_reopen,
 };
 
-static int parse_angles(const pa10_uri_opt_t *o, double out[PA10_AXES])
+/* Seven comma-separated numbers, degrees, into radians. */
+static int parse_angles(const pa10_opt_value_t *v, double out[PA10_AXES])
 {
     char buf[256];
-    if (o->vlen == 0 || o->vlen >= sizeof buf)
+    if (v->len == 0 || v->len >= sizeof buf)
         return PA10_EURI;
-    memcpy(buf, o->val, o->vlen);
-    buf[o->vlen] = '\0';
+    memcpy(buf, v->text, v->len);
+    buf[v->len] = '\0';
     const char *p = buf;
     for (int i = 0; i < PA10_AXES; i++) {
         const char *e;
-        double v;
-        if (pa10_num_parse(p, &v, &e))
+        double a;
+        if (pa10_num_parse(p, &a, &e))
             return PA10_EURI;
-        out[i] = v * (3.14159265358979323846 / 180.0);
+        out[i] = a * (3.14159265358979323846 / 180.0);
         p = e;
         if (i < PA10_AXES - 1) {
             if (*p != ',')
@@ -143,58 +144,73 @@ static int parse_angles(const pa10_uri_opt_t *o, double out[PA10_AXES])
     return *p ? PA10_EURI : PA10_OK;
 }
 
+enum { S_REALTIME, S_PARAMS, S_VARIANT, S_WATCHDOG, S_LAG, S_ANGLES, S_EXTENDED, S_AXIS_BASE, S_N };
+
+static const pa10_driver_opt_t sim_opts_table[] = {
+    [S_REALTIME] = {"realtime", PA10_OPT_BOOL, 0, 1, NULL, "the handle's realtime option",
+                    "pace on the host's monotonic clock instead of virtual time"},
+    [S_PARAMS] = {"params", PA10_OPT_CHOICE, 0, 0, "default|worst", "default",
+                  "the model's parameter set; `worst` is the worst plausible one"},
+    [S_VARIANT] = {"variant", PA10_OPT_CHOICE, 0, 0, "7c|6c", "the handle's joint table",
+                   "arm variant of the model"},
+    [S_WATCHDOG] = {"watchdog", PA10_OPT_DURATION, 0.001, 10.0, NULL, "the parameter set's",
+                    "the model's watchdog"},
+    [S_LAG] = {"lag", PA10_OPT_DURATION, 0.0, 1.0, NULL, "the parameter set's",
+               "speed-lag time constant of every axis"},
+    [S_ANGLES] = {"angles", PA10_OPT_TEXT, 0, 0, NULL, "0,0,0,0,0,0,0",
+                  "start angles in degrees, S1..W2 (seven comma-separated numbers)"},
+    [S_EXTENDED] = {"extended", PA10_OPT_BOOL, 0, 1, NULL, "0", "84-byte replies with the inputs (74 otherwise)"},
+    [S_AXIS_BASE] = {"axis_base", PA10_OPT_UINT, 0, 1, NULL, "1",
+                     "the model's numbering of the `A` command"},
+};
+
 /* The options of a sim: URI, as parsed. */
 typedef struct sim_opts {
     sim_link_t *s;
-    pa10_variant_t variant;
-    bool worst, has_params, has_variant, has_wd, has_lag, has_ext, has_base, ext;
-    double wd, lag;
-    unsigned long base;
+    bool given[S_N];
+    pa10_opt_value_t val[S_N];
     pa10_sim_start_t start;
 } sim_opts_t;
 
-static int sim_option(void *ctx, const pa10_uri_opt_t *o)
+static int sim_option(void *ctx, unsigned index, const pa10_opt_value_t *v)
 {
     sim_opts_t *so = ctx;
-    bool b = false;
-    int e = PA10_OK;
-    if (pa10_uri_key_is(o, "realtime")) {
-        e = pa10_uri_bool(o, &b);
-        so->s->realtime = b;
-    } else if (pa10_uri_key_is(o, "params")) {
-        so->has_params = true;
-        if (o->vlen == 5 && !memcmp(o->val, "worst", 5))
-            so->worst = true;
-        else if (o->vlen == 7 && !memcmp(o->val, "default", 7))
-            so->worst = false;
-        else
-            e = PA10_EURI;
-    } else if (pa10_uri_key_is(o, "variant")) {
-        so->has_variant = true;
-        if (o->vlen == 2 && !memcmp(o->val, "7c", 2))
-            so->variant = PA10_VARIANT_7C;
-        else if (o->vlen == 2 && !memcmp(o->val, "6c", 2))
-            so->variant = PA10_VARIANT_6C;
-        else
-            e = PA10_EURI;
-    } else if (pa10_uri_key_is(o, "watchdog")) {
-        e = pa10_uri_duration(o, 0.001, 10.0, &so->wd);
-        so->has_wd = true;
-    } else if (pa10_uri_key_is(o, "lag")) {
-        e = pa10_uri_duration(o, 0.0, 1.0, &so->lag);
-        so->has_lag = true;
-    } else if (pa10_uri_key_is(o, "angles")) {
-        e = parse_angles(o, so->start.angle);
-    } else if (pa10_uri_key_is(o, "extended")) {
-        e = pa10_uri_bool(o, &so->ext);
-        so->has_ext = true;
-    } else if (pa10_uri_key_is(o, "axis_base")) {
-        e = pa10_uri_uint(o, 0, 1, &so->base);
-        so->has_base = true;
-    } else {
-        e = PA10_URI_UNKNOWN;
+    so->given[index] = true;
+    so->val[index] = *v;
+    if (index == S_REALTIME)
+        so->s->realtime = v->b;
+    if (index == S_ANGLES)
+        return parse_angles(v, so->start.angle);
+    return PA10_OK;
+}
+
+/* The model's parameters: the options' (or the set the URI names), then the URI's keys. */
+static void sim_params_of(const pa10_t *arm, const sim_opts_t *so, pa10_sim_params_t *p)
+{
+    pa10_variant_t variant = arm->opt.joints.variant ? arm->opt.joints.variant : PA10_VARIANT_7C;
+    if (so->given[S_VARIANT])
+        variant = so->val[S_VARIANT].choice ? PA10_VARIANT_6C : PA10_VARIANT_7C;
+    if (so->given[S_PARAMS] && so->val[S_PARAMS].choice == 1)
+        pa10_sim_params_worst(p, variant);
+    else if (!so->given[S_PARAMS] && arm->opt.sim_params_set)
+        *p = arm->opt.sim_params;
+    else
+        pa10_sim_params_default(p, variant);
+    if (so->given[S_VARIANT]) {
+        /* the URI's variant wins over the options' parameters too */
+        pa10_sim_params_t v;
+        pa10_sim_params_default(&v, variant);
+        p->joints = v.joints;
     }
-    return e;
+    if (so->given[S_WATCHDOG])
+        p->watchdog = so->val[S_WATCHDOG].d;
+    if (so->given[S_LAG])
+        for (int i = 0; i < PA10_AXES; i++)
+            p->lag[i] = so->val[S_LAG].d;
+    if (so->given[S_EXTENDED])
+        p->extended_reply = so->val[S_EXTENDED].b;
+    if (so->given[S_AXIS_BASE])
+        p->axis_base = (unsigned)so->val[S_AXIS_BASE].u;
 }
 
 int pa10_sim_link_open(pa10_t *arm, void *storage, size_t size, const char *rest,
@@ -208,7 +224,7 @@ int pa10_sim_link_open(pa10_t *arm, void *storage, size_t size, const char *rest
     s->realtime = arm->opt.realtime;
 
     if (*rest && *rest != '?') {
-        pa10_uri_error(arm, "unexpected path (sim: takes only ?options)", NULL, "sim");
+        pa10_uri_error(arm, "unexpected path (takes only ?options)", NULL, pa10_sim_driver.scheme);
         return PA10_EURI;
     }
     if (*rest == '?')
@@ -217,37 +233,14 @@ int pa10_sim_link_open(pa10_t *arm, void *storage, size_t size, const char *rest
     sim_opts_t so;
     memset(&so, 0, sizeof so);
     so.s = s;
-    so.variant = arm->opt.joints.variant ? arm->opt.joints.variant : PA10_VARIANT_7C;
-    so.base = 1;
-    int r = pa10_uri_each(arm, "sim", rest, sim_option, &so);
+    int r = pa10_uri_each(arm, &pa10_sim_driver, rest, sim_option, &so);
     if (r)
         return r;
-
     pa10_sim_params_t p;
-    if (so.has_params && so.worst)
-        pa10_sim_params_worst(&p, so.variant);
-    else if (!so.has_params && arm->opt.sim_params_set)
-        p = arm->opt.sim_params;
-    else
-        pa10_sim_params_default(&p, so.variant);
-    if (so.has_variant) {
-        /* the URI's variant wins over the options' parameters too */
-        pa10_sim_params_t v;
-        pa10_sim_params_default(&v, so.variant);
-        p.joints = v.joints;
-    }
-    if (so.has_wd)
-        p.watchdog = so.wd;
-    if (so.has_lag)
-        for (int i = 0; i < PA10_AXES; i++)
-            p.lag[i] = so.lag;
-    if (so.has_ext)
-        p.extended_reply = so.ext;
-    if (so.has_base)
-        p.axis_base = (unsigned)so.base;
+    sim_params_of(arm, &so, &p);
     r = pa10_sim_init(&s->model, &p, &so.start);
     if (r) {
-        pa10_uri_error(arm, "start state not possible", NULL, "sim");
+        pa10_uri_error(arm, "start state not possible", NULL, pa10_sim_driver.scheme);
         return r;
     }
     s->rt_base = s->host.now(s->host.ctx);
@@ -255,6 +248,14 @@ int pa10_sim_link_open(pa10_t *arm, void *storage, size_t size, const char *rest
     *ops = &sim_ops;
     return PA10_OK;
 }
+
+const pa10_driver_t pa10_sim_driver = {
+    .scheme = "sim",
+    .open = pa10_sim_link_open,
+    .ops = &sim_ops,
+    .opts = sim_opts_table,
+    .nopts = sizeof sim_opts_table / sizeof sim_opts_table[0],
+};
 
 pa10_sim_t *pa10_sim_link_model(pa10_t *arm)
 {

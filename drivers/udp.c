@@ -154,22 +154,35 @@ static const pa10_transport_ops_t udp_ops = {
     .reopen = udp_reopen,
 };
 
-static int udp_option(void *ctx, const pa10_uri_opt_t *o)
+enum { UDP_TIMEOUT, UDP_MAX_RATE };
+
+static const pa10_driver_opt_t udp_opts[] = {
+    [UDP_TIMEOUT] = {"timeout", PA10_OPT_DURATION, 0.0, 10.0, NULL, "0",
+                     "the longest a reply is waited for after its command was sent; it only "
+                     "ever shortens the core's reply deadline (80 % of the period; 0: that "
+                     "deadline alone)"},
+    [UDP_MAX_RATE] = {"max_rate", PA10_OPT_REAL, 0.0, 1e6, NULL, "0",
+                      "the cycle rate (Hz) the path is known to sustain; `pa10_open` refuses a "
+                      "faster rate unless forced (0: unknown, no limit)"},
+};
+
+static int udp_option(void *ctx, unsigned index, const pa10_opt_value_t *v)
 {
     udp_link_t *u = ctx;
-    double d = 0.0;
-    int e;
-    if (pa10_uri_key_is(o, "timeout")) {
-        e = pa10_uri_duration(o, 0.0, 10.0, &d);
-        u->timeout_ns = (uint64_t)(d * 1e9 + 0.5);
-    } else if (pa10_uri_key_is(o, "max_rate")) {
-        e = pa10_uri_double(o, 0.0, 1e6, &d);
-        u->max_rate = d;
-    } else {
-        e = PA10_URI_UNKNOWN;
-    }
-    return e;
+    if (index == UDP_TIMEOUT)
+        u->timeout_ns = (uint64_t)(v->d * 1e9 + 0.5);
+    else
+        u->max_rate = v->d;
+    return PA10_OK;
 }
+
+const pa10_driver_t pa10_udp_driver = {
+    .scheme = "udp",
+    .open = pa10_udp_open,
+    .ops = &udp_ops,
+    .opts = udp_opts,
+    .nopts = sizeof udp_opts / sizeof udp_opts[0],
+};
 
 /* Split "//HOST:PORT?opts" into host, port and the option list. */
 static int split_authority(pa10_t *arm, const char *rest, char *host, size_t hcap, char *port,
@@ -247,7 +260,7 @@ int pa10_udp_open(pa10_t *arm, void *storage, size_t size, const char *rest,
     if (rc)
         return rc;
 
-    rc = pa10_uri_each(arm, "udp", cur, udp_option, u);
+    rc = pa10_uri_each(arm, &pa10_udp_driver, cur, udp_option, u);
     if (rc)
         return rc;
 

@@ -130,25 +130,80 @@ void pa10_uri_error(pa10_t *arm, const char *what, const pa10_uri_opt_t *o, cons
         snprintf(d, cap, "%s for %s:", what, scheme);
 }
 
-int pa10_uri_each(pa10_t *arm, const char *scheme, const char *opts, pa10_uri_opt_fn fn,
+static int parse_choice(const pa10_driver_opt_t *d, const pa10_uri_opt_t *o, unsigned *out)
+{
+    const char *w = d->choices;
+    for (unsigned i = 0; w && *w; i++) {
+        const char *bar = strchr(w, '|');
+        size_t n = bar ? (size_t)(bar - w) : strlen(w);
+        if (n == o->vlen && !memcmp(w, o->val, n)) {
+            *out = i;
+            return PA10_OK;
+        }
+        w = bar ? bar + 1 : w + n;
+    }
+    return PA10_EURI;
+}
+
+int pa10_uri_value(const pa10_driver_opt_t *d, const pa10_uri_opt_t *o, pa10_opt_value_t *v)
+{
+    memset(v, 0, sizeof *v);
+    switch (d->type) {
+    case PA10_OPT_BOOL:
+        return pa10_uri_bool(o, &v->b);
+    case PA10_OPT_UINT:
+        return pa10_uri_uint(o, (unsigned long)d->min, (unsigned long)d->max, &v->u);
+    case PA10_OPT_REAL:
+        return pa10_uri_double(o, d->min, d->max, &v->d);
+    case PA10_OPT_DURATION:
+        return pa10_uri_duration(o, d->min, d->max, &v->d);
+    case PA10_OPT_CHOICE:
+        return parse_choice(d, o, &v->choice);
+    case PA10_OPT_TEXT:
+        v->text = o->val;
+        v->len = o->vlen;
+        return PA10_OK;
+    }
+    return PA10_EURI;
+}
+
+static const pa10_driver_opt_t *find_opt(const pa10_driver_t *drv, const pa10_uri_opt_t *o,
+                                         unsigned *index)
+{
+    for (unsigned i = 0; i < drv->nopts; i++) {
+        if (pa10_uri_key_is(o, drv->opts[i].key)) {
+            *index = i;
+            return &drv->opts[i];
+        }
+    }
+    return NULL;
+}
+
+int pa10_uri_each(pa10_t *arm, const pa10_driver_t *drv, const char *opts, pa10_uri_opt_fn fn,
                   void *ctx)
 {
     const char *cur = opts;
     pa10_uri_opt_t o;
     int r;
     while ((r = pa10_uri_next_opt(&cur, NULL, &o)) == 1) {
-        int e = fn(ctx, &o);
-        if (e == PA10_URI_UNKNOWN) {
-            pa10_uri_error(arm, "unknown option", &o, scheme);
+        unsigned i = 0;
+        const pa10_driver_opt_t *d = find_opt(drv, &o, &i);
+        if (!d) {
+            pa10_uri_error(arm, "unknown option", &o, drv->scheme);
             return PA10_EURI;
         }
+        pa10_opt_value_t v;
+        int e = pa10_uri_value(d, &o, &v);
+        if (!e)
+            e = fn(ctx, i, &v);
         if (e) {
-            pa10_uri_error(arm, e == PA10_ERANGE ? "value out of range" : "bad value", &o, scheme);
+            pa10_uri_error(arm, e == PA10_ERANGE ? "value out of range" : "bad value", &o,
+                           drv->scheme);
             return e;
         }
     }
     if (r < 0) {
-        pa10_uri_error(arm, "malformed option list (want key=value&...)", NULL, scheme);
+        pa10_uri_error(arm, "malformed option list (want key=value&...)", NULL, drv->scheme);
         return PA10_EURI;
     }
     return PA10_OK;

@@ -15,6 +15,7 @@
 #include <math.h>
 #include <stdbool.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <pa10/fault.h>
@@ -474,6 +475,77 @@ static void test_close_is_safe(void **unused)
     assert_true(pa10_reset(&A) < 0);
 }
 
+/* ---- the option tables of docs/transports.md come from the descriptors -------- */
+
+/* Append to buf (cap bytes) like snprintf. */
+static void cat(char *buf, size_t cap, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static void cat(char *buf, size_t cap, const char *fmt, ...)
+{
+    size_t n = strlen(buf);
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf + n, cap - n, fmt, ap);
+    va_end(ap);
+}
+
+/* The markdown table of a driver's options, as docs/transports.md has it. */
+static void doc_table(const pa10_driver_t *d, char *buf, size_t cap)
+{
+    static const char *const type[] = {"boolean", "whole number", "number", "duration",
+                                       "word", "text"};
+    buf[0] = '\0';
+    cat(buf, cap, "<!-- options of %s: generated from pa10_%s_driver (tests/test_transport.c) -->\n",
+        d->scheme, d->scheme);
+    cat(buf, cap, "| option | type | range | default | meaning |\n|---|---|---|---|---|\n");
+    for (size_t i = 0; i < d->nopts; i++) {
+        const pa10_driver_opt_t *o = &d->opts[i];
+        char range[96] = "";
+        if (o->type == PA10_OPT_UINT)
+            snprintf(range, sizeof range, "%.0f … %.0f", o->min, o->max);
+        else if (o->type == PA10_OPT_REAL)
+            snprintf(range, sizeof range, "%g … %g", o->min, o->max);
+        else if (o->type == PA10_OPT_DURATION)
+            snprintf(range, sizeof range, "%g … %g s", o->min, o->max);
+        else if (o->type == PA10_OPT_CHOICE)
+            for (const char *c = o->choices; *c; c++)
+                cat(range, sizeof range, "%s", *c == '|' ? ", " : (char[2]){*c, 0});
+        else if (o->type == PA10_OPT_BOOL)
+            snprintf(range, sizeof range, "0, 1");
+        cat(buf, cap, "| `%s` | %s | %s | %s | %s |\n", o->key, type[o->type], range, o->def,
+            o->doc);
+    }
+}
+
+static void test_doc_tables_match_descriptors(void **state)
+{
+    (void)state;
+    static char doc[65536];
+    FILE *f = fopen("docs/transports.md", "r");
+    assert_non_null(f);
+    size_t n = fread(doc, 1, sizeof doc - 1, f);
+    fclose(f);
+    doc[n] = '\0';
+    size_t nd;
+    const pa10_driver_t *const *drv = pa10_drivers(&nd);
+    assert_true(nd >= 4);
+    for (size_t i = 0; i < nd; i++) {
+        char table[8192];
+        doc_table(drv[i], table, sizeof table);
+        if (getenv("PA10_PRINT_DOC_TABLES"))
+            printf("%s\n", table);
+        else if (!strstr(doc, table))
+            fail_msg("docs/transports.md lacks this table of %s: (or it differs):\n%s",
+                     drv[i]->scheme, table);
+        /* every scheme is found by name, and only by its own */
+        assert_ptr_equal(pa10_driver_find(drv[i]->scheme, strlen(drv[i]->scheme)), drv[i]);
+        assert_non_null(drv[i]->open);
+        assert_non_null(drv[i]->ops);
+        assert_string_equal(drv[i]->ops->name, drv[i]->scheme);
+    }
+    assert_null(pa10_driver_find("nope", 4));
+    assert_null(pa10_driver_find("si", 2));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -489,6 +561,7 @@ int main(void)
         cmocka_unit_test(test_options_in_force),
         cmocka_unit_test(test_handle_on_stack),
         cmocka_unit_test(test_close_is_safe),
+        cmocka_unit_test(test_doc_tables_match_descriptors),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

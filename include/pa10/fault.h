@@ -76,6 +76,9 @@ PA10_API int pa10_fault_wrap(pa10_t *arm, void *storage, size_t size, const char
  */
 PA10_API int pa10_fault_get_stats(pa10_t *arm, pa10_fault_stats_t *st);
 
+/** The `fault:` driver's descriptor (scheme, constructor, options; <pa10/transport.h>). */
+PA10_API extern const pa10_driver_t pa10_fault_driver;
+
 #ifdef __cplusplus
 }
 #endif

@@ -57,6 +57,9 @@ extern "C" {
 PA10_API int pa10_serial_open(pa10_t *arm, void *storage, size_t size, const char *rest,
                               const pa10_transport_ops_t **ops);
 
+/** The `serial:` driver's descriptor (scheme, constructor, options; <pa10/transport.h>). */
+PA10_API extern const pa10_driver_t pa10_serial_driver;
+
 #ifdef __cplusplus
 }
 #endif

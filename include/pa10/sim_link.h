@@ -47,6 +47,9 @@ PA10_API int pa10_sim_link_open(pa10_t *arm, void *storage, size_t size, const c
  */
 PA10_API pa10_sim_t *pa10_sim_link_model(pa10_t *arm);
 
+/** The `sim:` driver's descriptor (scheme, constructor, options; <pa10/transport.h>). */
+PA10_API extern const pa10_driver_t pa10_sim_driver;
+
 #ifdef __cplusplus
 }
 #endif

@@ -91,6 +91,72 @@ typedef struct pa10_transport_ops {
     int (*reopen)(void *st);
 } pa10_transport_ops_t;
 
+/** The type of a driver's URI option (docs/transports.md, "URI grammar"). */
+typedef enum pa10_opt_type {
+    PA10_OPT_BOOL = 0, /**< 1/0, true/false, yes/no, on/off */
+    PA10_OPT_UINT,     /**< whole number, decimal or 0x hex, in [min, max] */
+    PA10_OPT_REAL,     /**< number in [min, max] */
+    PA10_OPT_DURATION, /**< number with unit ns, us, ms or s (bare: s), in [min, max] seconds */
+    PA10_OPT_CHOICE,   /**< one of the words of `choices` ("default|worst") */
+    PA10_OPT_TEXT      /**< any text, checked by the driver (e.g. a list of angles) */
+} pa10_opt_type_t;
+
+/** One URI option of a driver: what the parser checks, what the docs list. */
+typedef struct pa10_driver_opt {
+    const char *key;     /**< option name, e.g. "timeout" */
+    pa10_opt_type_t type;
+    double min, max;     /**< range of UINT, REAL, DURATION (seconds) */
+    const char *choices; /**< CHOICE: the words, separated by '|' */
+    const char *def;     /**< the default, as documented ("0", "3000000", "the handle's") */
+    const char *doc;     /**< one line of documentation */
+} pa10_driver_opt_t;
+
+/** A parsed option value (the member of the option's type). */
+typedef struct pa10_opt_value {
+    bool b;          /**< BOOL */
+    unsigned long u; /**< UINT */
+    double d;        /**< REAL, DURATION (seconds) */
+    unsigned choice; /**< CHOICE: index of the word */
+    const char *text; /**< TEXT: the value (not terminated) ... */
+    size_t len;       /**< ... and its length */
+} pa10_opt_value_t;
+
+struct pa10;
+
+/**
+ * A driver's constructor: open the transport named by `rest` (the URI after
+ * "scheme:") into `storage` (`size` bytes). Returns 0 and sets *ops, or a
+ * negative pa10_err with a detail in the handle.
+ */
+typedef int (*pa10_driver_open_fn)(struct pa10 *arm, void *storage, size_t size,
+                                   const char *rest, const pa10_transport_ops_t **ops);
+
+/**
+ * What a driver declares about itself; one per driver, exported from its
+ * header (pa10_udp_driver, ...) and listed once in drivers/registry.c.
+ * pa10_open, the URI option parser, the configuration's device URI,
+ * `pa10ctl config` and docs/transports.md's option tables all read it.
+ */
+typedef struct pa10_driver {
+    const char *scheme;              /**< URI scheme without ':', e.g. "udp" */
+    pa10_driver_open_fn open;        /**< its constructor */
+    const pa10_transport_ops_t *ops; /**< the ops table its transports have */
+    const pa10_driver_opt_t *opts;   /**< its options ... */
+    size_t nopts;                    /**< ... and how many */
+    /**
+     * A wrapper (its options follow the last '#' of the URI, the rest is
+     * the inner URI): the inner transport of one of its layers, state in
+     * *inner_st. NULL for a transport that wraps nothing.
+     */
+    const pa10_transport_ops_t *(*inner)(void *st, void **inner_st);
+} pa10_driver_t;
+
+/** Every built-in driver, in registry order; *n gets the count. Never NULL. */
+PA10_API const pa10_driver_t *const *pa10_drivers(size_t *n);
+
+/** The driver of `scheme` (len bytes, no ':'), or NULL. */
+PA10_API const pa10_driver_t *pa10_driver_find(const char *scheme, size_t len);
+
 #ifdef __cplusplus
 }
 #endif

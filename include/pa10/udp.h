@@ -49,6 +49,9 @@ extern "C" {
 PA10_API int pa10_udp_open(pa10_t *arm, void *storage, size_t size, const char *rest,
                            const pa10_transport_ops_t **ops);
 
+/** The `udp:` driver's descriptor (scheme, constructor, options; <pa10/transport.h>). */
+PA10_API extern const pa10_driver_t pa10_udp_driver;
+
 #ifdef __cplusplus
 }
 #endif
