@@ -754,10 +754,17 @@ int pa10_config_options(const pa10_config_t *c, pa10_options_t *o, char *err, si
             return PA10_ECONFIG;
         }
     }
-
-    pa10_config_sim_params(c, &o->sim_params);
-    o->sim_params_set = true;
     return PA10_OK;
+}
+
+int pa10_config_open(const pa10_config_t *c, pa10_t *arm, const char *uri,
+                     const pa10_options_t *o)
+{
+    if (!c || !arm || !uri)
+        return PA10_EINVAL;
+    pa10_sim_params_t sp;
+    pa10_config_sim_params(c, &sp);
+    return pa10_sim_link_open_params(arm, uri, o, &sp);
 }
 
 int pa10_config_sim_params(const pa10_config_t *c, pa10_sim_params_t *sp)

@@ -184,7 +184,10 @@ static int sim_option(void *ctx, unsigned index, const pa10_opt_value_t *v)
     return PA10_OK;
 }
 
-/* The model's parameters: the options' (or the set the URI names), then the URI's keys. */
+/* The parameters of pa10_sim_link_open_params while it opens (NULL otherwise). */
+static _Thread_local const pa10_sim_params_t *open_params;
+
+/* The model's parameters: pa10_sim_link_open_params' (or the set the URI names), then the URI's keys. */
 static void sim_params_of(const pa10_t *arm, const sim_opts_t *so, pa10_sim_params_t *p)
 {
     pa10_variant_t variant = arm->opt.joints.variant ? arm->opt.joints.variant : PA10_VARIANT_7C;
@@ -192,8 +195,8 @@ static void sim_params_of(const pa10_t *arm, const sim_opts_t *so, pa10_sim_para
         variant = so->val[S_VARIANT].choice ? PA10_VARIANT_6C : PA10_VARIANT_7C;
     if (so->given[S_PARAMS] && so->val[S_PARAMS].choice == 1)
         pa10_sim_params_worst(p, variant);
-    else if (!so->given[S_PARAMS] && arm->opt.sim_params_set)
-        *p = arm->opt.sim_params;
+    else if (!so->given[S_PARAMS] && open_params)
+        *p = *open_params;
     else
         pa10_sim_params_default(p, variant);
     if (so->given[S_VARIANT]) {
@@ -256,6 +259,15 @@ const pa10_driver_t pa10_sim_driver = {
     .opts = sim_opts_table,
     .nopts = sizeof sim_opts_table / sizeof sim_opts_table[0],
 };
+
+int pa10_sim_link_open_params(pa10_t *arm, const char *uri, const pa10_options_t *opts,
+                              const pa10_sim_params_t *params)
+{
+    open_params = params;
+    int rc = pa10_open_opts(arm, uri, opts);
+    open_params = NULL;
+    return rc;
+}
 
 pa10_sim_t *pa10_sim_link_model(pa10_t *arm)
 {

@@ -88,9 +88,6 @@ int pa10_options_default(pa10_options_t *o)
     o->servo_off_word = PA10_WORD_SERVO_OFF;
     o->trailer_word = 0x0000;
     o->axis_base = 1;
-    o->node_host = PA10_NODE_HOST;
-    o->node_servo = PA10_NODE_SERVO;
-    o->bit_rate = 10e6;
     pa10_joints_default(&o->joints, PA10_VARIANT_7C);
     pa10_limit_params_default(&o->limits, 1.0 / o->rate);
     for (int i = 0; i < PA10_AXES; i++)
@@ -120,7 +117,7 @@ static int check_options(const pa10_options_t *o)
         return PA10_ERANGE;
     if ((o->servo_off_word & PA10_CW_SERVO) || !(o->servo_off_word & PA10_CW_BRAKE))
         return PA10_ERANGE; /* a servo-off word must switch the servo off and brake */
-    if (o->axis_base > 1 || !finite_in(o->bit_rate, 1.0, 1e10))
+    if (o->axis_base > 1)
         return PA10_ERANGE;
     int rc = pa10_joints_validate(&o->joints);
     if (rc)

@@ -1482,9 +1482,9 @@ static void test_uri_variant_over_option_params(void **unused)
     (void)unused;
     pa10_options_t o;
     ok(pa10_options_default(&o));
-    o.sim_params_set = true;
-    ok(pa10_sim_params_default(&o.sim_params, PA10_VARIANT_7C));
-    ok(pa10_open_opts(&A, "sim:?variant=6c", &o));
+    pa10_sim_params_t sp;
+    ok(pa10_sim_params_default(&sp, PA10_VARIANT_7C));
+    ok(pa10_sim_link_open_params(&A, "sim:?variant=6c", &o, &sp));
     pa10_sim_t *m = model(&A);
     double v[7] = {0, 0, 0.5, 0, 0, 0, 0};
     ok(pa10_init(&A));

@@ -138,6 +138,17 @@ static void write_file(const char *rel, const char *text, char *path, size_t cap
 
 /* ---- helpers ------------------------------------------------------------------ */
 
+/* The simulator's parameters of the configuration accept_kv last accepted. */
+static pa10_sim_params_t cur_sp;
+
+/* The simulator's parameters of configuration c (pa10_config_sim_params). */
+static pa10_sim_params_t sp_of(const pa10_config_t *c)
+{
+    pa10_sim_params_t p;
+    assert_int_equal(pa10_config_sim_params(c, &p), 0);
+    return p;
+}
+
 /* Find key "section.key" with pa10_config_describe; its value and origin. */
 static bool describe(const pa10_config_t *c, const char *key, char *value, size_t vcap,
                      char *origin, size_t ocap)
@@ -235,6 +246,7 @@ static void accept_kv(pa10_config_t *c, pa10_options_t *o, const char *section, 
         if (rc)
             fail_msg("line %d: [%s] %s = %s: options refused: %d %s", srcline, section, key,
                      value, rc, err);
+        cur_sp = sp_of(c);
     }
 }
 
@@ -274,6 +286,9 @@ typedef enum { F_DBL, F_UNS, F_U16, F_DBL7, F_SCALE } field_t;
 typedef enum { K_REAL, K_INT, K_WORD } kind_t;
 
 #define OPT(f) offsetof(pa10_options_t, f)
+/* [sim] keys land in the simulator's parameters (pa10_config_sim_params), not the options. */
+#define SIMP(f) offsetof(pa10_sim_params_t, f)
+
 
 /* docs/configuration.md, [arm] and [sim]: key, kind, range, default, the option it sets. */
 static const struct numkey {
@@ -296,19 +311,19 @@ static const struct numkey {
     {"arm", "speed_scale", K_REAL, 0.001, 1, 1, F_SCALE, 0},
     {"arm", "trailer_word", K_WORD, 0, 0xFFFF, 0, F_U16, OPT(trailer_word)},
     {"arm", "axis_base", K_INT, 0, 1, 1, F_UNS, OPT(axis_base)},
-    {"sim", "watchdog", K_REAL, 0.001, 10, 0.006, F_DBL, OPT(sim_params.watchdog)},
-    {"sim", "lag", K_REAL, 0, 1, 0.005, F_DBL7, OPT(sim_params.lag)},
-    {"sim", "brake_engage_delay", K_REAL, 0, 1, 0.010, F_DBL, OPT(sim_params.brake_engage_delay)},
+    {"sim", "watchdog", K_REAL, 0.001, 10, 0.006, F_DBL, SIMP(watchdog)},
+    {"sim", "lag", K_REAL, 0, 1, 0.005, F_DBL7, SIMP(lag)},
+    {"sim", "brake_engage_delay", K_REAL, 0, 1, 0.010, F_DBL, SIMP(brake_engage_delay)},
     {"sim", "brake_release_delay", K_REAL, 0, 1, 0.010, F_DBL,
-     OPT(sim_params.brake_release_delay)},
-    {"sim", "axis_base", K_INT, 0, 1, 1, F_UNS, OPT(sim_params.axis_base)},
+     SIMP(brake_release_delay)},
+    {"sim", "axis_base", K_INT, 0, 1, 1, F_UNS, SIMP(axis_base)},
 };
 #define N_NUMKEYS (sizeof NUMKEYS / sizeof NUMKEYS[0])
 
 /* The value a numeric key put into the options. */
 static double option_of(const struct numkey *k, const pa10_options_t *o, int srcline)
 {
-    const char *p = (const char *)o + k->off;
+    const char *p = (strcmp(k->section, "sim") ? (const char *)o : (const char *)&cur_sp) + k->off;
     double d;
     switch (k->field) {
     case F_DBL:
@@ -410,13 +425,13 @@ static void test_defaults(void **state)
     char err[512];
     assert_int_equal(pa10_config_init(&c), 0);
     assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), 0);
+    cur_sp = sp_of(&c);
     for (size_t k = 0; k < N_NUMKEYS; k++)
         check_option(&NUMKEYS[k], &o, NUMKEYS[k].def, __LINE__);
     assert_string_equal(c.v.device, "sim:");
     assert_int_equal(o.servo_off_word, 0x0001);
     assert_int_equal(o.joints.variant, PA10_VARIANT_7C);
-    assert_true(o.sim_params_set);
-    assert_false(o.sim_params.extended_reply);
+    assert_false(sp_of(&c).extended_reply);
     for (int i = 0; i < PA10_AXES; i++) {
         assert_true(o.joints.joint[i].used);
         assert_true(o.joints.joint[i].max_speed == MAX_SPEED[i]);
@@ -565,7 +580,7 @@ static void test_variant(void **state)
     assert_int_equal(o.joints.variant, PA10_VARIANT_6C);
     for (int i = 0; i < PA10_AXES; i++)
         assert_int_equal(o.joints.joint[i].used, i != 2);
-    assert_false(o.sim_params.joints.joint[2].used);
+    assert_false(sp_of(&c).joints.joint[2].used);
     char v[300], or[300];
     assert_true(describe(&c, "arm.variant", v, sizeof v, or, sizeof or));
     assert_string_equal(v, "6c");
@@ -791,16 +806,15 @@ static void test_sim_keys(void **state)
     char path[256], err[512];
     /* worst plausible (docs/simulator.md): lag 0.020, brake delays 0.030 / 0.050 */
     accept_kv(&c, &o, "sim", "params", "worst", __LINE__);
-    assert_true(o.sim_params_set);
     for (int i = 0; i < PA10_AXES; i++)
-        assert_true(o.sim_params.lag[i] == 0.020);
-    assert_true(o.sim_params.brake_engage_delay == 0.030);
-    assert_true(o.sim_params.brake_release_delay == 0.050);
-    assert_true(o.sim_params.watchdog == 0.006);
+        assert_true(sp_of(&c).lag[i] == 0.020);
+    assert_true(sp_of(&c).brake_engage_delay == 0.030);
+    assert_true(sp_of(&c).brake_release_delay == 0.050);
+    assert_true(sp_of(&c).watchdog == 0.006);
     accept_kv(&c, &o, "sim", "params", "default", __LINE__);
     for (int i = 0; i < PA10_AXES; i++)
-        assert_true(o.sim_params.lag[i] == 0.005);
-    assert_true(o.sim_params.brake_engage_delay == 0.010);
+        assert_true(sp_of(&c).lag[i] == 0.005);
+    assert_true(sp_of(&c).brake_engage_delay == 0.010);
     static const char *const badp[] = {"", "best", "worst!", "nan", "1"};
     for (size_t i = 0; i < sizeof badp / sizeof badp[0]; i++)
         reject_kv("sim", "params", badp[i], "params", __LINE__);
@@ -811,9 +825,9 @@ static void test_sim_keys(void **state)
     assert_int_equal(pa10_config_load(&c, path, err, sizeof err), 0);
     assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), 0);
     for (int i = 0; i < PA10_AXES; i++)
-        assert_true(o.sim_params.lag[i] == 0.003);
-    assert_true(o.sim_params.watchdog == 0.5);
-    assert_true(o.sim_params.brake_engage_delay == 0.030);
+        assert_true(sp_of(&c).lag[i] == 0.003);
+    assert_true(sp_of(&c).watchdog == 0.5);
+    assert_true(sp_of(&c).brake_engage_delay == 0.030);
 
     static const struct {
         const char *text;
@@ -822,7 +836,7 @@ static void test_sim_keys(void **state)
              {"no", false},  {"on", true},     {"off", false}};
     for (size_t i = 0; i < sizeof b / sizeof b[0]; i++) {
         accept_kv(&c, &o, "sim", "extended_reply", b[i].text, __LINE__);
-        assert_int_equal(o.sim_params.extended_reply, b[i].want);
+        assert_int_equal(sp_of(&c).extended_reply, b[i].want);
     }
     static const char *const badb[] = {"", "2", "-1", "maybe", "nan", "truee", "0x1"};
     for (size_t i = 0; i < sizeof badb / sizeof badb[0]; i++)
@@ -1116,7 +1130,7 @@ static void test_set_errors(void **state)
         pa10_config_set(&c, "arm.variant", "6c", PA10_CONFIG_COMMAND_LINE, err, sizeof err), 0);
     assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), 0);
     assert_true(o.offset[5] == 0.25);
-    assert_true(o.sim_params.lag[3] == 0.002);
+    assert_true(sp_of(&c).lag[3] == 0.002);
     assert_false(o.joints.joint[2].used);
     assert_true(o.rate == 750);
     EXPECT_ORIGIN(&c, "W1.offset", "command line");
@@ -1661,8 +1675,23 @@ static void test_sim_params(void **state)
     /* what no key sets stays the worst set's */
     assert_true(p.friction == ref.friction);
     assert_memory_equal(p.brake_decel, ref.brake_decel, sizeof p.brake_decel);
+    /* pa10_config_open builds a sim: device's model from them, through a wrapper too */
     assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), 0);
-    assert_memory_equal(&o.sim_params, &p, sizeof p);
+    static pa10_t arm;
+    assert_int_equal(pa10_config_open(&c, &arm, "fault:sim:", &o), 0);
+    assert_non_null(pa10_sim_link_model(&arm));
+    assert_memory_equal(&pa10_sim_link_model(&arm)->p, &p, sizeof p);
+    assert_int_equal(pa10_close(&arm), 0);
+    /* ... and the URI's own options win over them */
+    assert_int_equal(pa10_config_open(&c, &arm, "sim:?watchdog=7ms", &o), 0);
+    assert_true(pa10_sim_link_model(&arm)->p.watchdog == 0.007);
+    assert_true(pa10_sim_link_model(&arm)->p.brake_engage_delay == 0.02);
+    assert_int_equal(pa10_close(&arm), 0);
+    /* pa10_open_opts alone: the default set, not the configuration's */
+    assert_int_equal(pa10_open_opts(&arm, "sim:", &o), 0);
+    assert_true(pa10_sim_link_model(&arm)->p.watchdog != 0.1);
+    assert_int_equal(pa10_close(&arm), 0);
+    assert_int_equal(pa10_config_open(NULL, &arm, "sim:", &o), PA10_EINVAL);
     assert_int_equal(pa10_config_sim_params(NULL, &p), PA10_EINVAL);
     assert_int_equal(pa10_config_sim_params(&c, NULL), PA10_EINVAL);
 }

@@ -130,7 +130,7 @@ PA10_API int pa10_config_set(pa10_config_t *c, const char *key, const char *valu
 /**
  * Options for pa10_open_opts from the configuration: defaults, then the
  * variant's joint table lowered per axis and by speed_scale, offsets and
- * signs, timings, the simulator's parameters. Returns 0 or PA10_ECONFIG
+ * signs, timings (the simulator's parameters go through pa10_config_open). Returns 0 or PA10_ECONFIG
  * with a message (e.g. a standby posture outside the software limits).
  */
 PA10_API int pa10_config_options(const pa10_config_t *c, pa10_options_t *o, char *err,
@@ -154,10 +154,20 @@ PA10_API int pa10_config_device(const pa10_config_t *c, char *uri, size_t cap, c
                                 size_t errcap);
 
 /**
+ * Open `arm` on `uri` with options `o` (pa10_open_opts; NULL: defaults)
+ * and, when the URI runs the built-in simulator (`sim:`, also inside a
+ * wrapper), its model built from pa10_config_sim_params
+ * (pa10_sim_link_open_params). Returns what pa10_open_opts returns, or
+ * PA10_EINVAL.
+ */
+PA10_API int pa10_config_open(const pa10_config_t *c, pa10_t *arm, const char *uri,
+                              const pa10_options_t *o);
+
+/**
  * The simulator's parameters from the configuration: arm.variant's
  * default set, or the worst plausible one (sim.params), then every [sim]
- * key that was set (pa10-sim uses it; pa10_config_options puts the same
- * into o->sim_params). Returns 0 or PA10_EINVAL. Writes only *p (the
+ * key that was set (pa10-sim uses it; pa10_config_open opens a `sim:`
+ * device with them). Returns 0 or PA10_EINVAL. Writes only *p (the
  * caller's); never blocks; may run concurrently with other readers.
  */
 PA10_API int pa10_config_sim_params(const pa10_config_t *c, pa10_sim_params_t *p);

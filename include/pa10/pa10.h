@@ -140,15 +140,10 @@ typedef struct pa10_options {
     uint16_t servo_off_word;     /**< 0x0001 (servo off, brake on); 0x0005 for driver-B cabinets */
     uint16_t trailer_word;       /**< trailing word of every C (0x0000) */
     unsigned axis_base;          /**< A-command axis numbering: 1 (default) or 0 */
-    uint8_t node_host;           /**< ARCNET node id of the host (0xFF) */
-    uint8_t node_servo;          /**< ARCNET node id of the servo driver (0xFE) */
-    double bit_rate;             /**< ARCNET bit rate (10e6) */
     pa10_joint_table_t joints;   /**< joint table in force (built-in 7C) */
     pa10_limit_params_t limits;  /**< limit checker's assumptions (period set from rate) */
     double offset[PA10_AXES];    /**< rad, user frame = sign * (cabinet angle - offset) */
     int8_t sign[PA10_AXES];      /**< +1 or -1 per axis (docs/api.md "Frames") */
-    bool sim_params_set;         /**< a simulated cabinet (sim:) starts from `sim_params` */
-    pa10_sim_params_t sim_params; /**< the simulator's parameters (<pa10/sim.h>) */
 } pa10_options_t;
 
 /** The lowest cycle rate accepted (Hz): one late cycle stays well inside the cabinet's watchdog. */

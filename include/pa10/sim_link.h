@@ -40,6 +40,20 @@ PA10_API int pa10_sim_link_open(pa10_t *arm, void *storage, size_t size, const c
                                 const pa10_transport_ops_t **ops);
 
 /**
+ * pa10_open_opts(arm, uri, opts), with the simulated cabinet of a `sim:`
+ * in `uri` (also inside a wrapper: `fault:sim:`) built from `params`
+ * instead of the default set of the handle's variant (NULL: the default
+ * set). The URI's own options still win: params=, variant= (its joint
+ * table), watchdog=, lag=, extended=, axis_base=. A URI without `sim:`
+ * ignores `params`. The simulator's parameters live here, not in
+ * pa10_options_t, so a handle carries them only when it runs a
+ * simulator. Returns what pa10_open_opts returns; not thread-safe with
+ * other calls on the same handle (other threads may open their own).
+ */
+PA10_API int pa10_sim_link_open_params(pa10_t *arm, const char *uri, const pa10_options_t *opts,
+                                       const pa10_sim_params_t *params);
+
+/**
  * The model behind an arm opened on `sim:` (also through wrappers such as
  * `fault:sim:`), to set its start state and inputs and read its true state
  * with the <pa10/sim.h> calls; NULL if the arm's transport has none. The

@@ -42,7 +42,7 @@ int ctl_monitor(const ctl_opts_t *o)
         close(lock);
         return CTL_EXIT_FAIL;
     }
-    int rc = pa10_open_opts(&arm, o->uri, &po);
+    int rc = pa10_config_open(&o->cfg, &arm, o->uri, &po);
     if (rc) {
         char m[300];
         ctl_err("cannot open %s: %s", o->uri, ctl_pa10_msg(&arm, rc, m, sizeof m));

@@ -915,7 +915,7 @@ static int serve_setup(server_t *s)
     if (rc)
         return startup_fail(s, rc, err);
     /* the device with the [udp]/[serial] keys of the configuration */
-    rc = pa10_open_opts(&s->arm, s->o->uri, &po);
+    rc = pa10_config_open(&s->o->cfg, &s->arm, s->o->uri, &po);
     if (rc) {
         char m[300];
         snprintf(err, sizeof err, "cannot open %s: %s", s->o->uri,
