@@ -1,11 +1,15 @@
 /*
- * libpa10 configuration files: INI, parsed by inih, every key in one table
- * (docs/configuration.md lists them). See <pa10/config.h>.
+ * libpa10 configuration files: INI, parsed by inih. One key table: every
+ * key names its type (drivers/config_types.c parses and writes it) and
+ * points straight at its field; the transports' sections come from the
+ * driver descriptors, the programs' sections are registered by them
+ * (docs/configuration.md lists every key). See <pa10/config.h>.
  */
 #include <ctype.h>
 #include <errno.h>
 #include <ini.h>
 #include <math.h>
+#include <stdalign.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,368 +18,424 @@
 #include <sys/stat.h>
 
 #include <pa10/config.h>
-#include <pa10/serial.h>
 #include <pa10/sim_link.h>
 
+#include "config_types.h"
 #include "internal.h"
 
-enum type {
-    T_STRING,  /* text up to PA10_CONFIG_PATH_MAX - 1 */
-    T_NUMBER,  /* finite double in [min, max] */
-    T_INTEGER, /* whole number in [min, max] (decimal or 0x hex) */
-    T_BOOL,    /* 0/1, true/false, yes/no, on/off */
-    T_VARIANT, /* 7c or 6c */
-    T_PARAMS,  /* default or worst */
-    T_VECTOR,  /* seven comma-separated numbers, each in [min, max] */
-    T_SERVO_OFF, /* a command word with the brake bit and without the servo bit */
-    T_AXIS_SPEED, /* > 0 and at most the built-in table's speed of the axis */
-    T_AXIS_ACCEL, /* > 0 and at most the built-in table's acceleration of the axis */
-    T_SIGN,    /* 1 or -1 */
-    T_BAUD,    /* one of the serial line rates of docs/transports.md */
-    T_LISTEN   /* pa10-sim's udp://HOST:PORT, pty or serial:pty */
-};
+#define msg pa10_cfg_msg
+#define G PA10_G
 
+/* ---- the library's keys ------------------------------------------------------- */
 
-typedef struct key {
-    const char *section;
-    const char *name;
-    enum type type;
-    double min, max;
-    size_t off;
-    int axis;
-    const char *unit;
-    bool uri; /* a URI option of the driver whose scheme is the section's name */
-} cfg_key_t;
+/* A speed or acceleration may only be lowered below the built-in table's. */
+static bool below_builtin(const pa10_config_key_t *k, const void *field, char *why, size_t cap)
+{
+    pa10_joint_table_t builtin;
+    pa10_joints_default(&builtin, PA10_VARIANT_7C);
+    const unsigned axis = *(const unsigned *)k->arg;
+    const pa10_joint_t *j = &builtin.joint[axis];
+    const bool speed = !strcmp(k->unit, "rad/s");
+    const double top = speed ? j->max_speed : j->max_accel;
+    double d;
+    memcpy(&d, field, sizeof d);
+    if (!(d > 0.0)) {
+        msg(why, cap, "must be above 0");
+        return false;
+    }
+    if (d > top) {
+        msg(why, cap, "%s is above the built-in %s of %s (%s %s): a configuration may only lower it",
+            G(d), speed ? "maximum speed" : "maximum acceleration", j->name, G(top), k->unit);
+        return false;
+    }
+    return true;
+}
+
+/* The servo-off word brakes and switches the servo off. */
+static bool servo_off(const pa10_config_key_t *k, const void *field, char *why, size_t cap)
+{
+    (void)k;
+    uint16_t w;
+    memcpy(&w, field, sizeof w);
+    if ((w & PA10_CW_SERVO) || !(w & PA10_CW_BRAKE)) {
+        msg(why, cap, "must set the brake bit (0x0001) and clear the servo bit (0x0002)");
+        return false;
+    }
+    return true;
+}
+
+static const unsigned axis_no[PA10_AXES] = {0, 1, 2, 3, 4, 5, 6};
 
 #define V(field) offsetof(pa10_config_values_t, field)
-#define AXIS(sec, i)                                                                  \
-    {sec, "max_speed", T_AXIS_SPEED, 0, 0, V(max_speed[i]), i, "rad/s", false},             \
-    {sec, "max_accel", T_AXIS_ACCEL, 0, 0, V(max_accel[i]), i, "rad/s^2", false},           \
-    {sec, "offset", T_NUMBER, -3.141592653589793, 3.141592653589793, V(offset[i]), i, "rad", false}, \
-    {sec, "sign", T_SIGN, -1, 1, V(sign[i]), i, "", false}
+#define O(field) offsetof(pa10_config_values_t, opt.field)
+#define KEY(name, type, min, max, unit, off) {name, type, min, max, unit, off, NULL, NULL, NULL}
+#define REAL(name, min, max, unit, off) KEY(name, PA10_CONFIG_REAL, min, max, unit, off)
+#define AXIS_KEYS(i)                                                                           \
+    {"max_speed", PA10_CONFIG_REAL, 0, INFINITY, "rad/s", O(joints.joint[i].max_speed), NULL,     \
+     below_builtin, &axis_no[i]},                                                              \
+    {"max_accel", PA10_CONFIG_REAL, 0, INFINITY, "rad/s^2", O(joints.joint[i].max_accel), NULL,   \
+     below_builtin, &axis_no[i]},                                                              \
+    REAL("offset", -3.141592653589793, 3.141592653589793, "rad", O(offset[i])),                \
+    KEY("sign", PA10_CONFIG_SIGN, -1, 1, "", O(sign[i]))
 
-static const cfg_key_t keys[] = {
-    {"arm", "device", T_STRING, 0, 0, V(device), -1, "URI", false},
-    {"arm", "rate", T_NUMBER, 1, 20000, V(rate), -1, "Hz", false},
-    {"arm", "variant", T_VARIANT, 0, 0, V(variant), -1, "", false},
-    {"arm", "standby", T_VECTOR, -4.72, 4.72, V(standby), -1, "rad", false},
-    {"arm", "init_speed", T_NUMBER, 0.01, 1, V(init_speed), -1, "fraction", false},
-    {"arm", "setpoint_timeout", T_NUMBER, 0.002, 60, V(setpoint_timeout), -1, "s", false},
-    {"arm", "reply_deadline", T_NUMBER, 0.05, 1, V(reply_deadline), -1, "fraction", false},
-    {"arm", "missed_replies", T_INTEGER, 1, 100, V(missed_replies), -1, "replies", false},
-    {"arm", "brake_dwell", T_NUMBER, 0, 10, V(brake_dwell), -1, "s", false},
-    {"arm", "servo_on_dwell", T_NUMBER, 0, 10, V(servo_on_dwell), -1, "s", false},
-    {"arm", "servo_off_dwell", T_NUMBER, 0, 10, V(servo_off_dwell), -1, "s", false},
-    {"arm", "hold_gain", T_NUMBER, 0.1, 100, V(hold_gain), -1, "1/s", false},
-    {"arm", "hold_speed", T_NUMBER, 0.001, 1, V(hold_speed), -1, "fraction", false},
-    {"arm", "speed_scale", T_NUMBER, 0.001, 1, V(speed_scale), -1, "fraction", false},
-    {"arm", "servo_off_word", T_SERVO_OFF, 0, 0xFFFF, V(servo_off_word), -1, "word", false},
-    {"arm", "trailer_word", T_INTEGER, 0, 0xFFFF, V(trailer_word), -1, "word", false},
-    {"arm", "axis_base", T_INTEGER, 0, 1, V(axis_base), -1, "", false},
-    AXIS("S1", 0), AXIS("S2", 1), AXIS("S3", 2), AXIS("E1", 3),
-    AXIS("E2", 4), AXIS("W1", 5), AXIS("W2", 6),
-    {"sim", "params", T_PARAMS, 0, 0, V(sim_params), -1, "", false},
-    {"sim", "watchdog", T_NUMBER, 0.001, 10, V(sim_watchdog), -1, "s", false},
-    {"sim", "lag", T_NUMBER, 0, 1, V(sim_lag), -1, "s", false},
-    {"sim", "brake_engage_delay", T_NUMBER, 0, 1, V(sim_brake_engage_delay), -1, "s", false},
-    {"sim", "brake_release_delay", T_NUMBER, 0, 1, V(sim_brake_release_delay), -1, "s", false},
-    {"sim", "extended_reply", T_BOOL, 0, 1, V(sim_extended_reply), -1, "", false},
-    {"sim", "axis_base", T_INTEGER, 0, 1, V(sim_axis_base), -1, "", false},
-    {"session", "runtime_dir", T_STRING, 0, 0, V(runtime_dir), -1, "path", false},
-    {"session", "trace", T_STRING, 0, 0, V(trace), -1, "path", false},
-    {"session", "priority", T_INTEGER, 0, 99, V(session_priority), -1, "", false},
-    {"udp", "timeout", T_NUMBER, 0, 10, V(udp_timeout), -1, "s", true},
-    {"udp", "max_rate", T_NUMBER, 0, 1e6, V(udp_max_rate), -1, "Hz", true},
-    {"serial", "baud", T_BAUD, 9600, 4000000, V(serial_baud), -1, "baud", true},
-    {"serial", "timeout", T_NUMBER, 0, 10, V(serial_timeout), -1, "s", true},
-    {"serial", "low_latency", T_BOOL, 0, 1, V(serial_low_latency), -1, "", true},
-    {"pa10-sim", "listen", T_LISTEN, 0, 0, V(pa10sim_listen), -1, "URI", false},
-    {"pa10-sim", "ready_file", T_STRING, 0, 0, V(pa10sim_ready_file), -1, "path", false},
-    {"pa10-sim", "state_file", T_STRING, 0, 0, V(pa10sim_state_file), -1, "path", false},
-    {"pa10-sim", "fault", T_STRING, 0, 0, V(pa10sim_fault), -1, "", false},
-    {"pa10-sim", "priority", T_INTEGER, 0, 99, V(pa10sim_priority), -1, "", false},
-    {"pa10-sim", "duration", T_NUMBER, 0, 1e6, V(pa10sim_duration), -1, "s", false},
-    {"pa10-sim", "quiet", T_BOOL, 0, 1, V(pa10sim_quiet), -1, "", false},
+static const pa10_config_key_t arm_keys[] = {
+    KEY("device", PA10_CONFIG_URI, 0, 0, "URI", V(device)),
+    REAL("rate", 1, 20000, "Hz", O(rate)),
+    {"variant", PA10_CONFIG_CHOICE, 0, 0, "", V(variant), "7c|6c", NULL, NULL},
+    KEY("standby", PA10_CONFIG_ANGLES, -4.72, 4.72, "rad", O(standby)),
+    REAL("init_speed", 0.01, 1, "fraction", O(init_speed)),
+    KEY("setpoint_timeout", PA10_CONFIG_DURATION, 0.002, 60, "s", O(setpoint_timeout)),
+    REAL("reply_deadline", 0.05, 1, "fraction", O(reply_deadline)),
+    KEY("missed_replies", PA10_CONFIG_UINT, 1, 100, "replies", O(missed_replies)),
+    KEY("brake_dwell", PA10_CONFIG_DURATION, 0, 10, "s", O(brake_dwell)),
+    KEY("servo_on_dwell", PA10_CONFIG_DURATION, 0, 10, "s", O(servo_on_dwell)),
+    KEY("servo_off_dwell", PA10_CONFIG_DURATION, 0, 10, "s", O(servo_off_dwell)),
+    REAL("hold_gain", 0.1, 100, "1/s", O(hold_gain)),
+    REAL("hold_speed", 0.001, 1, "fraction", O(hold_speed)),
+    REAL("speed_scale", 0.001, 1, "fraction", V(speed_scale)),
+    {"servo_off_word", PA10_CONFIG_WORD, 0, 0xFFFF, "word", O(servo_off_word), NULL, servo_off,
+     NULL},
+    KEY("trailer_word", PA10_CONFIG_WORD, 0, 0xFFFF, "word", O(trailer_word)),
+    KEY("axis_base", PA10_CONFIG_UINT, 0, 1, "", O(axis_base)),
+};
+static const pa10_config_key_t axis_keys[PA10_AXES][4] = {
+    {AXIS_KEYS(0)}, {AXIS_KEYS(1)}, {AXIS_KEYS(2)}, {AXIS_KEYS(3)},
+    {AXIS_KEYS(4)}, {AXIS_KEYS(5)}, {AXIS_KEYS(6)},
+};
+static const pa10_config_key_t sim_keys[] = {
+    {"params", PA10_CONFIG_CHOICE, 0, 0, "", V(sim_params), "default|worst", NULL, NULL},
+    KEY("watchdog", PA10_CONFIG_DURATION, 0.001, 10, "s", V(sim_watchdog)),
+    KEY("lag", PA10_CONFIG_DURATION, 0, 1, "s", V(sim_lag)),
+    KEY("brake_engage_delay", PA10_CONFIG_DURATION, 0, 1, "s", V(sim_brake_engage_delay)),
+    KEY("brake_release_delay", PA10_CONFIG_DURATION, 0, 1, "s", V(sim_brake_release_delay)),
+    KEY("extended_reply", PA10_CONFIG_BOOL, 0, 1, "", V(sim_extended_reply)),
+    KEY("axis_base", PA10_CONFIG_UINT, 0, 1, "", V(sim_axis_base)),
 };
 
-/* Keys whose value is text (the others are doubles, or the int variant/params). */
-static bool is_text(const cfg_key_t *k)
+#define COUNT(a) (sizeof(a) / sizeof((a)[0]))
+
+/* The library's sections in listing order (the transports' follow, then the programs'). */
+static const struct lib_section {
+    const char *name;
+    const pa10_config_key_t *keys;
+    unsigned n;
+} lib_sections[] = {
+    {"arm", arm_keys, COUNT(arm_keys)},
+    {"S1", axis_keys[0], 4}, {"S2", axis_keys[1], 4}, {"S3", axis_keys[2], 4},
+    {"E1", axis_keys[3], 4}, {"E2", axis_keys[4], 4}, {"W1", axis_keys[5], 4},
+    {"W2", axis_keys[6], 4},
+    {"sim", sim_keys, COUNT(sim_keys)},
+};
+
+/* ---- the transports' keys: their descriptors' options ----------------------------- */
+
+/* Only a driver's options that a configuration can hold are its keys. */
+static pa10_config_type_t opt_type(pa10_opt_type_t t)
 {
-    return k->type == T_STRING || k->type == T_LISTEN;
+    switch (t) {
+    case PA10_OPT_BOOL:
+        return PA10_CONFIG_BOOL;
+    case PA10_OPT_UINT:
+        return PA10_CONFIG_ULONG;
+    case PA10_OPT_REAL:
+        return PA10_CONFIG_REAL;
+    case PA10_OPT_DURATION:
+        return PA10_CONFIG_DURATION;
+    default:
+        return PA10_CONFIG_TEXT;
+    }
 }
 
-#define NKEYS (sizeof keys / sizeof keys[0])
-_Static_assert(NKEYS <= PA10_CONFIG_KEYS, "the origin table must hold every key");
-
-/* A number as %g writes it in the C locale, for messages (a buffer per use). */
-#define G(d) pa10_num_format((char[32]){0}, 32, 6, (d))
-
-static void msg(char *err, size_t cap, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
-
-static void msg(char *err, size_t cap, const char *fmt, ...)
+static size_t opt_member(pa10_opt_type_t t)
 {
-    if (!err || !cap)
-        return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, cap, fmt, ap);
-    va_end(ap);
+    if (t == PA10_OPT_BOOL)
+        return offsetof(pa10_opt_value_t, b);
+    if (t == PA10_OPT_UINT)
+        return offsetof(pa10_opt_value_t, u);
+    return offsetof(pa10_opt_value_t, d);
 }
 
-static double *num(pa10_config_values_t *v, const cfg_key_t *k)
+/* The driver's own check of a value (e.g. a line rate the platform has). */
+static bool driver_check(const pa10_config_key_t *k, const void *field, char *why, size_t cap)
 {
-    return (double *)(void *)((char *)v + k->off);
+    const pa10_driver_opt_t *o = k->arg;
+    pa10_opt_value_t v;
+    memset(&v, 0, sizeof v);
+    memcpy((char *)&v + opt_member(o->type), field, pa10_cfg_type(opt_type(o->type))->size);
+    if (!o->check || o->check(&v) == PA10_OK)
+        return true;
+    char text[40];
+    pa10_cfg_type(opt_type(o->type))->format(k, field, text, sizeof text);
+    msg(why, cap, "%s is not a supported %s (docs/transports.md lists them)", text, o->key);
+    return false;
 }
 
-static char *str(pa10_config_values_t *v, const cfg_key_t *k)
+/* A section of the files: the library's, a transport's or a program's. */
+typedef struct sect {
+    const char *name;
+    const pa10_config_key_t *keys; /* NULL for a transport: from drv */
+    const pa10_driver_t *drv;
+    unsigned n;
+    unsigned tbase; /* a transport's first slot in v.transport */
+    char *base;     /* where the offsets point */
+    const pa10_config_section_t *reg;
+} sect_t;
+
+/* Key j of section s (a transport's made from its descriptor). */
+static pa10_config_key_t key_of(const sect_t *s, unsigned j)
 {
-    return (char *)v + k->off;
+    if (s->keys)
+        return s->keys[j];
+    const pa10_driver_opt_t *o = &s->drv->opts[j];
+    pa10_config_key_t k = {o->key, opt_type(o->type), o->min, o->max,
+                           o->type == PA10_OPT_DURATION ? "s" : "",
+                           V(transport) + (s->tbase + j) * sizeof(pa10_opt_value_t) +
+                               opt_member(o->type),
+                           NULL, driver_check, o};
+    return k;
 }
 
-static const void *field(const pa10_config_values_t *v, const cfg_key_t *k)
+/* Section number n in listing order into *s; false past the last. */
+static bool sect_at(const pa10_config_t *c, unsigned n, sect_t *s);
+
+typedef struct kref {
+    sect_t s;
+    pa10_config_key_t k;
+    void *field;
+} kref_t;
+
+/* Key number i (listing order) of c; false past the last. */
+static bool key_at(const pa10_config_t *c, unsigned i, kref_t *r)
 {
-    return (const char *)v + k->off;
+    sect_t s;
+    for (unsigned n = 0; sect_at(c, n, &s); n++) {
+        if (i < s.n) {
+            r->s = s;
+            r->k = key_of(&s, i);
+            r->field = s.base + r->k.offset;
+            return true;
+        }
+        i -= s.n;
+    }
+    return false;
+}
+
+/* The transports' sections, in registry order; *tbase counts their slots. */
+static bool transport_sect(unsigned n, sect_t *s)
+{
+    size_t nd;
+    const pa10_driver_t *const *d = pa10_drivers(&nd);
+    unsigned tbase = 0;
+    for (size_t i = 0; i < nd; i++) {
+        if (!d[i]->section || tbase + d[i]->nopts > PA10_CONFIG_TRANSPORT_KEYS)
+            continue;
+        if (n-- == 0) {
+            *s = (sect_t){d[i]->section, NULL, d[i], (unsigned)d[i]->nopts, tbase, NULL, NULL};
+            return true;
+        }
+        tbase += (unsigned)d[i]->nopts;
+    }
+    return false;
+}
+
+/* Listing order: the library's, the transports', each registered section before the one it names. */
+static bool fixed_sect(unsigned n, sect_t *s)
+{
+    if (n < COUNT(lib_sections)) {
+        const struct lib_section *l = &lib_sections[n];
+        *s = (sect_t){l->name, l->keys, NULL, l->n, 0, NULL, NULL};
+        return true;
+    }
+    return transport_sect(n - (unsigned)COUNT(lib_sections), s);
+}
+
+static void reg_sect(const pa10_config_section_t *g, sect_t *s)
+{
+    *s = (sect_t){g->name, g->keys, NULL, g->nkeys, 0, g->values, g};
+}
+
+static bool sect_at(const pa10_config_t *c, unsigned n, sect_t *s)
+{
+    sect_t f;
+    bool placed[PA10_CONFIG_SECTIONS_MAX] = {false};
+    for (unsigned m = 0; fixed_sect(m, &f); m++) {
+        for (unsigned r = 0; r < c->nsections; r++) {
+            const pa10_config_section_t *g = c->sections[r];
+            if (!g->before || strcasecmp(g->before, f.name))
+                continue;
+            placed[r] = true;
+            if (n-- == 0) {
+                reg_sect(g, s);
+                return true;
+            }
+        }
+        if (n-- == 0) {
+            *s = f;
+            s->base = (char *)(uintptr_t)&c->v;
+            return true;
+        }
+    }
+    for (unsigned r = 0; r < c->nsections; r++) {
+        if (!placed[r] && n-- == 0) {
+            reg_sect(c->sections[r], s);
+            return true;
+        }
+    }
+    return false;
+}
+
+unsigned pa10_config_keys(const pa10_config_t *c)
+{
+    unsigned n = 0;
+    sect_t s;
+    for (unsigned m = 0; c ? sect_at(c, m, &s) : fixed_sect(m, &s); m++)
+        n += s.n;
+    return n;
 }
 
 unsigned pa10_config_key_count(void)
 {
-    return (unsigned)NKEYS;
+    return pa10_config_keys(NULL);
 }
+
+/* The key "section", "name" of c: its index and reference, or -1. */
+static int find_key(const pa10_config_t *c, const char *section, const char *name, kref_t *r)
+{
+    kref_t k;
+    for (unsigned i = 0; key_at(c, i, &k); i++) {
+        if (!strcasecmp(k.s.name, section) && !strcmp(k.k.name, name)) {
+            if (r)
+                *r = k;
+            return (int)i;
+        }
+    }
+    return -1;
+}
+
+static bool known_section(const pa10_config_t *c, const char *section)
+{
+    sect_t s;
+    for (unsigned m = 0; sect_at(c, m, &s); m++)
+        if (!strcasecmp(s.name, section))
+            return true;
+    return false;
+}
+
+int pa10_config_index(const pa10_config_t *c, const char *key)
+{
+    if (!c || !key)
+        return -1;
+    const char *dot = strchr(key, '.');
+    char section[32];
+    if (!dot || (size_t)(dot - key) >= sizeof section)
+        return -1;
+    memcpy(section, key, (size_t)(dot - key));
+    section[dot - key] = '\0';
+    return find_key(c, section, dot + 1, NULL);
+}
+
+/* The index of a library key known to exist. */
+static unsigned index_of(const pa10_config_t *c, const char *section, const char *name)
+{
+    int i = find_key(c, section, name, NULL);
+    return i < 0 ? 0 : (unsigned)i;
+}
+
+/* Parse text for key r into scratch; false with a sentence in why. */
+static bool parse_key(const kref_t *r, const char *text, void *scratch, char *why, size_t cap)
+{
+    const pa10_cfg_type_t *t = pa10_cfg_type(r->k.type);
+    return t && t->parse(&r->k, text, scratch, why, cap) &&
+           (!r->k.check || r->k.check(&r->k, scratch, why, cap));
+}
+
+/* A field's worth of scratch space, aligned for any field. */
+typedef union scratch {
+    char text[PA10_CONFIG_PATH_MAX];
+    double vec[PA10_AXES];
+    unsigned long ul;
+    max_align_t align;
+} scratch_t;
+
+static void commit(const kref_t *r, const scratch_t *s)
+{
+    memcpy(r->field, s, pa10_cfg_type(r->k.type)->size);
+}
+
+/* ---- defaults and registration ------------------------------------------------- */
 
 int pa10_config_init(pa10_config_t *c)
 {
     if (!c)
         return PA10_EINVAL;
     memset(c, 0, sizeof *c);
-    pa10_options_t o;
-    pa10_options_default(&o);
-    pa10_sim_params_t sp;
-    pa10_sim_params_default(&sp, PA10_VARIANT_7C);
     pa10_config_values_t *v = &c->v;
     snprintf(v->device, sizeof v->device, "%s:", pa10_sim_driver.scheme);
-    v->rate = o.rate;
-    v->variant = 7;
-    v->init_speed = o.init_speed;
-    v->setpoint_timeout = o.setpoint_timeout;
-    v->reply_deadline = o.reply_deadline;
-    v->missed_replies = o.missed_replies;
-    v->brake_dwell = o.brake_dwell;
-    v->servo_on_dwell = o.servo_on_dwell;
-    v->servo_off_dwell = o.servo_off_dwell;
-    v->hold_gain = o.hold_gain;
-    v->hold_speed = o.hold_speed;
+    pa10_options_default(&v->opt);
     v->speed_scale = 1.0;
-    v->servo_off_word = o.servo_off_word;
-    v->trailer_word = o.trailer_word;
-    v->axis_base = o.axis_base;
-    for (int i = 0; i < PA10_AXES; i++) {
-        v->max_speed[i] = o.joints.joint[i].max_speed;
-        v->max_accel[i] = o.joints.joint[i].max_accel;
-        v->sign[i] = 1;
-    }
+    pa10_sim_params_t sp;
+    pa10_sim_params_default(&sp, PA10_VARIANT_7C);
     v->sim_watchdog = sp.watchdog;
     v->sim_lag = sp.lag[0];
     v->sim_brake_engage_delay = sp.brake_engage_delay;
     v->sim_brake_release_delay = sp.brake_release_delay;
+    v->sim_extended_reply = sp.extended_reply;
     v->sim_axis_base = sp.axis_base;
-    v->session_priority = 20;
-    v->serial_baud = 3000000;
-    v->serial_low_latency = 1;
-    strcpy(v->pa10sim_listen, "udp://127.0.0.1:7010");
+    /* the transports' defaults, as their descriptors give them */
+    sect_t s;
+    for (unsigned m = 0; transport_sect(m, &s); m++) {
+        for (unsigned j = 0; j < s.n; j++) {
+            kref_t r = {s, key_of(&s, j), NULL};
+            r.field = (char *)v + r.k.offset;
+            scratch_t tmp;
+            if (r.s.drv->opts[j].def && parse_key(&r, r.s.drv->opts[j].def, &tmp, NULL, 0))
+                commit(&r, &tmp);
+        }
+    }
     return PA10_OK;
 }
 
-static const cfg_key_t *find_key(const char *section, const char *name, unsigned *index)
+static size_t registered_bytes(const pa10_config_t *c)
 {
-    for (unsigned i = 0; i < NKEYS; i++) {
-        if (!strcasecmp(keys[i].section, section) && !strcmp(keys[i].name, name)) {
-            *index = i;
-            return &keys[i];
-        }
-    }
-    return NULL;
+    size_t n = 0;
+    for (unsigned r = 0; r < c->nsections; r++)
+        n += c->sections[r]->size;
+    return n;
 }
 
-static bool known_section(const char *section)
+int pa10_config_register(pa10_config_t *c, const pa10_config_section_t *s)
 {
-    for (unsigned i = 0; i < NKEYS; i++)
-        if (!strcasecmp(keys[i].section, section))
-            return true;
-    return false;
+    if (!c || !s || !s->name || !s->values || (!s->keys && s->nkeys) || c->nfiles ||
+        known_section(c, s->name))
+        return PA10_EINVAL;
+    for (unsigned i = 0; i < PA10_CONFIG_KEYS; i++)
+        if (c->set[i])
+            return PA10_EINVAL;
+    for (unsigned j = 0; j < s->nkeys; j++) {
+        const pa10_cfg_type_t *t = pa10_cfg_type(s->keys[j].type);
+        if (!t || s->keys[j].offset + t->size > s->size)
+            return PA10_EINVAL;
+    }
+    if (c->nsections >= PA10_CONFIG_SECTIONS_MAX ||
+        pa10_config_keys(c) + s->nkeys > PA10_CONFIG_KEYS ||
+        registered_bytes(c) + s->size > PA10_CONFIG_SECTION_BYTES)
+        return PA10_ENOSPC;
+    c->sections[c->nsections++] = s;
+    return PA10_OK;
 }
 
-/* Parse one number strictly; false if it is not a finite number. */
-static bool parse_number(const char *s, double *out, const char **end)
+/*
+ * The sections of the programs that share the files with every program
+ * linking libpa10 (pa10ctl's [session], pa10-sim's [pa10-sim]): a program
+ * that did not register one passes over it; any other unknown section is
+ * an error (a misspelt [arm] must not go unnoticed).
+ */
+static bool program_section(const char *name)
 {
-    return pa10_num_parse(s, out, end) == PA10_OK;
-}
-
-/* A whole number in decimal (a leading zero is not octal); `hex` also takes 0x. */
-static bool parse_whole(const char *s, bool hex, double *out)
-{
-    if (!*s || *s == '+')
-        return false;
-    const char *digits = *s == '-' ? s + 1 : s;
-    int base = 10;
-    if (digits[0] == '0' && (digits[1] == 'x' || digits[1] == 'X')) {
-        if (!hex)
-            return false;
-        base = 16;
-        digits += 2;
-    }
-    /* strtol would skip spaces and a second sign, and take "0x" as 0. */
-    if (!(base == 16 ? isxdigit((unsigned char)*digits) : isdigit((unsigned char)*digits)))
-        return false;
-    char *e;
-    errno = 0;
-    long l = strtol(s, &e, base);
-    if (*e || errno == ERANGE)
-        return false;
-    *out = (double)l;
-    return true;
-}
-
-/* Parse `value` for key k into v; on error write what is wrong (no location) into why. */
-static bool parse_value(const cfg_key_t *k, const char *value, pa10_config_values_t *v, char *why,
-                        size_t cap)
-{
-    pa10_joint_table_t builtin;
-    pa10_joints_default(&builtin, PA10_VARIANT_7C);
-    double d;
-    const char *end;
-    switch (k->type) {
-    case T_STRING:
-    case T_LISTEN:
-        if (!*value || strlen(value) >= PA10_CONFIG_PATH_MAX) {
-            msg(why, cap, "must be 1 to %d characters", PA10_CONFIG_PATH_MAX - 1);
-            return false;
-        }
-        if (k->type == T_LISTEN && strcmp(value, "pty") && strcmp(value, "serial:pty") &&
-            (strncmp(value, "udp://", 6) || !strchr(value + 6, ':') || value[6] == ':')) {
-            msg(why, cap, "must be udp://HOST:PORT, pty or serial:pty");
-            return false;
-        }
-        strcpy(str(v, k), value);
-        return true;
-    case T_BAUD:
-        if (!parse_whole(value, false, &d)) {
-            msg(why, cap, "must be a whole number");
-            return false;
-        }
-        if (d > 0 && d <= 4e9 && pa10_serial_baud_supported((unsigned long)d)) {
-            *num(v, k) = d;
+    static const char *const programs[] = {"session", "pa10-sim"};
+    for (size_t i = 0; i < COUNT(programs); i++)
+        if (!strcasecmp(name, programs[i]))
             return true;
-        }
-        msg(why, cap, "%s is not a line rate %s: supports (docs/transports.md lists them)",
-            G(d), pa10_serial_driver.scheme);
-        return false;
-    case T_VARIANT:
-        if (!strcasecmp(value, "7c") || !strcasecmp(value, "6c")) {
-            *(int *)(void *)((char *)v + k->off) = value[0] - '0';
-            return true;
-        }
-        msg(why, cap, "must be 7c or 6c");
-        return false;
-    case T_PARAMS:
-        if (!strcmp(value, "default") || !strcmp(value, "worst")) {
-            *(int *)(void *)((char *)v + k->off) = value[0] == 'w';
-            return true;
-        }
-        msg(why, cap, "must be default or worst");
-        return false;
-    case T_BOOL: {
-        static const char *const yes[] = {"1", "true", "yes", "on"};
-        static const char *const no[] = {"0", "false", "no", "off"};
-        for (int i = 0; i < 4; i++) {
-            if (!strcasecmp(value, yes[i]) || !strcasecmp(value, no[i])) {
-                *num(v, k) = !strcasecmp(value, yes[i]);
-                return true;
-            }
-        }
-        msg(why, cap, "must be a boolean (1/0, true/false, yes/no, on/off)");
-        return false;
-    }
-    case T_VECTOR: {
-        double vec[PA10_AXES];
-        const char *p = value;
-        for (int i = 0; i < PA10_AXES; i++) {
-            while (*p == ' ' || *p == '\t')
-                p++;
-            if (!parse_number(p, &vec[i], &end)) {
-                msg(why, cap, "must be seven comma-separated numbers");
-                return false;
-            }
-            if (vec[i] < k->min || vec[i] > k->max) {
-                msg(why, cap, "value %d (%s) out of range [%s, %s] %s", i + 1, G(vec[i]),
-                    G(k->min), G(k->max), k->unit);
-                return false;
-            }
-            p = end;
-            while (*p == ' ' || *p == '\t')
-                p++;
-            if (i < PA10_AXES - 1 && *p++ != ',') {
-                msg(why, cap, "must be seven comma-separated numbers");
-                return false;
-            }
-        }
-        if (*p) {
-            msg(why, cap, "must be seven comma-separated numbers");
-            return false;
-        }
-        memcpy(num(v, k), vec, sizeof vec);
-        return true;
-    }
-    case T_INTEGER:
-    case T_SERVO_OFF:
-    case T_SIGN:
-        if (!parse_whole(value, k->type == T_SERVO_OFF || !strcmp(k->name, "trailer_word"),
-                         &d)) {
-            msg(why, cap, "must be a whole number");
-            return false;
-        }
-        if (k->type == T_SIGN && d != 1 && d != -1) {
-            msg(why, cap, "must be 1 or -1");
-            return false;
-        }
-        if (d < k->min || d > k->max) {
-            msg(why, cap, "out of range [%s, %s]", G(k->min), G(k->max));
-            return false;
-        }
-        if (k->type == T_SERVO_OFF &&
-            (((unsigned)d & PA10_CW_SERVO) || !((unsigned)d & PA10_CW_BRAKE))) {
-            msg(why, cap, "must set the brake bit (0x0001) and clear the servo bit (0x0002)");
-            return false;
-        }
-        *num(v, k) = d;
-        return true;
-    case T_NUMBER:
-    case T_AXIS_SPEED:
-    case T_AXIS_ACCEL:
-        if (!parse_number(value, &d, &end) || *end) {
-            msg(why, cap, "must be a number");
-            return false;
-        }
-        if (k->type == T_NUMBER && (d < k->min || d > k->max)) {
-            msg(why, cap, "%s out of range [%s, %s] %s", G(d), G(k->min), G(k->max), k->unit);
-            return false;
-        }
-        if (k->type != T_NUMBER) {
-            const pa10_joint_t *j = &builtin.joint[k->axis];
-            double top = k->type == T_AXIS_SPEED ? j->max_speed : j->max_accel;
-            if (!(d > 0.0)) {
-                msg(why, cap, "must be above 0");
-                return false;
-            }
-            if (d > top) {
-                msg(why, cap, "%s is above the built-in %s of %s (%s %s): a configuration may only lower it",
-                    G(d), k->type == T_AXIS_SPEED ? "maximum speed" : "maximum acceleration",
-                    j->name, G(top), k->unit);
-                return false;
-            }
-        }
-        *num(v, k) = d;
-        return true;
-    }
     return false;
 }
 
@@ -387,7 +447,7 @@ typedef struct load {
     unsigned char file;
     FILE *f;
     unsigned line;
-    bool seen[NKEYS];
+    bool seen[PA10_CONFIG_KEYS];
     char *err;
     size_t cap;
     bool failed;
@@ -398,7 +458,8 @@ typedef struct load {
 } load_t;
 
 /* Record the first error of a load as "FILE:LINE: what" (later ones are dropped). */
-static void fail(load_t *l, unsigned line, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static void fail(load_t *l, unsigned line, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
 
 static void fail(load_t *l, unsigned line, const char *fmt, ...)
 {
@@ -416,11 +477,10 @@ static void fail(load_t *l, unsigned line, const char *fmt, ...)
 
 /*
  * Check a [section] line as inih will read it: the name runs from '[' to
- * ']' (a ';' after a space starts a comment first, a syntax error for inih).
- * inih calls the handler only for keys, so an unknown section with no key
- * in it would otherwise pass unnoticed. An indented line after a key is not
- * a section for inih but the continuation of that key's value (the handler
- * refuses it).
+ * ']' (a ';' after a space starts a comment first, a syntax error for inih);
+ * an empty name is refused. An indented line after a key is not a section
+ * for inih but the continuation of that key's value (the handler refuses
+ * it).
  */
 static void section_line(load_t *l, const char *raw)
 {
@@ -434,16 +494,13 @@ static void section_line(load_t *l, const char *raw)
         end++;
     if (*end != ']')
         return; /* inih's syntax error */
-    char name[16];
+    char name[64];
     size_t n = (size_t)(end - (p + 1));
-    if (n >= sizeof name) {
+    snprintf(name, sizeof name, "%.*s", (int)n, p + 1);
+    if (n >= sizeof name || !(known_section(l->c, name) || program_section(name)))
         fail(l, l->line, "unknown section [%.*s]", (int)n, p + 1);
-        return;
-    }
-    memcpy(name, p + 1, n);
-    name[n] = '\0';
-    if (!known_section(name))
-        fail(l, l->line, "unknown section [%s]", name);
+    /* a program's section that no one registered here: the handler passes
+     * over its keys */
     l->last_key = 0;
 }
 
@@ -469,42 +526,11 @@ static char *reader(char *s, int n, void *stream)
     return r;
 }
 
-static int handler(void *user, const char *section, const char *name, const char *value)
+/* inih strips comments after ';'; a '#' after a space or tab starts one too
+ * (docs/configuration.md). A '#' inside a word stays (fault:sim:#drop=...). */
+static void strip_comment(const char *value, char *text, size_t cap)
 {
-    load_t *l = user;
-    if (l->failed)
-        return 0;
-    unsigned i;
-    const cfg_key_t *k = find_key(section, name, &i);
-    /* inih reads an indented line after a key as more of that key's value
-     * (called again with the same name): not a format libpa10 has. */
-    if (k && l->indented && l->last_key == i + 1) {
-        fail(l, l->line,
-             "syntax error: an indented line continues the value of '%s' (multi-line values "
-             "are not supported; remove the indentation)",
-             name);
-        return 0;
-    }
-    if (k)
-        l->last_key = i + 1;
-    if (!k) {
-        if (!*section)
-            fail(l, l->line, "key '%s' outside any section (start with [arm])", name);
-        else if (!known_section(section))
-            fail(l, l->line, "unknown section [%s]", section);
-        else
-            fail(l, l->line, "unknown key '%s' in section [%s]", name, section);
-        return 0;
-    }
-    if (l->seen[i]) {
-        fail(l, l->line, "duplicate key '%s' in section [%s]", name, section);
-        return 0;
-    }
-    l->seen[i] = true;
-    /* inih strips comments after ';'; a '#' after a space or tab starts one
-     * too (docs/configuration.md). A '#' inside a word stays (fault:sim:#drop=...). */
-    char text[INI_MAX_LINE];
-    snprintf(text, sizeof text, "%s", value);
+    snprintf(text, cap, "%s", value);
     for (char *p = text; *p; p++) {
         if (*p == '#' && p > text && (p[-1] == ' ' || p[-1] == '\t')) {
             *p = '\0';
@@ -513,28 +539,80 @@ static int handler(void *user, const char *section, const char *name, const char
     }
     for (size_t n = strlen(text); n > 0 && (text[n - 1] == ' ' || text[n - 1] == '\t'); n--)
         text[n - 1] = '\0';
-    value = text;
-    /* The command line is over every file, whichever is read first: a value
-     * set from it is kept (the file's is still checked). */
-    pa10_config_values_t scratch, *dst = &l->c->v;
-    const bool keep = l->c->set[i] && (l->c->origin[i].source == PA10_CONFIG_COMMAND_LINE ||
-                                       l->c->origin[i].source == PA10_CONFIG_ENVIRONMENT);
-    if (keep) {
-        scratch = l->c->v;
-        dst = &scratch;
-    }
-    char why[160];
-    if (!parse_value(k, value, dst, why, sizeof why)) {
-        fail(l, l->line, "%s.%s: %s", k->section, k->name, why);
+}
+
+/* A key with no entry: outside any section, unknown in a known one, or another program's. */
+static int unknown_key(load_t *l, const char *section, const char *name)
+{
+    if (!*section)
+        fail(l, l->line, "key '%s' outside any section (start with [arm])", name);
+    else if (known_section(l->c, section))
+        fail(l, l->line, "unknown key '%s' in section [%s]", name, section);
+    else if (!program_section(section))
+        fail(l, l->line, "unknown section [%s]", section);
+    else
+        return 1; /* a section another program registers: passed over */
+    return 0;
+}
+
+static int handler(void *user, const char *section, const char *name, const char *value)
+{
+    load_t *l = user;
+    if (l->failed)
+        return 0;
+    kref_t r;
+    const int i = find_key(l->c, section, name, &r);
+    if (i < 0)
+        return unknown_key(l, section, name);
+    /* inih reads an indented line after a key as more of that key's value
+     * (called again with the same name): not a format libpa10 has. */
+    if (l->indented && l->last_key == (unsigned)i + 1) {
+        fail(l, l->line,
+             "syntax error: an indented line continues the value of '%s' (multi-line values "
+             "are not supported; remove the indentation)",
+             name);
         return 0;
     }
-    if (keep)
+    l->last_key = (unsigned)i + 1;
+    if (l->seen[i]) {
+        fail(l, l->line, "duplicate key '%s' in section [%s]", name, section);
+        return 0;
+    }
+    l->seen[i] = true;
+    char text[INI_MAX_LINE];
+    strip_comment(value, text, sizeof text);
+    scratch_t tmp;
+    char why[160];
+    if (!parse_key(&r, text, &tmp, why, sizeof why)) {
+        fail(l, l->line, "%s.%s: %s", r.s.name, r.k.name, why);
+        return 0;
+    }
+    /* The command line is over every file, whichever is read first: a value
+     * set from it is kept (the file's is still checked). */
+    pa10_config_t *c = l->c;
+    if (c->set[i] && (c->origin[i].source == PA10_CONFIG_COMMAND_LINE ||
+                      c->origin[i].source == PA10_CONFIG_ENVIRONMENT))
         return 1;
-    l->c->set[i] = true;
-    l->c->origin[i].source = PA10_CONFIG_FILE;
-    l->c->origin[i].file = l->file;
-    l->c->origin[i].line = l->line;
+    commit(&r, &tmp);
+    c->set[i] = true;
+    c->origin[i].source = PA10_CONFIG_FILE;
+    c->origin[i].file = l->file;
+    c->origin[i].line = l->line;
     return 1;
+}
+
+/* The programs' values, saved before a load so that a failed one leaves them as they were. */
+static void save_sections(const pa10_config_t *c, unsigned char *buf, bool restore)
+{
+    size_t n = 0;
+    for (unsigned r = 0; r < c->nsections; r++) {
+        const pa10_config_section_t *s = c->sections[r];
+        if (restore)
+            memcpy(s->values, buf + n, s->size);
+        else
+            memcpy(buf + n, s->values, s->size);
+        n += s->size;
+    }
 }
 
 int pa10_config_load(pa10_config_t *c, const char *path, char *err, size_t cap)
@@ -561,9 +639,13 @@ int pa10_config_load(pa10_config_t *c, const char *path, char *err, size_t cap)
     l.err = err;
     l.cap = cap;
     strcpy(tmp.files[tmp.nfiles++], path);
+    static _Thread_local unsigned char saved[PA10_CONFIG_SECTION_BYTES];
+    save_sections(c, saved, false);
     errno = 0;
     int rc = ini_parse_stream(reader, &l, handler, &l);
     fclose(f);
+    if (l.read_errno || rc != 0 || l.failed)
+        save_sections(c, saved, true);
     if (l.read_errno) {
         msg(err, cap, "%s: %s", path, strerror(l.read_errno));
         return PA10_EIO;
@@ -628,23 +710,23 @@ int pa10_config_set(pa10_config_t *c, const char *key, const char *value,
     if (!c || !key || !value)
         return PA10_EINVAL;
     const char *dot = strchr(key, '.');
-    char section[16];
+    char section[32];
     if (!dot || (size_t)(dot - key) >= sizeof section) {
         msg(err, cap, "'%s': want section.key, e.g. arm.rate", key);
         return PA10_ECONFIG;
     }
     memcpy(section, key, (size_t)(dot - key));
     section[dot - key] = '\0';
-    unsigned i;
-    const cfg_key_t *k = find_key(section, dot + 1, &i);
-    if (!k) {
+    kref_t r;
+    const int i = find_key(c, section, dot + 1, &r);
+    if (i < 0) {
         msg(err, cap, "unknown setting '%s'", key);
         return PA10_ECONFIG;
     }
-    pa10_config_values_t v = c->v;
+    scratch_t tmp;
     char why[160];
-    if (!parse_value(k, value, &v, why, sizeof why)) {
-        msg(err, cap, "%s.%s: %s", k->section, k->name, why);
+    if (!parse_key(&r, value, &tmp, why, sizeof why)) {
+        msg(err, cap, "%s.%s: %s", r.s.name, r.k.name, why);
         return PA10_ECONFIG;
     }
     /* The environment is under the command line: checked, but not taken
@@ -652,7 +734,7 @@ int pa10_config_set(pa10_config_t *c, const char *key, const char *value,
     if (source == PA10_CONFIG_ENVIRONMENT && c->set[i] &&
         c->origin[i].source == PA10_CONFIG_COMMAND_LINE)
         return PA10_OK;
-    c->v = v;
+    commit(&r, &tmp);
     c->set[i] = true;
     c->origin[i].source = source;
     c->origin[i].file = 0;
@@ -675,11 +757,43 @@ static void where(const pa10_config_t *c, unsigned i, char *buf, size_t cap)
         snprintf(buf, cap, "%s:%u", c->files[o->file], o->line);
 }
 
-static unsigned index_of(const char *section, const char *name)
+/*
+ * The standby posture, in the user's frame, must lie inside the software
+ * limits, which stay in the cabinet's frame. Names the standby's line, and
+ * the offset's and sign's when they are not the defaults: any of them may
+ * be the one to change.
+ */
+static int check_standby(const pa10_config_t *c, const pa10_options_t *o, int i, char *err,
+                         size_t cap)
 {
-    unsigned i = 0;
-    find_key(section, name, &i);
-    return i;
+    double cab = o->sign[i] * o->standby[i] + o->offset[i];
+    if (fabs(cab) <= o->joints.joint[i].soft_limit)
+        return PA10_OK;
+    const char *axis = o->joints.joint[i].name;
+    const unsigned ks = index_of(c, "arm", "standby"), ko = index_of(c, axis, "offset"),
+                   kg = index_of(c, axis, "sign");
+    char at[PA10_CONFIG_PATH_MAX + 16], loc[PA10_CONFIG_PATH_MAX + 16];
+    char how[2 * PA10_CONFIG_PATH_MAX + 96] = "";
+    size_t n = 0;
+    if (!c->set[ks])
+        n += (size_t)snprintf(how + n, sizeof how - n, ", default");
+    if (c->set[ko]) {
+        where(c, ko, loc, sizeof loc);
+        n += (size_t)snprintf(how + n, sizeof how - n, ", %s.offset %s at %s", axis,
+                              G(o->offset[i]), loc);
+    }
+    if (c->set[kg] && n < sizeof how) {
+        where(c, kg, loc, sizeof loc);
+        snprintf(how + n, sizeof how - n, ", %s.sign %d at %s", axis, o->sign[i], loc);
+    }
+    where(c, c->set[ks] || !(c->set[ko] || c->set[kg]) ? ks : c->set[ko] ? ko : kg, at,
+          sizeof at);
+    msg(err, cap,
+        "%s: arm.standby: %s standby %s rad (%s) is %s rad in the cabinet's frame, "
+        "beyond its software limit of %s rad",
+        at, axis, G(o->standby[i]), how[0] ? how + 2 : "no offset", G(cab),
+        G(o->joints.joint[i].soft_limit));
+    return PA10_ECONFIG;
 }
 
 int pa10_config_options(const pa10_config_t *c, pa10_options_t *o, char *err, size_t cap)
@@ -687,72 +801,27 @@ int pa10_config_options(const pa10_config_t *c, pa10_options_t *o, char *err, si
     if (!c || !o)
         return PA10_EINVAL;
     const pa10_config_values_t *v = &c->v;
-    pa10_options_default(o);
-    pa10_variant_t variant = v->variant == 6 ? PA10_VARIANT_6C : PA10_VARIANT_7C;
-    pa10_joints_default(&o->joints, variant);
+    /* The keys wrote the options' own fields; the joint table is the
+     * variant's, lowered to the configured speeds. */
+    *o = v->opt;
+    pa10_joints_default(&o->joints, v->variant ? PA10_VARIANT_6C : PA10_VARIANT_7C);
     for (unsigned i = 0; i < PA10_AXES; i++) {
-        int rc = pa10_joints_lower(&o->joints, i, v->max_speed[i], v->max_accel[i]);
-        if (rc) {
+        const pa10_joint_t *want = &v->opt.joints.joint[i];
+        if (pa10_joints_lower(&o->joints, i, want->max_speed, want->max_accel)) {
             char at[PA10_CONFIG_PATH_MAX + 16];
-            where(c, index_of(o->joints.joint[i].name, "max_speed"), at, sizeof at);
+            where(c, index_of(c, o->joints.joint[i].name, "max_speed"), at, sizeof at);
             msg(err, cap, "%s: %s speed or acceleration not allowed", at,
                 o->joints.joint[i].name);
             return PA10_ECONFIG;
         }
-        o->offset[i] = v->offset[i];
-        o->sign[i] = (int8_t)v->sign[i];
-        o->standby[i] = v->standby[i];
     }
     if (v->speed_scale < 1.0)
         pa10_joints_scale(&o->joints, v->speed_scale);
-    o->rate = v->rate;
-    o->init_speed = v->init_speed;
-    o->setpoint_timeout = v->setpoint_timeout;
-    o->reply_deadline = v->reply_deadline;
-    o->missed_replies = (unsigned)v->missed_replies;
-    o->brake_dwell = v->brake_dwell;
-    o->servo_on_dwell = v->servo_on_dwell;
-    o->servo_off_dwell = v->servo_off_dwell;
-    o->hold_gain = v->hold_gain;
-    o->hold_speed = v->hold_speed;
-    o->servo_off_word = (uint16_t)v->servo_off_word;
-    o->trailer_word = (uint16_t)v->trailer_word;
-    o->axis_base = (unsigned)v->axis_base;
     pa10_limit_params_default(&o->limits, 1.0 / o->rate);
-
-    /* The standby posture, in the user's frame, must lie inside the
-     * software limits, which stay in the cabinet's frame. */
     for (int i = 0; i < PA10_AXES; i++) {
-        double cab = o->sign[i] * o->standby[i] + o->offset[i];
-        if (fabs(cab) > o->joints.joint[i].soft_limit) {
-            /* Name the standby's line, and the offset's and sign's when they
-             * are not the defaults: any of them may be the one to change. */
-            const char *axis = o->joints.joint[i].name;
-            const unsigned ks = index_of("arm", "standby"), ko = index_of(axis, "offset"),
-                           kg = index_of(axis, "sign");
-            char at[PA10_CONFIG_PATH_MAX + 16], loc[PA10_CONFIG_PATH_MAX + 16];
-            char how[2 * PA10_CONFIG_PATH_MAX + 96] = "";
-            size_t n = 0;
-            if (!c->set[ks])
-                n += (size_t)snprintf(how + n, sizeof how - n, ", default");
-            if (c->set[ko]) {
-                where(c, ko, loc, sizeof loc);
-                n += (size_t)snprintf(how + n, sizeof how - n, ", %s.offset %s at %s", axis,
-                                      G(o->offset[i]), loc);
-            }
-            if (c->set[kg] && n < sizeof how) {
-                where(c, kg, loc, sizeof loc);
-                snprintf(how + n, sizeof how - n, ", %s.sign %d at %s", axis, o->sign[i], loc);
-            }
-            where(c, c->set[ks] || !(c->set[ko] || c->set[kg]) ? ks : c->set[ko] ? ko : kg, at,
-                  sizeof at);
-            msg(err, cap,
-                "%s: arm.standby: %s standby %s rad (%s) is %s rad in the cabinet's frame, "
-                "beyond its software limit of %s rad",
-                at, axis, G(o->standby[i]), how[0] ? how + 2 : "no offset", G(cab),
-                G(o->joints.joint[i].soft_limit));
-            return PA10_ECONFIG;
-        }
+        int rc = check_standby(c, o, i, err, cap);
+        if (rc)
+            return rc;
     }
     return PA10_OK;
 }
@@ -772,36 +841,30 @@ int pa10_config_sim_params(const pa10_config_t *c, pa10_sim_params_t *sp)
     if (!c || !sp)
         return PA10_EINVAL;
     const pa10_config_values_t *v = &c->v;
-    pa10_variant_t variant = v->variant == 6 ? PA10_VARIANT_6C : PA10_VARIANT_7C;
+    pa10_variant_t variant = v->variant ? PA10_VARIANT_6C : PA10_VARIANT_7C;
     if (v->sim_params)
         pa10_sim_params_worst(sp, variant);
     else
         pa10_sim_params_default(sp, variant);
-    if (c->set[index_of("sim", "watchdog")])
+    if (c->set[index_of(c, "sim", "watchdog")])
         sp->watchdog = v->sim_watchdog;
-    if (c->set[index_of("sim", "lag")])
+    if (c->set[index_of(c, "sim", "lag")])
         for (int i = 0; i < PA10_AXES; i++)
             sp->lag[i] = v->sim_lag;
-    if (c->set[index_of("sim", "brake_engage_delay")])
+    if (c->set[index_of(c, "sim", "brake_engage_delay")])
         sp->brake_engage_delay = v->sim_brake_engage_delay;
-    if (c->set[index_of("sim", "brake_release_delay")])
+    if (c->set[index_of(c, "sim", "brake_release_delay")])
         sp->brake_release_delay = v->sim_brake_release_delay;
-    if (c->set[index_of("sim", "extended_reply")])
-        sp->extended_reply = v->sim_extended_reply != 0.0;
-    if (c->set[index_of("sim", "axis_base")])
-        sp->axis_base = (unsigned)v->sim_axis_base;
+    if (c->set[index_of(c, "sim", "extended_reply")])
+        sp->extended_reply = v->sim_extended_reply;
+    if (c->set[index_of(c, "sim", "axis_base")])
+        sp->axis_base = v->sim_axis_base;
     return PA10_OK;
 }
 
 /* ---- the device URI ----------------------------------------------------------- */
 
 #define URI_MAX 255
-
-/* The shortest decimal text that reads back as exactly d (whole numbers without exponent). */
-static void shortest(char *buf, size_t cap, double d)
-{
-    pa10_num_shortest(buf, cap, d);
-}
 
 /* Does the option list [p, end) ("k=v&k=v") give `key`? */
 static bool has_option(const char *p, const char *end, const char *key)
@@ -842,13 +905,26 @@ static void puts_(outbuf_t *o, const char *s)
     put(o, s, strlen(s));
 }
 
-/* Does the configuration have the driver's URI options as keys of a [scheme] section? */
-static bool uri_section(const pa10_driver_t *drv)
+/* Append the keys of drv's section that a source set and the URI [src, end) lacks. */
+static void append_options(const pa10_config_t *c, const pa10_driver_t *drv, const char *src,
+                           const char *end, outbuf_t *o, const char **section)
 {
-    for (unsigned i = 0; i < NKEYS; i++)
-        if (keys[i].uri && !strcmp(keys[i].section, drv->scheme))
-            return true;
-    return false;
+    const char *q = memchr(src, '?', (size_t)(end - src));
+    const char *sep = q ? (q + 1 == end ? "" : "&") : "?";
+    kref_t r;
+    for (unsigned i = 0; key_at(c, i, &r); i++) {
+        const pa10_cfg_type_t *t = pa10_cfg_type(r.k.type);
+        if (r.s.drv != drv || !c->set[i] || !t->uri || (q && has_option(q + 1, end, r.k.name)))
+            continue;
+        char val[40];
+        t->uri(r.field, val, sizeof val);
+        puts_(o, sep);
+        puts_(o, r.k.name);
+        puts_(o, "=");
+        puts_(o, val);
+        sep = "&";
+        *section = drv->section;
+    }
 }
 
 /* Append the URI [src, src+len) with its transport section's keys; *section names it. */
@@ -870,32 +946,9 @@ static void expand_uri(const pa10_config_t *c, const char *src, size_t len, outb
         put(o, inner_end, (size_t)(src + len - inner_end));
         return;
     }
-    /* the driver's section holds its URI options under the same names */
-    const char *sec = drv && !drv->inner && uri_section(drv) ? drv->scheme : NULL;
     put(o, src, len);
-    if (!sec)
-        return;
-    const char *q = memchr(src, '?', len);
-    const char *sep = q ? (q + 1 == src + len ? "" : "&") : "?";
-    for (unsigned i = 0; i < NKEYS; i++) {
-        const cfg_key_t *k = &keys[i];
-        if (!k->uri || strcmp(k->section, sec) || !c->set[i] || (q && has_option(q + 1, src + len, k->name)))
-            continue;
-        char val[40];
-        const double d = *(const double *)field(&c->v, k);
-        if (k->type == T_BOOL)
-            snprintf(val, sizeof val, "%d", d != 0.0);
-        else if (k->type == T_BAUD)
-            snprintf(val, sizeof val, "%.0f", d);
-        else
-            shortest(val, sizeof val, d);
-        puts_(o, sep);
-        puts_(o, k->name);
-        puts_(o, "=");
-        puts_(o, val);
-        sep = "&";
-        *section = sec;
-    }
+    if (drv && drv->section)
+        append_options(c, drv, src, src + len, o, section);
 }
 
 int pa10_config_device(const pa10_config_t *c, char *uri, size_t cap, char *err, size_t errcap)
@@ -909,7 +962,7 @@ int pa10_config_device(const pa10_config_t *c, char *uri, size_t cap, char *err,
     expand_uri(c, c->v.device, strlen(c->v.device), &o, 0, &section);
     if (o.overflow || o.len > URI_MAX) {
         char at[PA10_CONFIG_PATH_MAX + 16];
-        where(c, index_of("arm", "device"), at, sizeof at);
+        where(c, index_of(c, "arm", "device"), at, sizeof at);
         msg(err, errcap,
             "%s: arm.device with the options of [%s] appended is longer than a URI's %d "
             "characters",
@@ -927,43 +980,11 @@ int pa10_config_device(const pa10_config_t *c, char *uri, size_t cap, char *err,
 int pa10_config_describe(const pa10_config_t *c, unsigned i, char *name, size_t ncap,
                          char *value, size_t vcap, char *origin, size_t ocap)
 {
-    if (!c || i >= NKEYS || !name || !value || !origin)
+    kref_t r;
+    if (!c || !name || !value || !origin || !key_at(c, i, &r))
         return PA10_EINVAL;
-    const cfg_key_t *k = &keys[i];
-    snprintf(name, ncap, "%s.%s", k->section, k->name);
-    const void *f = field(&c->v, k);
-    const double d =
-        (is_text(k) || k->type == T_VARIANT || k->type == T_PARAMS) ? 0.0 : *(const double *)f;
-    switch (k->type) {
-    case T_STRING:
-    case T_LISTEN:
-        snprintf(value, vcap, "%s", (const char *)f);
-        break;
-    case T_VARIANT:
-        snprintf(value, vcap, "%dc", *(const int *)f);
-        break;
-    case T_PARAMS:
-        snprintf(value, vcap, "%s", *(const int *)f ? "worst" : "default");
-        break;
-    case T_BOOL:
-        snprintf(value, vcap, "%s", d != 0.0 ? "true" : "false");
-        break;
-    case T_SERVO_OFF:
-        snprintf(value, vcap, "0x%04x", (unsigned)d);
-        break;
-    case T_VECTOR: {
-        const double *vec = f;
-        snprintf(value, vcap, "%s,%s,%s,%s,%s,%s,%s", G(vec[0]), G(vec[1]), G(vec[2]),
-                 G(vec[3]), G(vec[4]), G(vec[5]), G(vec[6]));
-        break;
-    }
-    default:
-        if (!strcmp(k->name, "trailer_word"))
-            snprintf(value, vcap, "0x%04x", (unsigned)d);
-        else
-            pa10_num_format(value, vcap, 10, d);
-        break;
-    }
+    snprintf(name, ncap, "%s.%s", r.s.name, r.k.name);
+    pa10_cfg_type(r.k.type)->format(&r.k, r.field, value, vcap);
     where(c, i, origin, ocap);
     return PA10_OK;
 }

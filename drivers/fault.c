@@ -245,14 +245,14 @@ enum {
     F_SEQ, F_CUT, F_SEED
 };
 
-#define PROB(key, doc) {key, PA10_OPT_REAL, 0.0, 1.0, NULL, "0", doc}
+#define PROB(key, doc) {key, PA10_OPT_REAL, 0.0, 1.0, NULL, "0", doc, NULL}
 static const pa10_driver_opt_t fault_opts[] = {
     [F_DROP] = PROB("drop", "drop a reply with this probability (so for every probability below)"),
     [F_TXDROP] = PROB("txdrop", "drop a command before it reaches the cabinet"),
     [F_DELAY] = {"delay", PA10_OPT_DURATION, 0.0, 10.0, NULL, "0",
-                 "hold a reply back by this long (on the inner transport's clock)"},
+                 "hold a reply back by this long (on the inner transport's clock)", NULL},
     [F_DELAYP] = {"delayp", PA10_OPT_REAL, 0.0, 1.0, NULL, "1 with delay",
-                  "probability that a reply is delayed"},
+                  "probability that a reply is delayed", NULL},
     [F_DUP] = PROB("dup", "deliver a reply twice"),
     [F_REORDER] = PROB("reorder", "hold a reply back and deliver it after the next one"),
     [F_CORRUPT] = PROB("corrupt", "flip one bit in a reply's data (bytes 2..)"),
@@ -260,9 +260,9 @@ static const pa10_driver_opt_t fault_opts[] = {
     [F_BADCMD] = PROB("badcmd", "replace a reply's command character"),
     [F_SEQ] = PROB("seq", "replace a reply's sequence number (by seq + 64 mod 128)"),
     [F_CUT] = {"cut", PA10_OPT_UINT, 1, 4294967295.0, NULL, "none",
-               "after this many commands nothing passes either way"},
+               "after this many commands nothing passes either way", NULL},
     [F_SEED] = {"seed", PA10_OPT_UINT, 0, 4294967295.0, NULL, "1",
-                "the generator's seed: the same seed, the same faults"},
+                "the generator's seed: the same seed, the same faults", NULL},
 };
 #undef PROB
 

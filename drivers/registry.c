@@ -63,14 +63,14 @@ int pa10_transport_open_uri(pa10_t *arm, void *storage, size_t size, const char 
     known_schemes(known, sizeof known);
     if (!colon || colon == uri) {
         snprintf(arm->detail, sizeof arm->detail,
-                 "'%.60s' is not a URI (want scheme:..., one of %s)", uri, known);
+                 "'%.40s' is not a URI (want scheme:..., one of %.50s)", uri, known);
         return PA10_EURI;
     }
     size_t n = (size_t)(colon - uri);
     const pa10_driver_t *d = pa10_driver_find(uri, n);
     if (d)
         return d->open(arm, storage, size, colon + 1, ops);
-    snprintf(arm->detail, sizeof arm->detail, "unknown transport scheme '%.*s:' (known: %s)",
+    snprintf(arm->detail, sizeof arm->detail, "unknown transport scheme '%.*s:' (known: %.50s)",
              (int)(n > 40 ? 40 : n), uri, known);
     return PA10_EURI;
 }

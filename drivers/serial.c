@@ -344,6 +344,11 @@ static const pa10_transport_ops_t serial_ops = {
     .reopen = serial_reopen,
 };
 
+static int baud_check(const pa10_opt_value_t *v)
+{
+    return pa10_serial_baud_supported(v->u) ? PA10_OK : PA10_ERANGE;
+}
+
 enum { SERIAL_BAUD, SERIAL_TIMEOUT, SERIAL_LOW_LATENCY };
 
 static const pa10_driver_opt_t serial_opts[] = {
@@ -351,13 +356,13 @@ static const pa10_driver_opt_t serial_opts[] = {
                      "line rate: 9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, "
                      "576000, 921600, 1000000, 1152000, 1500000, 2000000, 2500000, 3000000, "
                      "3500000, 4000000 (as the platform defines them); any other value is "
-                     "`PA10_ERANGE`"},
+                     "`PA10_ERANGE`", baud_check},
     [SERIAL_TIMEOUT] = {"timeout", PA10_OPT_DURATION, 0.0, 10.0, NULL, "0",
                         "the longest a reply is waited for after its command was sent; it only "
-                        "ever shortens the core's reply deadline (0: that deadline alone)"},
+                        "ever shortens the core's reply deadline (0: that deadline alone)", NULL},
     [SERIAL_LOW_LATENCY] = {"low_latency", PA10_OPT_BOOL, 0, 1, NULL, "1",
                             "ask the UART driver for low latency (`ASYNC_LOW_LATENCY`) where it has "
-                            "the flag"},
+                            "the flag", NULL},
 };
 
 static int serial_option(void *ctx, unsigned index, const pa10_opt_value_t *v)
@@ -378,6 +383,7 @@ const pa10_driver_t pa10_serial_driver = {
     .ops = &serial_ops,
     .opts = serial_opts,
     .nopts = sizeof serial_opts / sizeof serial_opts[0],
+    .section = "serial",
 };
 
 int pa10_serial_open(pa10_t *arm, void *storage, size_t size, const char *rest,

@@ -148,20 +148,20 @@ enum { S_REALTIME, S_PARAMS, S_VARIANT, S_WATCHDOG, S_LAG, S_ANGLES, S_EXTENDED,
 
 static const pa10_driver_opt_t sim_opts_table[] = {
     [S_REALTIME] = {"realtime", PA10_OPT_BOOL, 0, 1, NULL, "the handle's realtime option",
-                    "pace on the host's monotonic clock instead of virtual time"},
+                    "pace on the host's monotonic clock instead of virtual time", NULL},
     [S_PARAMS] = {"params", PA10_OPT_CHOICE, 0, 0, "default|worst", "default",
-                  "the model's parameter set; `worst` is the worst plausible one"},
+                  "the model's parameter set; `worst` is the worst plausible one", NULL},
     [S_VARIANT] = {"variant", PA10_OPT_CHOICE, 0, 0, "7c|6c", "the handle's joint table",
-                   "arm variant of the model"},
+                   "arm variant of the model", NULL},
     [S_WATCHDOG] = {"watchdog", PA10_OPT_DURATION, 0.001, 10.0, NULL, "the parameter set's",
-                    "the model's watchdog"},
+                    "the model's watchdog", NULL},
     [S_LAG] = {"lag", PA10_OPT_DURATION, 0.0, 1.0, NULL, "the parameter set's",
-               "speed-lag time constant of every axis"},
+               "speed-lag time constant of every axis", NULL},
     [S_ANGLES] = {"angles", PA10_OPT_TEXT, 0, 0, NULL, "0,0,0,0,0,0,0",
-                  "start angles in degrees, S1..W2 (seven comma-separated numbers)"},
-    [S_EXTENDED] = {"extended", PA10_OPT_BOOL, 0, 1, NULL, "0", "84-byte replies with the inputs (74 otherwise)"},
+                  "start angles in degrees, S1..W2 (seven comma-separated numbers)", NULL},
+    [S_EXTENDED] = {"extended", PA10_OPT_BOOL, 0, 1, NULL, "0", "84-byte replies with the inputs (74 otherwise)", NULL},
     [S_AXIS_BASE] = {"axis_base", PA10_OPT_UINT, 0, 1, NULL, "1",
-                     "the model's numbering of the `A` command"},
+                     "the model's numbering of the `A` command", NULL},
 };
 
 /* The options of a sim: URI, as parsed. */

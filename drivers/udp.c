@@ -160,10 +160,10 @@ static const pa10_driver_opt_t udp_opts[] = {
     [UDP_TIMEOUT] = {"timeout", PA10_OPT_DURATION, 0.0, 10.0, NULL, "0",
                      "the longest a reply is waited for after its command was sent; it only "
                      "ever shortens the core's reply deadline (80 % of the period; 0: that "
-                     "deadline alone)"},
+                     "deadline alone)", NULL},
     [UDP_MAX_RATE] = {"max_rate", PA10_OPT_REAL, 0.0, 1e6, NULL, "0",
                       "the cycle rate (Hz) the path is known to sustain; `pa10_open` refuses a "
-                      "faster rate unless forced (0: unknown, no limit)"},
+                      "faster rate unless forced (0: unknown, no limit)", NULL},
 };
 
 static int udp_option(void *ctx, unsigned index, const pa10_opt_value_t *v)
@@ -182,6 +182,7 @@ const pa10_driver_t pa10_udp_driver = {
     .ops = &udp_ops,
     .opts = udp_opts,
     .nopts = sizeof udp_opts / sizeof udp_opts[0],
+    .section = "udp",
 };
 
 /* Split "//HOST:PORT?opts" into host, port and the option list. */

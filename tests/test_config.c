@@ -40,6 +40,8 @@
 #include <pa10/sim.h>
 #include <pa10/sim_link.h>
 
+#include "../tools/pa10-sim/settings.h"
+
 #define PI 3.14159265358979323846
 #define TWO_PI 6.283185307179586
 #define SOFT_S1 3.0892327760299634 /* 177 deg */
@@ -138,6 +140,39 @@ static void write_file(const char *rel, const char *text, char *path, size_t cap
 
 /* ---- helpers ------------------------------------------------------------------ */
 
+/* The programs' sections as pa10ctl registers them: its [session], and [pa10-sim]. */
+typedef struct session_settings {
+    char runtime_dir[PA10_CONFIG_PATH_MAX];
+    char trace[PA10_CONFIG_PATH_MAX];
+    int priority;
+} session_settings_t;
+static session_settings_t tsession;
+static pa10sim_settings_t tsim;
+
+/* pa10_config_init, then the sections pa10ctl registers (67 keys in all). */
+static int config_init(pa10_config_t *c)
+{
+#define F(f) offsetof(session_settings_t, f)
+    static const pa10_config_key_t keys[] = {
+        {"runtime_dir", PA10_CONFIG_TEXT, 0, 0, "path", F(runtime_dir), NULL, NULL, NULL},
+        {"trace", PA10_CONFIG_TEXT, 0, 0, "path", F(trace), NULL, NULL, NULL},
+        {"priority", PA10_CONFIG_INT, 0, 99, "", F(priority), NULL, NULL, NULL},
+    };
+#undef F
+    static const pa10_config_section_t sec = {"session", "udp", keys, 3, &tsession,
+                                              sizeof tsession};
+    static pa10_config_section_t simsec;
+    memset(&tsession, 0, sizeof tsession);
+    tsession.priority = 20;
+    simsec = pa10sim_section(&tsim);
+    int rc = pa10_config_init(c);
+    if (!rc)
+        rc = pa10_config_register(c, &sec);
+    if (!rc)
+        rc = pa10_config_register(c, &simsec);
+    return rc;
+}
+
 /* The simulator's parameters of the configuration accept_kv last accepted. */
 static pa10_sim_params_t cur_sp;
 
@@ -153,7 +188,7 @@ static pa10_sim_params_t sp_of(const pa10_config_t *c)
 static bool describe(const pa10_config_t *c, const char *key, char *value, size_t vcap,
                      char *origin, size_t ocap)
 {
-    for (unsigned i = 0; i < pa10_config_key_count(); i++) {
+    for (unsigned i = 0; i < pa10_config_keys(c); i++) {
         char name[64];
         assert_int_equal(pa10_config_describe(c, i, name, sizeof name, value, vcap, origin, ocap),
                          0);
@@ -187,7 +222,7 @@ static const char *at(const char *path, unsigned line)
 static void base_config(pa10_config_t *c)
 {
     char path[256], err[512];
-    assert_int_equal(pa10_config_init(c), 0);
+    assert_int_equal(config_init(c), 0);
     write_file(NULL, "[arm]\nrate = 750\n", path, sizeof path);
     assert_int_equal(pa10_config_load(c, path, err, sizeof err), 0);
 }
@@ -225,7 +260,7 @@ static int load_kv(pa10_config_t *c, const char *section, const char *key, const
 {
     char text[400];
     snprintf(text, sizeof text, "# test\n\n[%s]\n%s = %s\n", section, key, value);
-    assert_int_equal(pa10_config_init(c), 0);
+    assert_int_equal(config_init(c), 0);
     write_file(NULL, text, path, pcap);
     return pa10_config_load(c, path, err, ecap);
 }
@@ -391,10 +426,20 @@ static void test_key_list_matches_doc(void **state)
     /* 17 [arm] + 4 per axis x 7 + 7 [sim] + 3 [session] + 2 [udp] + 3 [serial]
      * + 7 [pa10-sim] = 67 */
     assert_int_equal(ndoc + 4 * PA10_AXES, 67);
-    assert_int_equal(pa10_config_key_count(), 67);
-    assert_true(pa10_config_key_count() <= PA10_CONFIG_KEYS);
+    /* the library's own: all but [session] and [pa10-sim], which the programs register */
+    assert_int_equal(pa10_config_key_count(), 67 - 3 - 7);
     pa10_config_t c;
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
+    assert_int_equal(pa10_config_keys(&c), 67);
+    assert_true(pa10_config_keys(&c) <= PA10_CONFIG_KEYS);
+    /* listed in the doc's order: [session] before [udp], [pa10-sim] last */
+    for (unsigned i = 0; i < ndoc; i++) {
+        char n[64], v[300], o[300];
+        unsigned at = i < 17 ? i : i + 4 * PA10_AXES;
+        assert_int_equal(pa10_config_describe(&c, at, n, sizeof n, v, sizeof v, o, sizeof o), 0);
+        assert_string_equal(n, doc[i]);
+        assert_int_equal(pa10_config_index(&c, doc[i]), (int)at);
+    }
     char v[300], o[300], name[64];
     for (unsigned i = 0; i < ndoc; i++) {
         if (!describe(&c, doc[i], v, sizeof v, o, sizeof o))
@@ -423,7 +468,7 @@ static void test_defaults(void **state)
     pa10_config_t c;
     pa10_options_t o;
     char err[512];
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), 0);
     cur_sp = sp_of(&c);
     for (size_t k = 0; k < N_NUMKEYS; k++)
@@ -552,7 +597,7 @@ static void test_string_keys(void **state)
         char s[257];
         memset(s, 'p', 256);
         s[255] = '\0';
-        assert_int_equal(pa10_config_init(&c), 0);
+        assert_int_equal(config_init(&c), 0);
         assert_int_equal(pa10_config_set(&c, full, s, PA10_CONFIG_COMMAND_LINE, err, sizeof err),
                          0);
         assert_true(describe(&c, full, v, sizeof v, or, sizeof or));
@@ -614,7 +659,7 @@ static void test_standby(void **state)
             assert_int_equal(load_kv(&c, "arm", "standby", vec, path, sizeof path, err,
                                      sizeof err),
                              0);
-            assert_true(c.v.standby[a] == s * 4.72);
+            assert_true(c.v.opt.standby[a] == s * 4.72);
             assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), PA10_ECONFIG);
             assert_non_null(strstr(err, at(path, 4)));
             assert_non_null(strstr(err, "standby"));
@@ -752,7 +797,7 @@ static void test_axis_limits_only_lower(void **state)
     }
     /* By the command line too. */
     char err[512];
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     assert_int_equal(pa10_config_set(&c, "S1.max_speed", "1.5", PA10_CONFIG_COMMAND_LINE, err,
                                      sizeof err),
                      PA10_ECONFIG);
@@ -774,7 +819,7 @@ static void test_speed_scale(void **state)
     char path[256], err[512];
     write_file(NULL, "[arm]\nspeed_scale = 0.5\n[S1]\nmax_speed = 0.6\nmax_accel = 1.5\n", path,
                sizeof path);
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     assert_int_equal(pa10_config_load(&c, path, err, sizeof err), 0);
     assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), 0);
     /* S1: 0.6 * 0.5 = 0.3 rad/s, 1.5 * 0.5 = 0.75 rad/s²; others: built-in * 0.5 */
@@ -821,7 +866,7 @@ static void test_sim_keys(void **state)
 
     /* A value given replaces the worst set's; the rest stay worst. */
     write_file(NULL, "[sim]\nparams = worst\nlag = 0.003\nwatchdog = 0.5\n", path, sizeof path);
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     assert_int_equal(pa10_config_load(&c, path, err, sizeof err), 0);
     assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), 0);
     for (int i = 0; i < PA10_AXES; i++)
@@ -854,6 +899,7 @@ static void test_structure_errors(void **state)
     EXPECT_LOAD_ERROR("[S8]\nmax_speed = 0.5\n", 1, "S8");
     EXPECT_LOAD_ERROR("# a comment\nrate = 500\n[arm]\n", 2, "rate");
     EXPECT_LOAD_ERROR("[sim]\nrate = 500\n", 2, "rate");
+    EXPECT_LOAD_ERROR("[session]\nrate = 500\n", 2, "rate");
     /* An unknown section is an error even with no key in it. */
     EXPECT_LOAD_ERROR("[arm]\nrate = 500\n; nothing follows\n[armm]\n", 4, "armm");
     EXPECT_LOAD_ERROR("[arm]\n[]\n", 2, NULL);
@@ -896,14 +942,14 @@ static void test_long_lines(void **state)
     EXPECT_LOAD_ERROR(text, 4, "foo");
     snprintf(text, sizeof text, "[arm]\n#%.197s\nrate = 500\n", x);
     write_file(NULL, text, path, sizeof path);
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     assert_int_equal(pa10_config_load(&c, path, err, sizeof err), 0);
     EXPECT_ORIGIN(&c, "arm.rate", at(path, 3));
     /* a last line without a newline is read */
     write_file(NULL, "[arm]\nrate = 600", path, sizeof path);
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     assert_int_equal(pa10_config_load(&c, path, err, sizeof err), 0);
-    assert_true(c.v.rate == 600);
+    assert_true(c.v.opt.rate == 600);
 }
 
 /* Comments: whole lines with # or ;, and after a value following a space. */
@@ -922,15 +968,15 @@ static void test_comments(void **state)
                "[S1]\n"
                "max_speed = 0.8        ; lower than the built-in 1 rad/s\n",
                path, sizeof path);
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     int rc = pa10_config_load(&c, path, err, sizeof err);
     if (rc)
         fail_msg("%d %s", rc, err);
-    assert_true(c.v.rate == 500);
-    assert_true(c.v.init_speed == 0.5);
-    assert_true(c.v.hold_gain == 20);
-    assert_true(c.v.standby[1] == 0.3 && c.v.standby[3] == 0.6 && c.v.standby[5] == 0.4);
-    assert_true(c.v.max_speed[0] == 0.8);
+    assert_true(c.v.opt.rate == 500);
+    assert_true(c.v.opt.init_speed == 0.5);
+    assert_true(c.v.opt.hold_gain == 20);
+    assert_true(c.v.opt.standby[1] == 0.3 && c.v.opt.standby[3] == 0.6 && c.v.opt.standby[5] == 0.4);
+    assert_true(c.v.opt.joints.joint[0].max_speed == 0.8);
     EXPECT_ORIGIN(&c, "S1.max_speed", at(path, 11));
 }
 
@@ -994,28 +1040,28 @@ static void test_precedence(void **state)
     setenv("PA10_CONFIG_SYSTEM", sys, 1);
     setenv("XDG_CONFIG_HOME", xdg, 1);
 
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     EXPECT_ORIGIN(&c, "arm.rate", "default");
     assert_int_equal(pa10_config_load_default(&c, err, sizeof err), 0);
     /* system < user */
-    assert_true(c.v.rate == 700);
+    assert_true(c.v.opt.rate == 700);
     EXPECT_ORIGIN(&c, "arm.rate", at(user, 2));
-    assert_true(c.v.init_speed == 0.4);
+    assert_true(c.v.opt.init_speed == 0.4);
     EXPECT_ORIGIN(&c, "arm.init_speed", at(user, 4));
-    assert_true(c.v.hold_gain == 20);
+    assert_true(c.v.opt.hold_gain == 20);
     EXPECT_ORIGIN(&c, "arm.hold_gain", at(sys, 4));
-    assert_true(c.v.missed_replies == 3);
+    assert_true(c.v.opt.missed_replies == 3);
     EXPECT_ORIGIN(&c, "arm.missed_replies", at(sys, 5));
     EXPECT_ORIGIN(&c, "arm.reply_deadline", "default");
     /* user < explicit file */
     assert_int_equal(pa10_config_load(&c, expl, err, sizeof err), 0);
-    assert_true(c.v.rate == 800);
+    assert_true(c.v.opt.rate == 800);
     EXPECT_ORIGIN(&c, "arm.rate", at(expl, 2));
     EXPECT_ORIGIN(&c, "arm.init_speed", at(user, 4));
     /* explicit file < command line */
     assert_int_equal(
         pa10_config_set(&c, "arm.rate", "900", PA10_CONFIG_COMMAND_LINE, err, sizeof err), 0);
-    assert_true(c.v.rate == 900);
+    assert_true(c.v.opt.rate == 900);
     EXPECT_ORIGIN(&c, "arm.rate", "command line");
     assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), 0);
     assert_true(o.rate == 900);
@@ -1026,14 +1072,14 @@ static void test_precedence(void **state)
 
     /* The command line wins whatever the order: a file read after it does not
      * override it (pa10ctl --rate 900 --config FILE). */
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     assert_int_equal(
         pa10_config_set(&c, "arm.rate", "900", PA10_CONFIG_COMMAND_LINE, err, sizeof err), 0);
     assert_int_equal(pa10_config_load_default(&c, err, sizeof err), 0);
     assert_int_equal(pa10_config_load(&c, expl, err, sizeof err), 0);
-    assert_true(c.v.rate == 900);
+    assert_true(c.v.opt.rate == 900);
     EXPECT_ORIGIN(&c, "arm.rate", "command line");
-    assert_true(c.v.init_speed == 0.4);
+    assert_true(c.v.opt.init_speed == 0.4);
     /* ... but the file's value is still checked, and a failed load changes nothing */
     {
         pa10_config_t before;
@@ -1052,30 +1098,30 @@ static void test_precedence(void **state)
     snprintf(home, sizeof home, "%s/prec/home", tmpdir);
     setenv("HOME", home, 1);
     unsetenv("XDG_CONFIG_HOME");
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     assert_int_equal(pa10_config_load_default(&c, err, sizeof err), 0);
-    assert_true(c.v.rate == 650);
+    assert_true(c.v.opt.rate == 650);
     EXPECT_ORIGIN(&c, "arm.rate", at(homefile, 2));
     EXPECT_ORIGIN(&c, "arm.hold_gain", at(sys, 4));
     setenv("XDG_CONFIG_HOME", "", 1);
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     assert_int_equal(pa10_config_load_default(&c, err, sizeof err), 0);
     EXPECT_ORIGIN(&c, "arm.rate", at(homefile, 2));
     /* XDG_CONFIG_HOME set: HOME/.config is not read */
     setenv("XDG_CONFIG_HOME", xdg, 1);
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     assert_int_equal(pa10_config_load_default(&c, err, sizeof err), 0);
     EXPECT_ORIGIN(&c, "arm.rate", at(user, 2));
     snprintf(xdg, sizeof xdg, "%s/prec/empty-xdg", tmpdir);
     mkdirs(xdg);
     setenv("XDG_CONFIG_HOME", xdg, 1);
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     assert_int_equal(pa10_config_load_default(&c, err, sizeof err), 0);
     EXPECT_ORIGIN(&c, "arm.rate", at(sys, 2));
 
     /* Missing system and user files are not errors. */
     point_defaults_nowhere();
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     assert_int_equal(pa10_config_load_default(&c, err, sizeof err), 0);
     EXPECT_ORIGIN(&c, "arm.rate", "default");
     assert_int_equal(c.nfiles, 0);
@@ -1086,7 +1132,7 @@ static void test_precedence(void **state)
     assert_int_equal(pa10_config_load_default(NULL, err, sizeof err), PA10_EINVAL);
 
     /* A later file may set a key an earlier file set (no duplicate across files). */
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     assert_int_equal(pa10_config_load(&c, expl, err, sizeof err), 0);
     assert_int_equal(pa10_config_load(&c, expl, err, sizeof err), 0);
     EXPECT_ORIGIN(&c, "arm.rate", at(expl, 2));
@@ -1148,7 +1194,7 @@ static void test_standby_beyond_limit(void **state)
     /* S1 soft limit 3.0892 rad. standby 3.0 + offset 0.1 = 3.1 in the cabinet's frame. */
     write_file(NULL, "[arm]\nrate = 1000\nstandby = 3.0, 0, 0, 0, 0, 0, 0\n[S1]\noffset = 0.1\n",
                path, sizeof path);
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     assert_int_equal(pa10_config_load(&c, path, err, sizeof err), 0);
     assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), PA10_ECONFIG);
     assert_non_null(strstr(err, at(path, 3)));
@@ -1172,7 +1218,7 @@ static void test_standby_beyond_limit(void **state)
 
     /* The standby directly beyond: S2 at 1.7 rad > 1.6406 */
     write_file(NULL, "[arm]\n\nstandby = 0, 1.7, 0, 0, 0, 0, 0\n", path, sizeof path);
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     assert_int_equal(pa10_config_load(&c, path, err, sizeof err), 0);
     assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), PA10_ECONFIG);
     assert_non_null(strstr(err, at(path, 3)));
@@ -1188,7 +1234,7 @@ static void test_standby_beyond_limit(void **state)
     /* The default standby (0) moved beyond S2's limit by an offset alone:
      * 0 + 2.0 > 1.6406. The offset's line is named. */
     write_file(NULL, "[S2]\noffset = 2.0\n", path, sizeof path);
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     assert_int_equal(pa10_config_load(&c, path, err, sizeof err), 0);
     assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), PA10_ECONFIG);
     assert_non_null(strstr(err, "standby"));
@@ -1221,7 +1267,7 @@ static void test_end_to_end(void **state)
                "offset = 0.1\n"
                "sign = -1\n",
                path, sizeof path);
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     assert_int_equal(pa10_config_load(&c, path, err, sizeof err), 0);
     assert_int_equal(pa10_config_options(&c, &o, err, sizeof err), 0);
     assert_true(o.joints.joint[0].max_speed == 0.6);
@@ -1283,7 +1329,7 @@ static const char *device_uri(const pa10_config_t *c, int srcline)
 static void load_text(pa10_config_t *c, const char *text, char *path, size_t cap)
 {
     char err[512] = "";
-    assert_int_equal(pa10_config_init(c), 0);
+    assert_int_equal(config_init(c), 0);
     write_file(NULL, text, path, cap);
     int rc = pa10_config_load(c, path, err, sizeof err);
     if (rc)
@@ -1301,29 +1347,24 @@ static const struct otherkey {
     const char *section, *key;
     kind_t kind;
     double lo, hi, def;
-    size_t off;
     const char *device; /* a device of the key's scheme, or NULL */
 } OTHERKEYS[] = {
-    {"udp", "timeout", K_REAL, 0, 10, 0, offsetof(pa10_config_values_t, udp_timeout),
-     "udp://127.0.0.1:7010"},
-    {"udp", "max_rate", K_REAL, 0, 1e6, 0, offsetof(pa10_config_values_t, udp_max_rate),
-     "udp://127.0.0.1:7010"},
-    {"serial", "timeout", K_REAL, 0, 10, 0, offsetof(pa10_config_values_t, serial_timeout),
-     "serial:/dev/ttyUSB0"},
-    {"session", "priority", K_INT, 0, 99, 20, offsetof(pa10_config_values_t, session_priority),
-     NULL},
-    {"pa10-sim", "priority", K_INT, 0, 99, 0, offsetof(pa10_config_values_t, pa10sim_priority),
-     NULL},
-    {"pa10-sim", "duration", K_REAL, 0, 1e6, 0, offsetof(pa10_config_values_t, pa10sim_duration),
-     NULL},
+    {"udp", "timeout", K_REAL, 0, 10, 0, "udp://127.0.0.1:7010"},
+    {"udp", "max_rate", K_REAL, 0, 1e6, 0, "udp://127.0.0.1:7010"},
+    {"serial", "timeout", K_REAL, 0, 10, 0, "serial:/dev/ttyUSB0"},
+    {"session", "priority", K_INT, 0, 99, 20, NULL},
+    {"pa10-sim", "priority", K_INT, 0, 99, 0, NULL},
+    {"pa10-sim", "duration", K_REAL, 0, 1e6, 0, NULL},
 };
 #define N_OTHERKEYS (sizeof OTHERKEYS / sizeof OTHERKEYS[0])
 
+/* The value of the key as pa10_config_describe lists it. */
 static double value_of(const pa10_config_t *c, const struct otherkey *k)
 {
-    double d;
-    memcpy(&d, (const char *)&c->v + k->off, sizeof d);
-    return d;
+    char full[64], v[300], or[300];
+    snprintf(full, sizeof full, "%s.%s", k->section, k->key);
+    assert_true(describe(c, full, v, sizeof v, or, sizeof or));
+    return strtod(v, NULL);
 }
 
 static void test_other_numeric_keys(void **state)
@@ -1331,7 +1372,7 @@ static void test_other_numeric_keys(void **state)
     (void)state;
     pa10_config_t c;
     char path[256];
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     for (size_t n = 0; n < N_OTHERKEYS; n++)
         assert_true(value_of(&c, &OTHERKEYS[n]) == OTHERKEYS[n].def);
     for (size_t n = 0; n < N_OTHERKEYS; n++) {
@@ -1383,13 +1424,13 @@ static void test_serial_baud(void **state)
                                         "3000000", "3500000", "4000000"};
     pa10_config_t c;
     char path[256], v[300], or[300];
-    assert_int_equal(pa10_config_init(&c), 0);
-    assert_true(c.v.serial_baud == 3000000);
+    assert_int_equal(config_init(&c), 0);
     assert_true(describe(&c, "serial.baud", v, sizeof v, or, sizeof or));
     assert_string_equal(v, "3000000");
     for (size_t i = 0; i < sizeof rates / sizeof rates[0]; i++) {
         accept_kv(&c, NULL, "serial", "baud", rates[i], __LINE__);
-        assert_true(c.v.serial_baud == strtod(rates[i], NULL));
+        assert_true(describe(&c, "serial.baud", v, sizeof v, or, sizeof or));
+        assert_string_equal(v, rates[i]);
         char text[200], want[200];
         snprintf(text, sizeof text, "[arm]\ndevice = serial:/dev/ttyS0\n[serial]\nbaud = %s\n",
                  rates[i]);
@@ -1409,9 +1450,9 @@ static void test_transport_booleans(void **state)
     (void)state;
     pa10_config_t c;
     char path[256];
-    assert_int_equal(pa10_config_init(&c), 0);
-    assert_true(c.v.serial_low_latency == 1);
-    assert_true(c.v.pa10sim_quiet == 0);
+    assert_int_equal(config_init(&c), 0);
+    assert_true(c.v.transport[4].b); /* [udp] 2 keys, then [serial] baud, timeout, low_latency */
+    assert_false(tsim.quiet);
     static const struct {
         const char *text;
         int want;
@@ -1419,12 +1460,12 @@ static void test_transport_booleans(void **state)
              {"no", 0},   {"on", 1},    {"off", 0}};
     for (size_t i = 0; i < sizeof b / sizeof b[0]; i++) {
         accept_kv(&c, NULL, "pa10-sim", "quiet", b[i].text, __LINE__);
-        assert_true(c.v.pa10sim_quiet == b[i].want);
+        assert_true(tsim.quiet == b[i].want);
         char text[200], want[200];
         snprintf(text, sizeof text, "[arm]\ndevice = serial:/dev/ttyS0\n[serial]\nlow_latency = %s\n",
                  b[i].text);
         load_text(&c, text, path, sizeof path);
-        assert_true(c.v.serial_low_latency == b[i].want);
+        assert_true(c.v.transport[4].b == b[i].want);
         snprintf(want, sizeof want, "serial:/dev/ttyS0?low_latency=%d", b[i].want);
         assert_string_equal(DEVICE_URI(&c), want);
     }
@@ -1450,7 +1491,7 @@ static void test_device_uri(void **state)
     static const char *const plain[] = {"sim:", "sim:?lag=5ms", "udp://127.0.0.1:7010",
                                         "serial:/dev/ttyUSB0", "fault:sim:#drop=0.1"};
     for (size_t i = 0; i < sizeof plain / sizeof plain[0]; i++) {
-        assert_int_equal(pa10_config_init(&c), 0);
+        assert_int_equal(config_init(&c), 0);
         assert_int_equal(pa10_config_set(&c, "arm.device", plain[i], PA10_CONFIG_COMMAND_LINE,
                                          err, sizeof err),
                          0);
@@ -1497,7 +1538,7 @@ static void test_device_uri(void **state)
             fail_msg("device %s: got %s, want %s", cases[i].device, got, cases[i].want);
     }
     /* From the command line and the environment too. */
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     assert_int_equal(pa10_config_set(&c, "arm.device", "udp://h:2", PA10_CONFIG_ENVIRONMENT, err,
                                      sizeof err),
                      0);
@@ -1608,7 +1649,7 @@ static void test_pa10sim_keys(void **state)
     (void)state;
     pa10_config_t c;
     char v[300], or[300];
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     assert_true(describe(&c, "pa10-sim.listen", v, sizeof v, or, sizeof or));
     assert_string_equal(v, "udp://127.0.0.1:7010");
     assert_string_equal(or, "default");
@@ -1616,7 +1657,7 @@ static void test_pa10sim_keys(void **state)
                                      "pty", "serial:pty"};
     for (size_t i = 0; i < sizeof ok / sizeof ok[0]; i++) {
         accept_kv(&c, NULL, "pa10-sim", "listen", ok[i], __LINE__);
-        assert_string_equal(c.v.pa10sim_listen, ok[i]);
+        assert_string_equal(tsim.listen, ok[i]);
     }
     static const char *const bad[] = {"",     "udp://", "udp://host", "udp://:7010",
                                       "tcp://127.0.0.1:7010", "pty0", "serial:/dev/ttyS0",
@@ -1628,7 +1669,7 @@ static void test_pa10sim_keys(void **state)
     for (size_t i = 0; i < 3; i++) {
         char full[64];
         snprintf(full, sizeof full, "pa10-sim.%s", text[i]);
-        assert_int_equal(pa10_config_init(&c), 0);
+        assert_int_equal(config_init(&c), 0);
         assert_true(describe(&c, full, v, sizeof v, or, sizeof or));
         assert_string_equal(v, "");
         accept_kv(&c, NULL, "pa10-sim", text[i], "drop=0.1&seed=3", __LINE__);
@@ -1653,7 +1694,7 @@ static void test_sim_params(void **state)
     pa10_options_t o;
     pa10_sim_params_t p, ref;
     char path[256], err[512];
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     assert_int_equal(pa10_config_sim_params(&c, &p), 0);
     assert_int_equal(pa10_sim_params_default(&ref, PA10_VARIANT_7C), 0);
     assert_memory_equal(&p, &ref, sizeof p);
@@ -1705,7 +1746,7 @@ static void test_environment_source(void **state)
     char file[256], err[512], v[300], or[300];
     write_file(NULL, "[arm]\ndevice = udp://10.0.0.1:7010\nrate = 800\n", file, sizeof file);
     /* environment, then a file: the environment stays */
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     assert_int_equal(pa10_config_set(&c, "arm.device", "sim:?lag=1ms", PA10_CONFIG_ENVIRONMENT,
                                      err, sizeof err),
                      0);
@@ -1714,7 +1755,7 @@ static void test_environment_source(void **state)
     EXPECT_ORIGIN(&c, "arm.device", "environment");
     EXPECT_ORIGIN(&c, "arm.rate", at(file, 3));
     /* a file, then the environment: the environment wins */
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     assert_int_equal(pa10_config_load(&c, file, err, sizeof err), 0);
     assert_int_equal(pa10_config_set(&c, "arm.device", "sim:?lag=1ms", PA10_CONFIG_ENVIRONMENT,
                                      err, sizeof err),
@@ -1739,6 +1780,142 @@ static void test_environment_source(void **state)
                      PA10_ECONFIG);
     assert_non_null(strstr(err, "rate"));
     assert_memory_equal(&before, &c, sizeof c);
+}
+
+/* ---- sections the programs register ------------------------------------------- */
+
+/* A program's section nobody registered here is passed over, whatever is in it; an unknown one is not. */
+static void test_unregistered_sections_passed_over(void **state)
+{
+    (void)state;
+    pa10_config_t c;
+    char path[256], err[512], v[300], or[300];
+    const char *text = "[arm]\nrate = 500\n\n[Session]\nspeed = 1\n[pa10-sim]\nlisten = nonsense\n"
+                       "[session]\nwhatever = 1\n[S1]\nmax_speed = 0.5\n";
+    write_file(NULL, text, path, sizeof path);
+    /* the library alone: [pa10-sim] and [session] belong to pa10-sim and pa10ctl */
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(pa10_config_load(&c, path, err, sizeof err), 0);
+    assert_true(c.v.opt.rate == 500);
+    assert_true(c.v.opt.joints.joint[0].max_speed == 0.5);
+    assert_int_equal(pa10_config_index(&c, "pa10-sim.listen"), -1);
+    assert_int_equal(pa10_config_keys(&c), pa10_config_key_count());
+    /* ... but a library section's unknown key stays an error, with FILE:LINE */
+    assert_int_equal(pa10_config_init(&c), 0);
+    write_file(NULL, "[session]\nx = 1\n[udp]\ntimeout = 0\nbaud = 9600\n", path, sizeof path);
+    assert_int_equal(pa10_config_load(&c, path, err, sizeof err), PA10_ECONFIG);
+    assert_non_null(strstr(err, at(path, 5)));
+    assert_non_null(strstr(err, "baud"));
+    /* ... and so is a section no program has, even with no key in it */
+    write_file(NULL, "[arm]\nrate = 500\n[myapp]\n", path, sizeof path);
+    assert_int_equal(pa10_config_load(&c, path, err, sizeof err), PA10_ECONFIG);
+    assert_non_null(strstr(err, at(path, 3)));
+    assert_non_null(strstr(err, "unknown section [myapp]"));
+    /* a program that registers them gets their keys checked: line 5, then line 7 */
+    write_file(NULL, text, path, sizeof path);
+    assert_int_equal(config_init(&c), 0);
+    assert_int_equal(pa10_config_load(&c, path, err, sizeof err), PA10_ECONFIG);
+    assert_non_null(strstr(err, at(path, 5)));
+    assert_non_null(strstr(err, "unknown key 'speed'"));
+    write_file(NULL, "[arm]\nrate = 500\n[pa10-sim]\n\n\n\nlisten = nonsense\n", path,
+               sizeof path);
+    assert_int_equal(pa10_config_load(&c, path, err, sizeof err), PA10_ECONFIG);
+    assert_non_null(strstr(err, at(path, 7)));
+    assert_non_null(strstr(err, "pa10-sim.listen"));
+    /* a good file fills the program's own structure, with origins */
+    write_file(NULL, "[pa10-sim]\nlisten = pty\npriority = 7\n[session]\ntrace = /tmp/t\n", path,
+               sizeof path);
+    assert_int_equal(config_init(&c), 0);
+    assert_int_equal(pa10_config_load(&c, path, err, sizeof err), 0);
+    assert_string_equal(tsim.listen, "pty");
+    assert_int_equal(tsim.priority, 7);
+    assert_string_equal(tsession.trace, "/tmp/t");
+    EXPECT_ORIGIN(&c, "pa10-sim.priority", at(path, 3));
+    assert_true(describe(&c, "pa10-sim.priority", v, sizeof v, or, sizeof or));
+    assert_string_equal(v, "7");
+    /* a failed load leaves the program's values as they were too */
+    write_file(NULL, "[pa10-sim]\npriority = 9\nlisten = udp://\n", path, sizeof path);
+    assert_int_equal(pa10_config_load(&c, path, err, sizeof err), PA10_ECONFIG);
+    assert_int_equal(tsim.priority, 7);
+    assert_string_equal(tsim.listen, "pty");
+    /* pa10_config_set reaches them, checked the same way */
+    assert_int_equal(pa10_config_set(&c, "pa10-sim.priority", "99", PA10_CONFIG_COMMAND_LINE, err,
+                                     sizeof err),
+                     0);
+    assert_int_equal(tsim.priority, 99);
+    assert_int_equal(pa10_config_set(&c, "pa10-sim.priority", "100", PA10_CONFIG_COMMAND_LINE,
+                                     err, sizeof err),
+                     PA10_ECONFIG);
+    assert_int_equal(tsim.priority, 99);
+}
+
+static bool never(const pa10_config_key_t *k, const void *field, char *why, size_t cap)
+{
+    (void)k;
+    (void)field;
+    snprintf(why, cap, "never good");
+    return false;
+}
+
+/* What pa10_config_register refuses, and a program's own check. */
+static void test_register_errors(void **state)
+{
+    (void)state;
+    static struct {
+        int n;
+        bool b;
+        char t[PA10_CONFIG_PATH_MAX];
+    } mine;
+    static const pa10_config_key_t keys[] = {
+        {"n", PA10_CONFIG_INT, -5, 5, "", offsetof(__typeof__(mine), n), NULL, NULL, NULL},
+        {"b", PA10_CONFIG_BOOL, 0, 1, "", offsetof(__typeof__(mine), b), NULL, NULL, NULL},
+        {"t", PA10_CONFIG_TEXT, 0, 0, "", offsetof(__typeof__(mine), t), NULL, never, NULL},
+    };
+    const pa10_config_section_t sec = {"mine", NULL, keys, 3, &mine, sizeof mine};
+    const pa10_config_section_t small = {"small", NULL, keys, 3, &mine, sizeof(int)};
+    const pa10_config_section_t clash = {"ARM", NULL, keys, 3, &mine, sizeof mine};
+    pa10_config_t c;
+    char path[256], err[512], v[300], or[300];
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(pa10_config_register(NULL, &sec), PA10_EINVAL);
+    assert_int_equal(pa10_config_register(&c, NULL), PA10_EINVAL);
+    assert_int_equal(pa10_config_register(&c, &small), PA10_EINVAL); /* a key beyond size */
+    assert_int_equal(pa10_config_register(&c, &clash), PA10_EINVAL); /* the library's [arm] */
+    assert_int_equal(pa10_config_register(&c, &sec), 0);
+    assert_int_equal(pa10_config_register(&c, &sec), PA10_EINVAL); /* twice */
+    assert_int_equal(pa10_config_keys(&c), pa10_config_key_count() + 3);
+    /* listed last, typed: an int as an int, a bool as a bool */
+    mine.n = -3;
+    mine.b = true;
+    assert_true(describe(&c, "mine.n", v, sizeof v, or, sizeof or));
+    assert_string_equal(v, "-3");
+    assert_int_equal(pa10_config_index(&c, "mine.b"), (int)pa10_config_keys(&c) - 2);
+    assert_true(describe(&c, "mine.b", v, sizeof v, or, sizeof or));
+    assert_string_equal(v, "true");
+    write_file(NULL, "[MINE]\nn = -5\nb = off\n", path, sizeof path);
+    assert_int_equal(pa10_config_load(&c, path, err, sizeof err), 0);
+    assert_int_equal(mine.n, -5);
+    assert_false(mine.b);
+    assert_int_equal(pa10_config_set(&c, "mine.t", "x", PA10_CONFIG_COMMAND_LINE, err, sizeof err),
+                     PA10_ECONFIG);
+    assert_non_null(strstr(err, "mine.t: never good"));
+    /* too late once a file was read or a key set */
+    assert_int_equal(pa10_config_register(&c, &small), PA10_EINVAL);
+    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(pa10_config_set(&c, "arm.rate", "600", PA10_CONFIG_COMMAND_LINE, err,
+                                     sizeof err),
+                     0);
+    assert_int_equal(pa10_config_register(&c, &sec), PA10_EINVAL);
+    /* room for PA10_CONFIG_SECTIONS_MAX sections */
+    assert_int_equal(pa10_config_init(&c), 0);
+    static const char *const names[] = {"a", "b", "c", "d", "e"};
+    static pa10_config_section_t many[5];
+    for (int i = 0; i < 5; i++) {
+        many[i] = sec;
+        many[i].name = names[i];
+        assert_int_equal(pa10_config_register(&c, &many[i]),
+                         i < PA10_CONFIG_SECTIONS_MAX ? 0 : PA10_ENOSPC);
+    }
 }
 
 /* ---- the locale: numbers read and written in the C syntax in every locale -------- */
@@ -1779,7 +1956,7 @@ static void test_locale_independent(void **state)
     /* the configuration: parsing, the device URI, describing */
     pa10_config_t c;
     char err[512], uri[300], v[300], or[300];
-    assert_int_equal(pa10_config_init(&c), 0);
+    assert_int_equal(config_init(&c), 0);
     assert_int_equal(pa10_config_set(&c, "udp.timeout", "0,005", PA10_CONFIG_COMMAND_LINE, err,
                                      sizeof err),
                      PA10_ECONFIG);
@@ -1841,6 +2018,8 @@ int main(void)
         cmocka_unit_test_setup(test_sim_params, test_setup),
         cmocka_unit_test_setup(test_environment_source, test_setup),
         cmocka_unit_test_setup(test_locale_independent, test_setup),
+        cmocka_unit_test_setup(test_unregistered_sections_passed_over, test_setup),
+        cmocka_unit_test_setup(test_register_errors, test_setup),
     };
     return cmocka_run_group_tests(tests, group_setup, group_teardown);
 }

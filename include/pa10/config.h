@@ -13,8 +13,11 @@
  * (PA10_DEVICE, set as PA10_CONFIG_ENVIRONMENT); single settings such as
  * command-line options (pa10_config_set). Every value remembers where it
  * came from. The options of the udp: and serial: transports come from
- * their sections through pa10_config_device, pa10-sim's from [pa10-sim]
- * and [sim].
+ * their sections (their drivers' option tables, <pa10/transport.h>)
+ * through pa10_config_device; [sim] reaches a sim: model through
+ * pa10_config_open. A program's own section ([session] of pa10ctl,
+ * [pa10-sim]) is registered by that program (pa10_config_register); one
+ * that no program registered here is passed over.
  *
  * Errors name the file and line: unknown sections or keys, a key given
  * twice in one file, values that do not parse or are out of range, a speed
@@ -59,50 +62,121 @@ typedef struct pa10_config_origin {
     unsigned line;      /**< line in that file */
 } pa10_config_origin_t;
 
-/** The settings, as parsed (units as docs/configuration.md gives them). */
+/** Room for the options of transports that have a section ([udp], [serial]). */
+#define PA10_CONFIG_TRANSPORT_KEYS 16
+
+/**
+ * The library's settings, as parsed (units as docs/configuration.md gives
+ * them). The [arm] keys and the axes' keys are the fields of `opt` itself;
+ * pa10_config_options() finishes it (the variant's joint table lowered to
+ * the configured speeds, speed_scale, the limit checker's period).
+ */
 typedef struct pa10_config_values {
-    char device[PA10_CONFIG_PATH_MAX];
-    double rate;
-    int variant; /* 7 or 6 */
-    double standby[PA10_AXES];
-    double init_speed, setpoint_timeout, reply_deadline;
-    double missed_replies;
-    double brake_dwell, servo_on_dwell, servo_off_dwell;
-    double hold_gain, hold_speed, speed_scale;
-    double servo_off_word, trailer_word, axis_base;
-    double max_speed[PA10_AXES], max_accel[PA10_AXES], offset[PA10_AXES], sign[PA10_AXES];
-    int sim_params; /* 0 default, 1 worst */
-    double sim_watchdog, sim_lag, sim_brake_engage_delay, sim_brake_release_delay;
-    double sim_extended_reply, sim_axis_base;
-    char runtime_dir[PA10_CONFIG_PATH_MAX];
-    char trace[PA10_CONFIG_PATH_MAX];
-    /* [udp] and [serial]: options of those transports (pa10_config_device) */
-    double udp_timeout, udp_max_rate;
-    double serial_baud, serial_timeout, serial_low_latency;
-    /* [pa10-sim]: the daemon's own settings */
-    char pa10sim_listen[PA10_CONFIG_PATH_MAX];
-    char pa10sim_ready_file[PA10_CONFIG_PATH_MAX];
-    char pa10sim_state_file[PA10_CONFIG_PATH_MAX];
-    char pa10sim_fault[PA10_CONFIG_PATH_MAX];
-    double pa10sim_priority, pa10sim_duration, pa10sim_quiet;
-    /* [session]: SCHED_FIFO priority of a pa10ctl session (0: normal) */
-    double session_priority;
+    char device[PA10_CONFIG_PATH_MAX]; /**< arm.device */
+    pa10_options_t opt;                /**< [arm] and [S1]..[W2] */
+    unsigned variant;                  /**< arm.variant: 0 = 7c, 1 = 6c */
+    double speed_scale;                /**< arm.speed_scale */
+    unsigned sim_params;               /**< sim.params: 0 = default, 1 = worst */
+    double sim_watchdog, sim_lag, sim_brake_engage_delay, sim_brake_release_delay; /**< [sim], s */
+    bool sim_extended_reply;           /**< sim.extended_reply */
+    unsigned sim_axis_base;            /**< sim.axis_base */
+    /** The options of the transports whose descriptor names a section
+     *  ([udp], [serial]), in registry and option order (pa10_config_device). */
+    pa10_opt_value_t transport[PA10_CONFIG_TRANSPORT_KEYS];
 } pa10_config_values_t;
 
-/** Room in the origin table (at least the number of keys). */
+/** How a key's text is read and written (the field's C type in brackets). */
+typedef enum pa10_config_type {
+    PA10_CONFIG_TEXT = 0, /**< 1..255 characters [char[PA10_CONFIG_PATH_MAX]] */
+    PA10_CONFIG_URI,      /**< a URI, checked when it is opened [char[PA10_CONFIG_PATH_MAX]] */
+    PA10_CONFIG_REAL,     /**< a finite number in [min, max] [double] */
+    PA10_CONFIG_DURATION, /**< seconds in [min, max], no unit [double] */
+    PA10_CONFIG_INT,      /**< a decimal whole number in [min, max] [int] */
+    PA10_CONFIG_UINT,     /**< a decimal whole number in [min, max] [unsigned] */
+    PA10_CONFIG_ULONG,    /**< a decimal whole number in [min, max] [unsigned long] */
+    PA10_CONFIG_BOOL,     /**< 1/0, true/false, yes/no, on/off; written true/false [bool] */
+    PA10_CONFIG_WORD,     /**< decimal or 0x hex in [min, max], written 0x%04x [uint16_t] */
+    PA10_CONFIG_SIGN,     /**< 1 or -1 [int8_t] */
+    PA10_CONFIG_ANGLES,   /**< seven comma-separated numbers in [min, max] rad [double[7]] */
+    PA10_CONFIG_CHOICE    /**< one of the words of `choices`, any case [unsigned: its index] */
+} pa10_config_type_t;
+
+struct pa10_config_key;
+
+/**
+ * A further check of a value that parsed (e.g. a line rate the platform
+ * has): true, or false with a sentence in `why` (cap bytes).
+ */
+typedef bool (*pa10_config_check_fn)(const struct pa10_config_key *k, const void *field,
+                                     char *why, size_t cap);
+
+/** One key of a section: its name, type, range and where its value lives. */
+typedef struct pa10_config_key {
+    const char *name;           /**< key name, e.g. "listen" */
+    pa10_config_type_t type;
+    double min, max;            /**< range of the numeric types */
+    const char *unit;           /**< unit for messages ("s", "Hz", "" ) */
+    size_t offset;              /**< offset of the field in the section's values */
+    const char *choices;        /**< CHOICE: the words, separated by '|' ("7c|6c") */
+    pa10_config_check_fn check; /**< optional further check (NULL: none) */
+    const void *arg;            /**< for `check` (the library: the axis's built-in joint) */
+} pa10_config_key_t;
+
+/**
+ * A section a program adds to the files' format, e.g. pa10ctl's [session]
+ * or pa10-sim's [pa10-sim]. The keys' values live in the program's own
+ * structure `values` (`size` bytes), which the program fills with its
+ * defaults before registering; loads and pa10_config_set write the fields
+ * the offsets name. Everything pointed to must outlive the configuration.
+ */
+typedef struct pa10_config_section {
+    const char *name;             /**< section name (case-insensitive in files) */
+    const char *before;           /**< listed before this section (NULL: after all) */
+    const pa10_config_key_t *keys;
+    unsigned nkeys;
+    void *values;                 /**< the program's structure */
+    size_t size;                  /**< its size (a failed load restores it) */
+} pa10_config_section_t;
+
+/** Sections a configuration can register, and the bytes of values a load can restore. */
+#define PA10_CONFIG_SECTIONS_MAX 4
+#define PA10_CONFIG_SECTION_BYTES 4096
+
+/** Room in the origin table (at least the number of keys, registered ones included). */
 #define PA10_CONFIG_KEYS 96
 
-/** A configuration: values, their origins and the files read. */
+/** A configuration: values, their origins, the files read, the programs' sections. */
 typedef struct pa10_config {
     pa10_config_values_t v;
-    pa10_config_origin_t origin[PA10_CONFIG_KEYS];
-    bool set[PA10_CONFIG_KEYS]; /**< given by a file or the command line */
+    pa10_config_origin_t origin[PA10_CONFIG_KEYS]; /**< by key index (pa10_config_index) */
+    bool set[PA10_CONFIG_KEYS]; /**< given by a file, the environment or the command line */
     char files[PA10_CONFIG_FILES_MAX][PA10_CONFIG_PATH_MAX];
     unsigned nfiles;
+    const pa10_config_section_t *sections[PA10_CONFIG_SECTIONS_MAX]; /**< registered */
+    unsigned nsections;
 } pa10_config_t;
 
-/** Defaults for every key. Returns 0 or PA10_EINVAL. */
+/** Defaults for every key of the library; no section registered. Returns 0 or PA10_EINVAL. */
 PA10_API int pa10_config_init(pa10_config_t *c);
+
+/**
+ * Add a program's section (after pa10_config_init, before any load or
+ * set): its keys are then read from files and pa10_config_set, listed by
+ * pa10_config_describe (before the section `before` names) and refused
+ * with FILE:LINE when unknown, like the library's. A section nobody
+ * registered is passed over without error, so every program reads the
+ * same files. Returns 0, PA10_EINVAL (NULL, a load or set already done, a
+ * name the configuration has, a key outside `size`), PA10_ENOSPC (more than
+ * PA10_CONFIG_SECTIONS_MAX sections, PA10_CONFIG_KEYS keys or
+ * PA10_CONFIG_SECTION_BYTES bytes of values).
+ */
+PA10_API int pa10_config_register(pa10_config_t *c, const pa10_config_section_t *s);
+
+/**
+ * The index of key "section.key" (for c->set[] and c->origin[], and
+ * pa10_config_describe), or -1.
+ */
+PA10_API int pa10_config_index(const pa10_config_t *c, const char *key);
 
 /**
  * Read one file on top of what is there. Returns 0, PA10_EIO (cannot be
@@ -172,7 +246,10 @@ PA10_API int pa10_config_open(const pa10_config_t *c, pa10_t *arm, const char *u
  */
 PA10_API int pa10_config_sim_params(const pa10_config_t *c, pa10_sim_params_t *p);
 
-/** Number of keys (for listing). */
+/** Number of keys: the library's and those of the sections registered in c (for listing). */
+PA10_API unsigned pa10_config_keys(const pa10_config_t *c);
+
+/** Number of the library's own keys (pa10_config_keys of a configuration with no section registered). */
 PA10_API unsigned pa10_config_key_count(void);
 
 /**

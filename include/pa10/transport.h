@@ -101,16 +101,6 @@ typedef enum pa10_opt_type {
     PA10_OPT_TEXT      /**< any text, checked by the driver (e.g. a list of angles) */
 } pa10_opt_type_t;
 
-/** One URI option of a driver: what the parser checks, what the docs list. */
-typedef struct pa10_driver_opt {
-    const char *key;     /**< option name, e.g. "timeout" */
-    pa10_opt_type_t type;
-    double min, max;     /**< range of UINT, REAL, DURATION (seconds) */
-    const char *choices; /**< CHOICE: the words, separated by '|' */
-    const char *def;     /**< the default, as documented ("0", "3000000", "the handle's") */
-    const char *doc;     /**< one line of documentation */
-} pa10_driver_opt_t;
-
 /** A parsed option value (the member of the option's type). */
 typedef struct pa10_opt_value {
     bool b;          /**< BOOL */
@@ -120,6 +110,20 @@ typedef struct pa10_opt_value {
     const char *text; /**< TEXT: the value (not terminated) ... */
     size_t len;       /**< ... and its length */
 } pa10_opt_value_t;
+
+/** One URI option of a driver: what the parser checks, what the docs list. */
+typedef struct pa10_driver_opt {
+    const char *key;     /**< option name, e.g. "timeout" */
+    pa10_opt_type_t type;
+    double min, max;     /**< range of UINT, REAL, DURATION (seconds) */
+    const char *choices; /**< CHOICE: the words, separated by '|' */
+    const char *def;     /**< the default, as documented ("0", "3000000", "the handle's") */
+    const char *doc;     /**< one line of documentation */
+    /** A further check of a parsed value (NULL: none): 0, or PA10_ERANGE for a value the
+     *  driver cannot take (e.g. a line rate the platform lacks). */
+    int (*check)(const pa10_opt_value_t *v);
+} pa10_driver_opt_t;
+
 
 struct pa10;
 
@@ -149,6 +153,13 @@ typedef struct pa10_driver {
      * *inner_st. NULL for a transport that wraps nothing.
      */
     const pa10_transport_ops_t *(*inner)(void *st, void **inner_st);
+    /**
+     * The configuration section whose keys are its options, under the same
+     * names (<pa10/config.h>: [udp], [serial]; pa10_config_device appends
+     * those set to the device URI); NULL: none. Its options must be BOOL,
+     * UINT, REAL or DURATION.
+     */
+    const char *section;
 } pa10_driver_t;
 
 /** Every built-in driver, in registry order; *n gets the count. Never NULL. */

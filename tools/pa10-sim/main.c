@@ -40,6 +40,7 @@
 #include <pa10/sim.h>
 
 #include "pa10sim.h"
+#include "settings.h"
 
 #define PROG "pa10-sim"
 #define PI 3.14159265358979323846
@@ -241,7 +242,7 @@ static int duration_setting(config_t *c, const char *opt, const char *key, const
 
 static int index_of(const pa10_config_t *cf, const char *name)
 {
-    for (unsigned i = 0; i < pa10_config_key_count(); i++) {
+    for (unsigned i = 0; i < pa10_config_keys(cf); i++) {
         char n[64], v[8], o[8];
         if (pa10_config_describe(cf, i, n, sizeof n, v, sizeof v, o, sizeof o) == 0 &&
             !strcmp(n, name))
@@ -261,7 +262,11 @@ static int resolve(config_t *c)
 {
     char err[1024];
     pa10_config_t *cf = &c->cf;
+    static pa10sim_settings_t ps; /* [pa10-sim] */
+    static pa10_config_section_t psec;
+    psec = pa10sim_section(&ps);
     pa10_config_init(cf);
+    pa10_config_register(cf, &psec);
     int rc = pa10_config_load_default(cf, err, sizeof err);
     for (unsigned k = 0; !rc && k < c->nfiles; k++)
         rc = pa10_config_load(cf, c->files[k], err, sizeof err);
@@ -274,16 +279,16 @@ static int resolve(config_t *c)
         if (pa10_config_set(cf, c->set[k].key, v, PA10_CONFIG_COMMAND_LINE, err, sizeof err))
             return fail_usage("%s: %s", c->set[k].opt, err);
     }
-    const pa10_config_values_t *v = &cf->v;
-    c->listen = v->pa10sim_listen;
+    const pa10sim_settings_t *v = &ps;
+    c->listen = v->listen;
     c->listen_code = from_command_line(cf, "pa10-sim.listen") ? 2 : 1;
-    c->ready_file = v->pa10sim_ready_file[0] ? v->pa10sim_ready_file : NULL;
-    c->state_file = v->pa10sim_state_file[0] ? v->pa10sim_state_file : NULL;
-    c->fault = v->pa10sim_fault[0] ? v->pa10sim_fault : NULL;
+    c->ready_file = v->ready_file[0] ? v->ready_file : NULL;
+    c->state_file = v->state_file[0] ? v->state_file : NULL;
+    c->fault = v->fault[0] ? v->fault : NULL;
     c->fault_code = from_command_line(cf, "pa10-sim.fault") ? 2 : 1;
-    c->priority = (unsigned long)v->pa10sim_priority;
-    c->duration = v->pa10sim_duration;
-    c->quiet = v->pa10sim_quiet != 0.0;
+    c->priority = (unsigned long)v->priority;
+    c->duration = v->duration;
+    c->quiet = v->quiet;
     pa10_config_sim_params(cf, &c->params);
     return 0;
 }

@@ -21,19 +21,46 @@
 #include <unistd.h>
 
 #include "pa10ctl.h"
+#include "../pa10-sim/settings.h"
 
 #define VALUE_MAX (PA10_CONFIG_PATH_MAX + 8)
 #define ORIGIN_MAX (PA10_CONFIG_PATH_MAX + 32)
 
 int ctl_config_index(const pa10_config_t *c, const char *name)
 {
-    for (unsigned i = 0; i < pa10_config_key_count(); i++) {
-        char n[64], v[8], o[8];
-        if (pa10_config_describe(c, i, n, sizeof n, v, sizeof v, o, sizeof o) == 0 &&
-            strcmp(n, name) == 0)
-            return (int)i;
-    }
-    return -1;
+    return pa10_config_index(c, name);
+}
+
+/* [session]: pa10ctl's own section of the files. */
+typedef struct session_settings {
+    char runtime_dir[PA10_CONFIG_PATH_MAX]; /* "" until set */
+    char trace[PA10_CONFIG_PATH_MAX];
+    int priority; /* SCHED_FIFO priority of a session, 0 = normal */
+} session_settings_t;
+
+static session_settings_t session;
+static pa10sim_settings_t sim_settings; /* shown by `config`: what pa10-sim reads */
+
+/* Defaults, then the sections pa10ctl reads: [session], and [pa10-sim] to show it. */
+static int register_sections(pa10_config_t *c)
+{
+#define F(f) offsetof(session_settings_t, f)
+    static const pa10_config_key_t keys[] = {
+        {"runtime_dir", PA10_CONFIG_TEXT, 0, 0, "path", F(runtime_dir), NULL, NULL, NULL},
+        {"trace", PA10_CONFIG_TEXT, 0, 0, "path", F(trace), NULL, NULL, NULL},
+        {"priority", PA10_CONFIG_INT, 0, 99, "", F(priority), NULL, NULL, NULL},
+    };
+#undef F
+    static const pa10_config_section_t sec = {"session", "udp", keys, 3, &session,
+                                              sizeof session};
+    static pa10_config_section_t simsec;
+    memset(&session, 0, sizeof session);
+    session.priority = 20;
+    simsec = pa10sim_section(&sim_settings);
+    if (pa10_config_init(c) != 0 || pa10_config_register(c, &sec) != 0 ||
+        pa10_config_register(c, &simsec) != 0)
+        return -1;
+    return 0;
 }
 
 void ctl_sanitize(char *s)
@@ -90,7 +117,7 @@ int ctl_config_resolve(ctl_opts_t *o, unsigned flags)
     char err[1024] = "";
     pa10_config_t *c = &o->cfg;
     const bool tolerant = flags & CTL_CONFIG_TOLERANT;
-    if (pa10_config_init(c) != 0) {
+    if (register_sections(c) != 0) {
         report(o, "configuration: cannot set the defaults");
         return CTL_EXIT_FAIL;
     }
@@ -125,39 +152,39 @@ int ctl_config_resolve(ctl_opts_t *o, unsigned flags)
     /* The fields the commands use. */
     const pa10_config_values_t *v = &c->v;
     o->device = v->device;
-    o->rate = v->rate;
+    o->rate = v->opt.rate;
     o->rate_set = is_set(c, "arm.rate");
     o->speed_scale = v->speed_scale;
     o->speed_scale_set = is_set(c, "arm.speed_scale");
-    o->setpoint_timeout = v->setpoint_timeout;
+    o->setpoint_timeout = v->opt.setpoint_timeout;
     o->timeout_set = is_set(c, "arm.setpoint_timeout");
-    o->trace = is_set(c, "session.trace") ? v->trace : NULL;
-    o->priority = (int)v->session_priority;
+    o->trace = is_set(c, "session.trace") ? session.trace : NULL;
+    o->priority = session.priority;
     o->priority_set = is_set(c, "session.priority");
     o->runtime_dir = NULL;
     char at[ORIGIN_MAX], at2[ORIGIN_MAX];
     int i = ctl_config_index(c, "session.runtime_dir");
     if (i >= 0 && c->set[i]) {
-        if (v->runtime_dir[0] != '/') {
+        if (session.runtime_dir[0] != '/') {
             ctl_config_origin(o, (unsigned)i, at, sizeof at);
             report(o, "%s: session.runtime_dir: '%s' is not an absolute path", at,
-                   v->runtime_dir);
+                   session.runtime_dir);
             return code_of(c, i);
         }
-        o->runtime_dir = v->runtime_dir;
+        o->runtime_dir = session.runtime_dir;
     }
     if (pa10_config_device(c, o->uri, sizeof o->uri, err, sizeof err) != 0) {
         report(o, "%s", err);
         return code_of(c, ctl_config_index(c, "arm.device"));
     }
-    if (v->setpoint_timeout < 1.0 / v->rate) {
+    if (o->setpoint_timeout < 1.0 / o->rate) {
         int it = ctl_config_index(c, "arm.setpoint_timeout"), ir = ctl_config_index(c, "arm.rate");
         ctl_config_origin(o, (unsigned)it, at, sizeof at);
         ctl_config_origin(o, (unsigned)ir, at2, sizeof at2);
         report(o,
                "%s: arm.setpoint_timeout %g s is shorter than one cycle at arm.rate %g Hz "
                "(%s)",
-               at, v->setpoint_timeout, v->rate, at2);
+               at, o->setpoint_timeout, o->rate, at2);
         return code_of(c, it) == CTL_EXIT_USAGE || code_of(c, ir) == CTL_EXIT_USAGE
                    ? CTL_EXIT_USAGE
                    : CTL_EXIT_FAIL;
@@ -207,7 +234,7 @@ int ctl_config_cmd(const ctl_opts_t *o)
         }
         sb_puts(&b, "],\n  \"keys\": [\n");
     }
-    for (unsigned i = 0; i < pa10_config_key_count(); i++) {
+    for (unsigned i = 0; i < pa10_config_keys(c); i++) {
         char name[64], value[VALUE_MAX], origin[ORIGIN_MAX];
         pa10_config_describe(c, i, name, sizeof name, value, sizeof value, origin,
                              sizeof origin);
@@ -233,7 +260,7 @@ int ctl_config_cmd(const ctl_opts_t *o)
             sb_json_str(&b, c->files[at->file]);
             sb_printf(&b, ", \"line\": %u", at->line);
         }
-        sb_printf(&b, "}%s\n", i + 1 < pa10_config_key_count() ? "," : "");
+        sb_printf(&b, "}%s\n", i + 1 < pa10_config_keys(c) ? "," : "");
     }
     if (o->json) {
         sb_puts(&b, "  ]\n}\n");

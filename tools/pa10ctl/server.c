@@ -596,7 +596,7 @@ static void handle_line(server_t *s, int ci, char *line)
         reply(s, ci, "ok %ld", (long)getpid());
     } else if (strcmp(cmd, "config") == 0) {
         /* the settings this session was started with */
-        for (unsigned i = 0; i < pa10_config_key_count(); i++) {
+        for (unsigned i = 0; i < pa10_config_keys(&s->o->cfg); i++) {
             char name[64], value[PA10_CONFIG_PATH_MAX + 8], origin[PA10_CONFIG_PATH_MAX + 32];
             pa10_config_describe(&s->o->cfg, i, name, sizeof name, value, sizeof value, origin,
                                  sizeof origin);
