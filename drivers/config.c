@@ -639,7 +639,7 @@ int pa10_config_load(pa10_config_t *c, const char *path, char *err, size_t cap)
     l.err = err;
     l.cap = cap;
     strcpy(tmp.files[tmp.nfiles++], path);
-    static _Thread_local unsigned char saved[PA10_CONFIG_SECTION_BYTES];
+    unsigned char saved[PA10_CONFIG_SECTION_BYTES];
     save_sections(c, saved, false);
     errno = 0;
     int rc = ini_parse_stream(reader, &l, handler, &l);
