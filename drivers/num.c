@@ -56,6 +56,15 @@ static double scale10(uint64_t m, int e)
     return (double)((long double)m * powl(10.0L, (long double)e));
 }
 
+/* Append c to buf (cap bytes, kept terminated; what does not fit is dropped). */
+static void tmp2buf(char *buf, size_t cap, size_t *o, char c)
+{
+    if (*o + 1 < cap) {
+        buf[(*o)++] = c;
+        buf[*o] = '\0';
+    }
+}
+
 int pa10_num_parse(const char *s, double *out, const char **end)
 {
     const char *p = s;
@@ -119,27 +128,24 @@ const char *pa10_num_format(char *buf, size_t cap, int prec, double d)
         return buf;
     char tmp[64];
     int n = snprintf(tmp, sizeof tmp, "%.*g", prec, d);
-    if (n < 0 || (size_t)n >= sizeof tmp) {
-        buf[0] = '\0';
+    buf[0] = '\0';
+    if (n < 0 || (size_t)n >= sizeof tmp)
         return buf;
-    }
-    /* %g writes [-]digits[POINT digits][e±digits]; POINT is the locale's
-     * (one or more bytes that are not digits): write '.' instead. */
+    /* %g writes [-]digits[POINT digits][e±digits] (or inf, nan); POINT is
+     * the locale's, one or more bytes that are not digits: write '.'. */
     size_t o = 0;
     const char *p = tmp;
     if (*p == '-')
-        buf[o++ % cap] = *p++;
-    while (is_digit(*p) && o + 1 < cap)
-        buf[o++] = *p++;
-    if (*p && *p != 'e' && !is_digit(*p) && (isfinite(d))) {
+        tmp2buf(buf, cap, &o, *p++);
+    while (is_digit(*p))
+        tmp2buf(buf, cap, &o, *p++);
+    if (isfinite(d) && *p && *p != 'e' && !is_digit(*p)) {
         while (*p && *p != 'e' && !is_digit(*p))
             p++;
-        if (o + 1 < cap)
-            buf[o++] = '.';
+        tmp2buf(buf, cap, &o, '.');
     }
-    while (*p && o + 1 < cap)
-        buf[o++] = *p++;
-    buf[o < cap ? o : cap - 1] = '\0';
+    while (*p)
+        tmp2buf(buf, cap, &o, *p++);
     return buf;
 }
 

@@ -1968,6 +1968,24 @@ static void test_locale_independent(void **state)
                      0);
     assert_int_equal(pa10_config_device(&c, uri, sizeof uri, err, sizeof err), 0);
     assert_string_equal(uri, "udp://127.0.0.1:9?timeout=0.005");
+    /* exponents, and the shortest text that reads back exactly */
+    assert_int_equal(pa10_config_set(&c, "udp.timeout", "2.5e-3", PA10_CONFIG_COMMAND_LINE, err,
+                                     sizeof err),
+                     0);
+    assert_int_equal(pa10_config_set(&c, "udp.max_rate", "1.5E3", PA10_CONFIG_COMMAND_LINE, err,
+                                     sizeof err),
+                     0);
+    assert_int_equal(pa10_config_device(&c, uri, sizeof uri, err, sizeof err), 0);
+    assert_string_equal(uri, "udp://127.0.0.1:9?timeout=0.0025&max_rate=1500");
+    assert_int_equal(pa10_config_set(&c, "udp.timeout", "0.30000000000000004",
+                                     PA10_CONFIG_COMMAND_LINE, err, sizeof err),
+                     0);
+    assert_int_equal(pa10_config_device(&c, uri, sizeof uri, err, sizeof err), 0);
+    assert_string_equal(uri, "udp://127.0.0.1:9?timeout=0.30000000000000004&max_rate=1500");
+    assert_int_equal(pa10_open(&arm, "sim:?lag=.5ms&watchdog=1e-2"), 0);
+    assert_true(pa10_sim_link_model(&arm)->p.watchdog == 0.01);
+    assert_true(pa10_sim_link_model(&arm)->p.lag[0] == 0.0005);
+    assert_int_equal(pa10_close(&arm), 0);
     assert_int_equal(pa10_config_set(&c, "arm.init_speed", "0.125", PA10_CONFIG_COMMAND_LINE,
                                      err, sizeof err),
                      0);
