@@ -542,6 +542,14 @@ static void test_doc_tables_match_descriptors(void **state)
         assert_non_null(drv[i]->ops);
         assert_string_equal(drv[i]->ops->name, drv[i]->scheme);
     }
+    /* the unknown-scheme message lists every scheme of the registry */
+    static pa10_t arm;
+    assert_int_equal(pa10_open(&arm, "nope:x"), PA10_EURI);
+    for (size_t i = 0; i < nd; i++) {
+        char want[40];
+        snprintf(want, sizeof want, "%s:", drv[i]->scheme);
+        assert_non_null(strstr(pa10_error_detail(&arm), want));
+    }
     assert_null(pa10_driver_find("nope", 4));
     assert_null(pa10_driver_find("si", 2));
 }
