@@ -334,11 +334,21 @@ int pa10_config_index(const pa10_config_t *c, const char *key)
     return find_key(c, section, dot + 1, NULL);
 }
 
-/* The index of a library key known to exist. */
-static unsigned index_of(const pa10_config_t *c, const char *section, const char *name)
+/* The index of the library's key whose field is at offset `off` of the values (0 if none). */
+static unsigned index_at(const pa10_config_t *c, size_t off)
 {
-    int i = find_key(c, section, name, NULL);
-    return i < 0 ? 0 : (unsigned)i;
+    kref_t k;
+    const char *v = (const char *)&c->v;
+    for (unsigned i = 0; key_at(c, i, &k); i++)
+        if ((const char *)k.field == v + off && !k.s.reg)
+            return i;
+    return 0;
+}
+
+/* Was the library's key whose field is at `off` given by a file or the command line? */
+static bool set_at(const pa10_config_t *c, size_t off)
+{
+    return c->set[index_at(c, off)];
 }
 
 /* Parse text for key r into scratch; false with a sentence in why. */
@@ -770,8 +780,9 @@ static int check_standby(const pa10_config_t *c, const pa10_options_t *o, int i,
     if (fabs(cab) <= o->joints.joint[i].soft_limit)
         return PA10_OK;
     const char *axis = o->joints.joint[i].name;
-    const unsigned ks = index_of(c, "arm", "standby"), ko = index_of(c, axis, "offset"),
-                   kg = index_of(c, axis, "sign");
+    const unsigned ks = index_at(c, O(standby)),
+                   ko = index_at(c, O(offset) + (size_t)i * sizeof o->offset[0]),
+                   kg = index_at(c, O(sign) + (size_t)i * sizeof o->sign[0]);
     char at[PA10_CONFIG_PATH_MAX + 16], loc[PA10_CONFIG_PATH_MAX + 16];
     char how[2 * PA10_CONFIG_PATH_MAX + 96] = "";
     size_t n = 0;
@@ -809,7 +820,9 @@ int pa10_config_options(const pa10_config_t *c, pa10_options_t *o, char *err, si
         const pa10_joint_t *want = &v->opt.joints.joint[i];
         if (pa10_joints_lower(&o->joints, i, want->max_speed, want->max_accel)) {
             char at[PA10_CONFIG_PATH_MAX + 16];
-            where(c, index_of(c, o->joints.joint[i].name, "max_speed"), at, sizeof at);
+            where(c, index_at(c, O(joints.joint) + i * sizeof want[0] +
+                                     offsetof(pa10_joint_t, max_speed)),
+                  at, sizeof at);
             msg(err, cap, "%s: %s speed or acceleration not allowed", at,
                 o->joints.joint[i].name);
             return PA10_ECONFIG;
@@ -846,18 +859,18 @@ int pa10_config_sim_params(const pa10_config_t *c, pa10_sim_params_t *sp)
         pa10_sim_params_worst(sp, variant);
     else
         pa10_sim_params_default(sp, variant);
-    if (c->set[index_of(c, "sim", "watchdog")])
+    if (set_at(c, V(sim_watchdog)))
         sp->watchdog = v->sim_watchdog;
-    if (c->set[index_of(c, "sim", "lag")])
+    if (set_at(c, V(sim_lag)))
         for (int i = 0; i < PA10_AXES; i++)
             sp->lag[i] = v->sim_lag;
-    if (c->set[index_of(c, "sim", "brake_engage_delay")])
+    if (set_at(c, V(sim_brake_engage_delay)))
         sp->brake_engage_delay = v->sim_brake_engage_delay;
-    if (c->set[index_of(c, "sim", "brake_release_delay")])
+    if (set_at(c, V(sim_brake_release_delay)))
         sp->brake_release_delay = v->sim_brake_release_delay;
-    if (c->set[index_of(c, "sim", "extended_reply")])
+    if (set_at(c, V(sim_extended_reply)))
         sp->extended_reply = v->sim_extended_reply;
-    if (c->set[index_of(c, "sim", "axis_base")])
+    if (set_at(c, V(sim_axis_base)))
         sp->axis_base = v->sim_axis_base;
     return PA10_OK;
 }
@@ -962,7 +975,7 @@ int pa10_config_device(const pa10_config_t *c, char *uri, size_t cap, char *err,
     expand_uri(c, c->v.device, strlen(c->v.device), &o, 0, &section);
     if (o.overflow || o.len > URI_MAX) {
         char at[PA10_CONFIG_PATH_MAX + 16];
-        where(c, index_of(c, "arm", "device"), at, sizeof at);
+        where(c, index_at(c, V(device)), at, sizeof at);
         msg(err, errcap,
             "%s: arm.device with the options of [%s] appended is longer than a URI's %d "
             "characters",
