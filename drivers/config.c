@@ -1,21 +1,14 @@
 /*
- * libpa10 configuration files: INI, parsed by inih. One key table: every
- * key names its type (drivers/config_types.c parses and writes it) and
- * points straight at its field; the transports' sections come from the
- * driver descriptors, the programs' sections are registered by them
- * (docs/configuration.md lists every key). See <pa10/config.h>.
+ * libpa10 configuration: one key table. Every key names its type
+ * (drivers/config_types.c parses and writes it) and points straight at its
+ * field; the transports' sections come from the driver descriptors, the
+ * programs' sections are registered by them (docs/configuration.md lists
+ * every key). Files are read by drivers/config_file.c. See <pa10/config.h>.
  */
-#include <ctype.h>
-#include <errno.h>
-#include <ini.h>
 #include <math.h>
-#include <stdalign.h>
-#include <stdarg.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 #include <strings.h>
-#include <sys/stat.h>
 
 #include <pa10/config.h>
 #include <pa10/sim_link.h>
@@ -170,16 +163,6 @@ static bool driver_check(const pa10_config_key_t *k, const void *field, char *wh
     return false;
 }
 
-/* A section of the files: the library's, a transport's or a program's. */
-typedef struct sect {
-    const char *name;
-    const pa10_config_key_t *keys; /* NULL for a transport: from drv */
-    const pa10_driver_t *drv;
-    unsigned n;
-    unsigned tbase; /* a transport's first slot in v.transport */
-    char *base;     /* where the offsets point */
-    const pa10_config_section_t *reg;
-} sect_t;
 
 /* Key j of section s (a transport's made from its descriptor). */
 static pa10_config_key_t key_of(const sect_t *s, unsigned j)
@@ -198,11 +181,6 @@ static pa10_config_key_t key_of(const sect_t *s, unsigned j)
 /* Section number n in listing order into *s; false past the last. */
 static bool sect_at(const pa10_config_t *c, unsigned n, sect_t *s);
 
-typedef struct kref {
-    sect_t s;
-    pa10_config_key_t k;
-    void *field;
-} kref_t;
 
 /* Key number i (listing order) of c; false past the last. */
 static bool key_at(const pa10_config_t *c, unsigned i, kref_t *r)
@@ -299,7 +277,7 @@ unsigned pa10_config_key_count(void)
 }
 
 /* The key "section", "name" of c: its index and reference, or -1. */
-static int find_key(const pa10_config_t *c, const char *section, const char *name, kref_t *r)
+int pa10_cfg_find_key(const pa10_config_t *c, const char *section, const char *name, kref_t *r)
 {
     kref_t k;
     for (unsigned i = 0; key_at(c, i, &k); i++) {
@@ -312,7 +290,7 @@ static int find_key(const pa10_config_t *c, const char *section, const char *nam
     return -1;
 }
 
-static bool known_section(const pa10_config_t *c, const char *section)
+bool pa10_cfg_known_section(const pa10_config_t *c, const char *section)
 {
     sect_t s;
     for (unsigned m = 0; sect_at(c, m, &s); m++)
@@ -331,7 +309,7 @@ int pa10_config_index(const pa10_config_t *c, const char *key)
         return -1;
     memcpy(section, key, (size_t)(dot - key));
     section[dot - key] = '\0';
-    return find_key(c, section, dot + 1, NULL);
+    return pa10_cfg_find_key(c, section, dot + 1, NULL);
 }
 
 /* The index of the library's key whose field is at offset `off` of the values (0 if none). */
@@ -352,22 +330,15 @@ static bool set_at(const pa10_config_t *c, size_t off)
 }
 
 /* Parse text for key r into scratch; false with a sentence in why. */
-static bool parse_key(const kref_t *r, const char *text, void *scratch, char *why, size_t cap)
+bool pa10_cfg_parse_key(const kref_t *r, const char *text, void *scratch, char *why, size_t cap)
 {
     const pa10_cfg_type_t *t = pa10_cfg_type(r->k.type);
     return t && t->parse(&r->k, text, scratch, why, cap) &&
            (!r->k.check || r->k.check(&r->k, scratch, why, cap));
 }
 
-/* A field's worth of scratch space, aligned for any field. */
-typedef union scratch {
-    char text[PA10_CONFIG_PATH_MAX];
-    double vec[PA10_AXES];
-    unsigned long ul;
-    max_align_t align;
-} scratch_t;
 
-static void commit(const kref_t *r, const scratch_t *s)
+void pa10_cfg_commit(const kref_t *r, const scratch_t *s)
 {
     memcpy(r->field, s, pa10_cfg_type(r->k.type)->size);
 }
@@ -398,8 +369,8 @@ int pa10_config_init(pa10_config_t *c)
             kref_t r = {s, key_of(&s, j), NULL};
             r.field = (char *)v + r.k.offset;
             scratch_t tmp;
-            if (r.s.drv->opts[j].def && parse_key(&r, r.s.drv->opts[j].def, &tmp, NULL, 0))
-                commit(&r, &tmp);
+            if (r.s.drv->opts[j].def && pa10_cfg_parse_key(&r, r.s.drv->opts[j].def, &tmp, NULL, 0))
+                pa10_cfg_commit(&r, &tmp);
         }
     }
     return PA10_OK;
@@ -416,7 +387,7 @@ static size_t registered_bytes(const pa10_config_t *c)
 int pa10_config_register(pa10_config_t *c, const pa10_config_section_t *s)
 {
     if (!c || !s || !s->name || !s->values || (!s->keys && s->nkeys) || c->nfiles ||
-        known_section(c, s->name))
+        pa10_cfg_known_section(c, s->name))
         return PA10_EINVAL;
     for (unsigned i = 0; i < PA10_CONFIG_KEYS; i++)
         if (c->set[i])
@@ -434,286 +405,6 @@ int pa10_config_register(pa10_config_t *c, const pa10_config_section_t *s)
     return PA10_OK;
 }
 
-/*
- * The sections of the programs that share the files with every program
- * linking libpa10 (pa10ctl's [session], pa10-sim's [pa10-sim]): a program
- * that did not register one passes over it; any other unknown section is
- * an error (a misspelt [arm] must not go unnoticed).
- */
-static bool program_section(const char *name)
-{
-    static const char *const programs[] = {"session", "pa10-sim"};
-    for (size_t i = 0; i < COUNT(programs); i++)
-        if (!strcasecmp(name, programs[i]))
-            return true;
-    return false;
-}
-
-/* ---- files ---------------------------------------------------------------- */
-
-typedef struct load {
-    pa10_config_t *c;
-    const char *path;
-    unsigned char file;
-    FILE *f;
-    unsigned line;
-    bool seen[PA10_CONFIG_KEYS];
-    char *err;
-    size_t cap;
-    bool failed;
-    unsigned fail_line; /* line of the first error found by the reader or handler */
-    unsigned last_key;  /* 1 + index of the last key read since the last [section], or 0 */
-    bool indented;      /* the line being parsed starts with white space */
-    int read_errno;     /* the file could not be read (0: it could) */
-} load_t;
-
-/* Record the first error of a load as "FILE:LINE: what" (later ones are dropped). */
-static void fail(load_t *l, unsigned line, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
-
-static void fail(load_t *l, unsigned line, const char *fmt, ...)
-{
-    if (l->failed)
-        return;
-    l->failed = true;
-    l->fail_line = line;
-    char what[400];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(what, sizeof what, fmt, ap);
-    va_end(ap);
-    msg(l->err, l->cap, "%s:%u: %s", l->path, line, what);
-}
-
-/*
- * Check a [section] line as inih will read it: the name runs from '[' to
- * ']' (a ';' after a space starts a comment first, a syntax error for inih);
- * an empty name is refused. An indented line after a key is not a section
- * for inih but the continuation of that key's value (the handler refuses
- * it).
- */
-static void section_line(load_t *l, const char *raw)
-{
-    const char *p = raw;
-    while (*p && isspace((unsigned char)*p))
-        p++;
-    if (*p != '[' || (p > raw && l->last_key))
-        return;
-    const char *end = p + 1;
-    while (*end && *end != ']' && !(*end == ';' && isspace((unsigned char)end[-1])))
-        end++;
-    if (*end != ']')
-        return; /* inih's syntax error */
-    char name[64];
-    size_t n = (size_t)(end - (p + 1));
-    snprintf(name, sizeof name, "%.*s", (int)n, p + 1);
-    if (n >= sizeof name || !(known_section(l->c, name) || program_section(name)))
-        fail(l, l->line, "unknown section [%.*s]", (int)n, p + 1);
-    /* a program's section that no one registered here: the handler passes
-     * over its keys */
-    l->last_key = 0;
-}
-
-/*
- * inih reader: fgets that counts lines, so handler errors can name the
- * line. A line that does not fit inih's buffer is an error on that line
- * (inih would read the rest of it as further lines).
- */
-static char *reader(char *s, int n, void *stream)
-{
-    load_t *l = stream;
-    char *r = fgets(s, n, l->f);
-    if (r) {
-        l->line++;
-        size_t len = strlen(r);
-        if (len == (size_t)n - 1 && r[len - 1] != '\n' && !feof(l->f))
-            fail(l, l->line, "line longer than %d characters", INI_MAX_LINE - 2);
-        l->indented = *r != '\n' && isspace((unsigned char)*r);
-        section_line(l, r);
-    } else if (ferror(l->f)) {
-        l->read_errno = errno ? errno : EIO; /* e.g. EISDIR: fopen takes a directory */
-    }
-    return r;
-}
-
-/* inih strips comments after ';'; a '#' after a space or tab starts one too
- * (docs/configuration.md). A '#' inside a word stays (fault:sim:#drop=...). */
-static void strip_comment(const char *value, char *text, size_t cap)
-{
-    snprintf(text, cap, "%s", value);
-    for (char *p = text; *p; p++) {
-        if (*p == '#' && p > text && (p[-1] == ' ' || p[-1] == '\t')) {
-            *p = '\0';
-            break;
-        }
-    }
-    for (size_t n = strlen(text); n > 0 && (text[n - 1] == ' ' || text[n - 1] == '\t'); n--)
-        text[n - 1] = '\0';
-}
-
-/* A key with no entry: outside any section, unknown in a known one, or another program's. */
-static int unknown_key(load_t *l, const char *section, const char *name)
-{
-    if (!*section)
-        fail(l, l->line, "key '%s' outside any section (start with [arm])", name);
-    else if (known_section(l->c, section))
-        fail(l, l->line, "unknown key '%s' in section [%s]", name, section);
-    else if (!program_section(section))
-        fail(l, l->line, "unknown section [%s]", section);
-    else
-        return 1; /* a section another program registers: passed over */
-    return 0;
-}
-
-static int handler(void *user, const char *section, const char *name, const char *value)
-{
-    load_t *l = user;
-    if (l->failed)
-        return 0;
-    kref_t r;
-    const int i = find_key(l->c, section, name, &r);
-    if (i < 0)
-        return unknown_key(l, section, name);
-    /* inih reads an indented line after a key as more of that key's value
-     * (called again with the same name): not a format libpa10 has. */
-    if (l->indented && l->last_key == (unsigned)i + 1) {
-        fail(l, l->line,
-             "syntax error: an indented line continues the value of '%s' (multi-line values "
-             "are not supported; remove the indentation)",
-             name);
-        return 0;
-    }
-    l->last_key = (unsigned)i + 1;
-    if (l->seen[i]) {
-        fail(l, l->line, "duplicate key '%s' in section [%s]", name, section);
-        return 0;
-    }
-    l->seen[i] = true;
-    char text[INI_MAX_LINE];
-    strip_comment(value, text, sizeof text);
-    scratch_t tmp;
-    char why[160];
-    if (!parse_key(&r, text, &tmp, why, sizeof why)) {
-        fail(l, l->line, "%s.%s: %s", r.s.name, r.k.name, why);
-        return 0;
-    }
-    /* The command line is over every file, whichever is read first: a value
-     * set from it is kept (the file's is still checked). */
-    pa10_config_t *c = l->c;
-    if (c->set[i] && (c->origin[i].source == PA10_CONFIG_COMMAND_LINE ||
-                      c->origin[i].source == PA10_CONFIG_ENVIRONMENT))
-        return 1;
-    commit(&r, &tmp);
-    c->set[i] = true;
-    c->origin[i].source = PA10_CONFIG_FILE;
-    c->origin[i].file = l->file;
-    c->origin[i].line = l->line;
-    return 1;
-}
-
-/* The programs' values, saved before a load so that a failed one leaves them as they were. */
-static void save_sections(const pa10_config_t *c, unsigned char *buf, bool restore)
-{
-    size_t n = 0;
-    for (unsigned r = 0; r < c->nsections; r++) {
-        const pa10_config_section_t *s = c->sections[r];
-        if (restore)
-            memcpy(s->values, buf + n, s->size);
-        else
-            memcpy(buf + n, s->values, s->size);
-        n += s->size;
-    }
-}
-
-int pa10_config_load(pa10_config_t *c, const char *path, char *err, size_t cap)
-{
-    if (!c || !path)
-        return PA10_EINVAL;
-    if (c->nfiles >= PA10_CONFIG_FILES_MAX || strlen(path) >= PA10_CONFIG_PATH_MAX) {
-        msg(err, cap, "%s: too many configuration files or path too long", path);
-        return PA10_ECONFIG;
-    }
-    FILE *f = fopen(path, "r");
-    if (!f) {
-        msg(err, cap, "%s: %s", path, strerror(errno));
-        return PA10_EIO;
-    }
-    /* Work on a copy: a failed load leaves the configuration as it was. */
-    pa10_config_t tmp = *c;
-    load_t l;
-    memset(&l, 0, sizeof l);
-    l.c = &tmp;
-    l.path = path;
-    l.file = (unsigned char)tmp.nfiles;
-    l.f = f;
-    l.err = err;
-    l.cap = cap;
-    strcpy(tmp.files[tmp.nfiles++], path);
-    unsigned char saved[PA10_CONFIG_SECTION_BYTES];
-    save_sections(c, saved, false);
-    errno = 0;
-    int rc = ini_parse_stream(reader, &l, handler, &l);
-    fclose(f);
-    if (l.read_errno || rc != 0 || l.failed)
-        save_sections(c, saved, true);
-    if (l.read_errno) {
-        msg(err, cap, "%s: %s", path, strerror(l.read_errno));
-        return PA10_EIO;
-    }
-    if (rc != 0 || l.failed) {
-        /* inih returns the first line it found wrong, ours included; a line
-         * before the first error we recorded is one of its syntax errors. */
-        if (rc > 0 && (!l.failed || (unsigned)rc < l.fail_line))
-            msg(err, cap, "%s:%d: syntax error (want [section] or key = value)", path, rc);
-        else if (!l.failed)
-            msg(err, cap, "%s: cannot be parsed", path);
-        return PA10_ECONFIG;
-    }
-    *c = tmp;
-    return PA10_OK;
-}
-
-/*
- * Read a default location if there is a file there: a missing file (or
- * directory on the way) is skipped; one that exists but cannot be read is
- * an error, not silently left out (it may be the file lowering the limits).
- */
-static int load_if_present(pa10_config_t *c, const char *path, char *err, size_t cap)
-{
-    struct stat st;
-    if (stat(path, &st) != 0 && (errno == ENOENT || errno == ENOTDIR))
-        return PA10_OK;
-    return pa10_config_load(c, path, err, cap);
-}
-
-int pa10_config_load_default(pa10_config_t *c, char *err, size_t cap)
-{
-    if (!c)
-        return PA10_EINVAL;
-    const char *system = getenv("PA10_CONFIG_SYSTEM");
-    if (!system)
-        system = PA10_CONFIG_SYSTEM;
-    int rc = load_if_present(c, system, err, cap);
-    if (rc)
-        return rc;
-    char user[PA10_CONFIG_PATH_MAX];
-    const char *xdg = getenv("XDG_CONFIG_HOME");
-    const char *home = getenv("HOME");
-    int n;
-    if (xdg && *xdg)
-        n = snprintf(user, sizeof user, "%s/pa10/pa10.conf", xdg);
-    else if (home && *home)
-        n = snprintf(user, sizeof user, "%s/.config/pa10/pa10.conf", home);
-    else
-        return PA10_OK;
-    if (n < 0 || (size_t)n >= sizeof user) {
-        msg(err, cap, "%s/...: the user's configuration path is too long",
-            xdg && *xdg ? xdg : home);
-        return PA10_ECONFIG;
-    }
-    return load_if_present(c, user, err, cap);
-}
-
 int pa10_config_set(pa10_config_t *c, const char *key, const char *value,
                     pa10_config_source_t source, char *err, size_t cap)
 {
@@ -728,14 +419,14 @@ int pa10_config_set(pa10_config_t *c, const char *key, const char *value,
     memcpy(section, key, (size_t)(dot - key));
     section[dot - key] = '\0';
     kref_t r;
-    const int i = find_key(c, section, dot + 1, &r);
+    const int i = pa10_cfg_find_key(c, section, dot + 1, &r);
     if (i < 0) {
         msg(err, cap, "unknown setting '%s'", key);
         return PA10_ECONFIG;
     }
     scratch_t tmp;
     char why[160];
-    if (!parse_key(&r, value, &tmp, why, sizeof why)) {
+    if (!pa10_cfg_parse_key(&r, value, &tmp, why, sizeof why)) {
         msg(err, cap, "%s.%s: %s", r.s.name, r.k.name, why);
         return PA10_ECONFIG;
     }
@@ -744,7 +435,7 @@ int pa10_config_set(pa10_config_t *c, const char *key, const char *value,
     if (source == PA10_CONFIG_ENVIRONMENT && c->set[i] &&
         c->origin[i].source == PA10_CONFIG_COMMAND_LINE)
         return PA10_OK;
-    commit(&r, &tmp);
+    pa10_cfg_commit(&r, &tmp);
     c->set[i] = true;
     c->origin[i].source = source;
     c->origin[i].file = 0;

@@ -31,4 +31,41 @@ typedef struct pa10_cfg_type {
 /** The functions of type t (NULL for a type that does not exist). */
 const pa10_cfg_type_t *pa10_cfg_type(pa10_config_type_t t);
 
+/* ---- the keys of a configuration (drivers/config.c), for drivers/config_file.c ---- */
+
+/* A section of the files: the library's, a transport's or a program's. */
+typedef struct sect {
+    const char *name;
+    const pa10_config_key_t *keys; /* NULL for a transport: from drv */
+    const pa10_driver_t *drv;
+    unsigned n;
+    unsigned tbase; /* a transport's first slot in v.transport */
+    char *base;     /* where the offsets point */
+    const pa10_config_section_t *reg;
+} sect_t;
+
+/** A key of a configuration: its section, its entry and its field. */
+typedef struct kref {
+    sect_t s;
+    pa10_config_key_t k;
+    void *field;
+} kref_t;
+
+/* A field's worth of scratch space, aligned for any field. */
+typedef union scratch {
+    char text[PA10_CONFIG_PATH_MAX];
+    double vec[PA10_AXES];
+    unsigned long ul;
+    max_align_t align;
+} scratch_t;
+
+/** The key "section", "name" of c: its index (and *r), or -1. */
+int pa10_cfg_find_key(const pa10_config_t *c, const char *section, const char *name, kref_t *r);
+/** Does c have the section (the library's, a transport's or a registered one)? */
+bool pa10_cfg_known_section(const pa10_config_t *c, const char *section);
+/** Parse text for key r into scratch (type, then the key's check); false with why. */
+bool pa10_cfg_parse_key(const kref_t *r, const char *text, void *scratch, char *why, size_t cap);
+/** Write a parsed value into the key's field. */
+void pa10_cfg_commit(const kref_t *r, const scratch_t *s);
+
 #endif
