@@ -184,53 +184,63 @@ static const pa10_transport_ops_t arc_ops = {
     .reopen = arc_reopen,
 };
 
-/* A bit rate: a number of bit/s with an optional k or M suffix. */
-static int arc_rate_value(const pa10_uri_opt_t *o, double *out)
+/* The COM20020 rates the cabinet can use. */
+static int arc_rate_check(const pa10_opt_value_t *v)
 {
-    pa10_uri_opt_t v = *o;
-    double mul = 1.0;
-    if (v.vlen > 1 && (v.val[v.vlen - 1] == 'M' || v.val[v.vlen - 1] == 'k')) {
-        mul = v.val[v.vlen - 1] == 'M' ? 1e6 : 1e3;
-        v.vlen--;
+    return v->d == 10e6 || v->d == 5e6 || v->d == 2.5e6 ? PA10_OK : PA10_ERANGE;
+}
+
+enum { ARC_HOST, ARC_SERVO, ARC_BIT_RATE, ARC_TIMEOUT, ARC_SOCK };
+
+static const pa10_driver_opt_t arc_opts[] = {
+    [ARC_HOST] = {"host", PA10_OPT_UINT, 0, 255, NULL, "255 (0xFF)",
+                  "the host's node id. The card's driver sets it (`node=` of `com20020-pci`): "
+                  "open reads it from the interface (`SIOCGIFHWADDR`) and refuses with "
+                  "`PA10_ECONFIG` when it differs", NULL},
+    [ARC_SERVO] = {"servo", PA10_OPT_UINT, 0, 255, NULL, "254 (0xFE)",
+                   "the servo driver's node id; only its frames are accepted", NULL},
+    [ARC_BIT_RATE] = {"bit_rate", PA10_OPT_BITRATE, 2.5e6, 10e6, NULL, "10M",
+                      "`10M`, `5M` or `2.5M` (or in bit/s). It cannot be read from the card (the "
+                      "com20020 driver's clock parameters set it): an assumption, used for the "
+                      "budget and the maximum rate below",
+                      arc_rate_check},
+    [ARC_TIMEOUT] = {"timeout", PA10_OPT_DURATION, 0.0, 10.0, NULL, "0",
+                     "the longest a reply is waited for after its command (0: the core's deadline)", NULL},
+    [ARC_SOCK] = {"sock", PA10_OPT_UINT, 0, 65535, NULL, "none",
+                  "an already-open, bound packet socket (see \"Handing over a socket\")", NULL},
+};
+
+static int arc_option(void *ctx, unsigned index, const pa10_opt_value_t *v)
+{
+    arc_link_t *a = ctx;
+    switch (index) {
+    case ARC_HOST:
+        a->info.host = (uint8_t)v->u;
+        break;
+    case ARC_SERVO:
+        a->info.servo = (uint8_t)v->u;
+        break;
+    case ARC_BIT_RATE:
+        a->info.bit_rate = v->d;
+        break;
+    case ARC_TIMEOUT:
+        a->timeout_ns = (uint64_t)(v->d * 1e9 + 0.5);
+        break;
+    default:
+        a->fd = (int)v->u;
+        a->info.adopted = true;
+        break;
     }
-    double d;
-    int e = pa10_uri_double(&v, 0.0, 1e12, &d);
-    if (e)
-        return e;
-    d *= mul;
-    if (d != 10e6 && d != 5e6 && d != 2.5e6)
-        return PA10_ERANGE; /* the COM20020 rates the cabinet can use */
-    *out = d;
     return PA10_OK;
 }
 
-/* The option table of arcnet: (docs/transports.md). */
-static int arc_option(void *ctx, const pa10_uri_opt_t *o)
-{
-    arc_link_t *a = ctx;
-    unsigned long u = 0;
-    double d = 0.0;
-    int e;
-    if (pa10_uri_key_is(o, "host")) {
-        e = pa10_uri_uint(o, 0, 255, &u);
-        a->info.host = (uint8_t)u;
-    } else if (pa10_uri_key_is(o, "servo")) {
-        e = pa10_uri_uint(o, 0, 255, &u);
-        a->info.servo = (uint8_t)u;
-    } else if (pa10_uri_key_is(o, "bit_rate")) {
-        e = arc_rate_value(o, &a->info.bit_rate);
-    } else if (pa10_uri_key_is(o, "timeout")) {
-        e = pa10_uri_duration(o, 0.0, 10.0, &d);
-        a->timeout_ns = (uint64_t)(d * 1e9 + 0.5);
-    } else if (pa10_uri_key_is(o, "sock")) {
-        e = pa10_uri_uint(o, 0, 65535, &u);
-        a->fd = (int)u;
-        a->info.adopted = true;
-    } else {
-        e = PA10_URI_UNKNOWN;
-    }
-    return e;
-}
+const pa10_driver_t pa10_arcnet_driver = {
+    .scheme = "arcnet",
+    .open = pa10_arcnet_open,
+    .ops = &arc_ops,
+    .opts = arc_opts,
+    .nopts = sizeof arc_opts / sizeof arc_opts[0],
+};
 
 /* Write the handle's detail; arm may be NULL (reopen has no handle to report to). */
 __attribute__((format(printf, 2, 3))) static void arc_detail(pa10_t *arm, const char *fmt, ...)
@@ -388,7 +398,7 @@ int pa10_arcnet_open(pa10_t *arm, void *storage, size_t size, const char *rest,
     }
     memcpy(a->ifname, rest, n);
     a->ifname[n] = '\0';
-    int rc = pa10_uri_each(arm, "arcnet", q ? q + 1 : rest + n, arc_option, a);
+    int rc = pa10_uri_each(arm, &pa10_arcnet_driver, q ? q + 1 : rest + n, arc_option, a);
     if (rc)
         return rc;
     if (!a->info.adopted && n == 0) {

@@ -440,53 +440,63 @@ static const pa10_transport_ops_t can_ops = {
 
 /* ---- options --------------------------------------------------------------- */
 
-/* A bit rate in [lo, hi]: bit/s with an optional k or M suffix. */
-static int can_rate_value(const pa10_uri_opt_t *o, double lo, double hi, double *out)
-{
-    pa10_uri_opt_t v = *o;
-    double mul = 1.0;
-    if (v.vlen > 1 && (v.val[v.vlen - 1] == 'M' || v.val[v.vlen - 1] == 'k')) {
-        mul = v.val[v.vlen - 1] == 'M' ? 1e6 : 1e3;
-        v.vlen--;
-    }
-    double d;
-    int e = pa10_uri_double(&v, lo / mul, hi / mul, &d);
-    if (!e)
-        *out = d * mul;
-    return e;
-}
+enum { CAN_FD, CAN_TX_ID, CAN_RX_ID, CAN_BITRATE, CAN_DATA_RATE, CAN_TIMEOUT, CAN_SOCK };
 
-/* The option table of can: (docs/transports.md). */
-static int can_option(void *ctx, const pa10_uri_opt_t *o)
+static const pa10_driver_opt_t can_opts[] = {
+    [CAN_FD] = {"fd", PA10_OPT_BOOL, 0, 1, NULL, "0",
+                "the CAN FD layout; the interface must have MTU 72", NULL},
+    [CAN_TX_ID] = {"tx_id", PA10_OPT_UINT, 0, CAN_SFF_MASK + 1u - PA10_CAN_ID_SPAN, NULL,
+                   "0x100", "first identifier host → adapter", NULL},
+    [CAN_RX_ID] = {"rx_id", PA10_OPT_UINT, 0, CAN_SFF_MASK + 1u - PA10_CAN_ID_SPAN, NULL,
+                   "0x180", "first identifier adapter → host; each direction owns 32 identifiers from "
+                   "its base, the ranges must not overlap", NULL},
+    [CAN_BITRATE] = {"bitrate", PA10_OPT_BITRATE, 10e3, 1e6, NULL, "1M",
+                     "nominal bit rate assumed for the budget", NULL},
+    [CAN_DATA_RATE] = {"data_rate", PA10_OPT_BITRATE, 1e6, 10e6, NULL, "2M",
+                       "CAN FD data-phase rate assumed; set it to what `ip link` configured", NULL},
+    [CAN_TIMEOUT] = {"timeout", PA10_OPT_DURATION, 0.0, 10.0, NULL, "0",
+                     "the longest a reply is waited for after its command (0: the core's deadline)", NULL},
+    [CAN_SOCK] = {"sock", PA10_OPT_UINT, 0, 65535, NULL, "none",
+                  "an already-open, bound `CAN_RAW` socket", NULL},
+};
+
+static int can_option(void *ctx, unsigned index, const pa10_opt_value_t *v)
 {
     can_link_t *c = ctx;
-    unsigned long u = 0;
-    double d = 0.0;
-    int e;
-    if (pa10_uri_key_is(o, "fd")) {
-        e = pa10_uri_bool(o, &c->info.fd);
-    } else if (pa10_uri_key_is(o, "tx_id")) {
-        e = pa10_uri_uint(o, 0, CAN_SFF_MASK + 1u - PA10_CAN_ID_SPAN, &u);
-        c->info.tx_base = (uint32_t)u;
-    } else if (pa10_uri_key_is(o, "rx_id")) {
-        e = pa10_uri_uint(o, 0, CAN_SFF_MASK + 1u - PA10_CAN_ID_SPAN, &u);
-        c->info.rx_base = (uint32_t)u;
-    } else if (pa10_uri_key_is(o, "bitrate")) {
-        e = can_rate_value(o, 10e3, 1e6, &c->info.bitrate);
-    } else if (pa10_uri_key_is(o, "data_rate")) {
-        e = can_rate_value(o, 1e6, 10e6, &c->info.data_rate);
-    } else if (pa10_uri_key_is(o, "timeout")) {
-        e = pa10_uri_duration(o, 0.0, 10.0, &d);
-        c->timeout_ns = (uint64_t)(d * 1e9 + 0.5);
-    } else if (pa10_uri_key_is(o, "sock")) {
-        e = pa10_uri_uint(o, 0, 65535, &u);
-        c->fd = (int)u;
+    switch (index) {
+    case CAN_FD:
+        c->info.fd = v->b;
+        break;
+    case CAN_TX_ID:
+        c->info.tx_base = (uint32_t)v->u;
+        break;
+    case CAN_RX_ID:
+        c->info.rx_base = (uint32_t)v->u;
+        break;
+    case CAN_BITRATE:
+        c->info.bitrate = v->d;
+        break;
+    case CAN_DATA_RATE:
+        c->info.data_rate = v->d;
+        break;
+    case CAN_TIMEOUT:
+        c->timeout_ns = (uint64_t)(v->d * 1e9 + 0.5);
+        break;
+    default:
+        c->fd = (int)v->u;
         c->info.adopted = true;
-    } else {
-        e = PA10_URI_UNKNOWN;
+        break;
     }
-    return e;
+    return PA10_OK;
 }
+
+const pa10_driver_t pa10_can_driver = {
+    .scheme = "can",
+    .open = pa10_can_open,
+    .ops = &can_ops,
+    .opts = can_opts,
+    .nopts = sizeof can_opts / sizeof can_opts[0],
+};
 
 /* ---- open ------------------------------------------------------------------- */
 
@@ -639,7 +649,7 @@ static int can_parse(pa10_t *arm, can_link_t *c, const char *rest)
     }
     memcpy(c->ifname, rest, n);
     c->ifname[n] = '\0';
-    int rc = pa10_uri_each(arm, "can", q ? q + 1 : rest + n, can_option, c);
+    int rc = pa10_uri_each(arm, &pa10_can_driver, q ? q + 1 : rest + n, can_option, c);
     if (rc)
         return rc;
     if (!c->info.adopted && n == 0) {

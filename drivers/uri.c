@@ -43,14 +43,7 @@ static int copy_val(const pa10_uri_opt_t *o, char *buf, size_t cap)
 
 static int parse_num(const char *s, double *out, const char **rest)
 {
-    char *e;
-    errno = 0;
-    double v = strtod(s, &e);
-    if (e == s || errno == ERANGE || !isfinite(v))
-        return PA10_EURI;
-    *out = v;
-    *rest = e;
-    return PA10_OK;
+    return pa10_num_parse(s, out, rest) ? PA10_EURI : PA10_OK;
 }
 
 int pa10_uri_double(const pa10_uri_opt_t *o, double lo, double hi, double *out)
@@ -137,25 +130,103 @@ void pa10_uri_error(pa10_t *arm, const char *what, const pa10_uri_opt_t *o, cons
         snprintf(d, cap, "%s for %s:", what, scheme);
 }
 
-int pa10_uri_each(pa10_t *arm, const char *scheme, const char *opts, pa10_uri_opt_fn fn,
+static int parse_choice(const pa10_driver_opt_t *d, const pa10_uri_opt_t *o, unsigned *out)
+{
+    const char *w = d->choices;
+    for (unsigned i = 0; w && *w; i++) {
+        const char *bar = strchr(w, '|');
+        size_t n = bar ? (size_t)(bar - w) : strlen(w);
+        if (n == o->vlen && !memcmp(w, o->val, n)) {
+            *out = i;
+            return PA10_OK;
+        }
+        w = bar ? bar + 1 : w + n;
+    }
+    return PA10_EURI;
+}
+
+/* A bit rate: bit/s with an optional k or M suffix, in [lo, hi] bit/s. */
+static int parse_bitrate(const pa10_uri_opt_t *o, double lo, double hi, double *out)
+{
+    pa10_uri_opt_t v = *o;
+    double mul = 1.0;
+    if (v.vlen > 1 && (v.val[v.vlen - 1] == 'M' || v.val[v.vlen - 1] == 'k')) {
+        mul = v.val[v.vlen - 1] == 'M' ? 1e6 : 1e3;
+        v.vlen--;
+    }
+    double d;
+    int e = pa10_uri_double(&v, lo / mul, hi / mul, &d);
+    if (!e)
+        *out = d * mul;
+    return e;
+}
+
+int pa10_uri_value(const pa10_driver_opt_t *d, const pa10_uri_opt_t *o, pa10_opt_value_t *v)
+{
+    memset(v, 0, sizeof *v);
+    switch (d->type) {
+    case PA10_OPT_BOOL:
+        return pa10_uri_bool(o, &v->b);
+    case PA10_OPT_UINT:
+        return pa10_uri_uint(o, (unsigned long)d->min, (unsigned long)d->max, &v->u);
+    case PA10_OPT_REAL:
+        return pa10_uri_double(o, d->min, d->max, &v->d);
+    case PA10_OPT_DURATION:
+        return pa10_uri_duration(o, d->min, d->max, &v->d);
+    case PA10_OPT_CHOICE:
+        return parse_choice(d, o, &v->choice);
+    case PA10_OPT_BITRATE:
+        return parse_bitrate(o, d->min, d->max, &v->d);
+    case PA10_OPT_TEXT:
+        v->text = o->val;
+        v->len = o->vlen;
+        return PA10_OK;
+    }
+    return PA10_EURI;
+}
+
+static const pa10_driver_opt_t *find_opt(const pa10_driver_t *drv, const pa10_uri_opt_t *o,
+                                         unsigned *index)
+{
+    for (unsigned i = 0; i < drv->nopts; i++) {
+        if (pa10_uri_key_is(o, drv->opts[i].key)) {
+            *index = i;
+            return &drv->opts[i];
+        }
+    }
+    return NULL;
+}
+
+int pa10_uri_each(pa10_t *arm, const pa10_driver_t *drv, const char *opts, pa10_uri_opt_fn fn,
                   void *ctx)
 {
     const char *cur = opts;
     pa10_uri_opt_t o;
     int r;
     while ((r = pa10_uri_next_opt(&cur, NULL, &o)) == 1) {
-        int e = fn(ctx, &o);
-        if (e == PA10_URI_UNKNOWN) {
-            pa10_uri_error(arm, "unknown option", &o, scheme);
+        unsigned i = 0;
+        const pa10_driver_opt_t *d = find_opt(drv, &o, &i);
+        if (!d) {
+            pa10_uri_error(arm, "unknown option", &o, drv->scheme);
             return PA10_EURI;
         }
+        pa10_opt_value_t v;
+        int e = pa10_uri_value(d, &o, &v);
+        if (!e && d->check && d->check(&v)) {
+            snprintf(arm->detail, sizeof arm->detail, "%.*s=%.*s not supported by %s:",
+                     (int)o.klen, o.key, (int)(o.vlen > 40 ? 40 : o.vlen), o.val, drv->scheme);
+            return PA10_ERANGE;
+        }
+        if (!e)
+            e = fn(ctx, i, &v);
         if (e) {
-            pa10_uri_error(arm, e == PA10_ERANGE ? "value out of range" : "bad value", &o, scheme);
+            pa10_uri_error(arm, e == PA10_ERANGE ? "value out of range" : "bad value", &o,
+                           drv->scheme);
             return e;
         }
     }
     if (r < 0) {
-        pa10_uri_error(arm, "malformed option list (want key=value&...)", NULL, scheme);
+        pa10_uri_error(arm, "malformed option list (want key=value&...)", NULL, drv->scheme);
         return PA10_EURI;
     }
     return PA10_OK;

@@ -296,7 +296,7 @@ static void test_uri_errors(void **state)
         {"", PA10_EURI, "arcnet:IFACE"},
         {"arc0?host=256", PA10_ERANGE, "'host'"},
         {"arc0?servo=x", PA10_EURI, "'servo'"},
-        {"arc0?bit_rate=7M", PA10_ERANGE, "'bit_rate'"},
+        {"arc0?bit_rate=7M", PA10_ERANGE, "bit_rate=7M not supported"},
         {"arc0?bit_rate=fast", PA10_EURI, "'bit_rate'"},
         {"arc0?host=0xFE", PA10_ERANGE, "differ"},
         {"arc0?timeout=20s", PA10_ERANGE, "'timeout'"},

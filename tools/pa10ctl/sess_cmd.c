@@ -153,7 +153,7 @@ static void do_ping(const req_t *r)
 /* The settings this session was started with: "d NAME<TAB>VALUE<TAB>ORIGIN". */
 static void do_config(const req_t *r)
 {
-    for (unsigned i = 0; i < pa10_config_key_count(); i++) {
+    for (unsigned i = 0; i < pa10_config_keys(&r->s->o->cfg); i++) {
         char name[64], value[PA10_CONFIG_PATH_MAX + 8], origin[PA10_CONFIG_PATH_MAX + 32];
         pa10_config_describe(&r->s->o->cfg, i, name, sizeof name, value, sizeof value, origin,
                              sizeof origin);
