@@ -160,21 +160,25 @@ static void set_detail(pa10_t *a, const char *s)
     a->detail[n] = '\0';
 }
 
+/* The success window: the last 100 exchanges, one bit each, and the count
+ * of its set bits, kept as bits enter and leave. */
 static void window_push(pa10_t *a, bool ok)
 {
     unsigned pos = a->window_pos;
     uint64_t bit = (uint64_t)1 << (pos % 64);
-    if (ok)
-        a->window[pos / 64] |= bit;
-    else
-        a->window[pos / 64] &= ~bit;
-    a->window_pos = (pos + 1) % 100;
-    if (a->window_len < 100)
+    uint64_t *w = &a->window[pos / 64];
+    if (a->window_len == 100 && (*w & bit))
+        a->window_good--; /* the oldest exchange leaves the window */
+    else if (a->window_len < 100)
         a->window_len++;
-    unsigned good = 0;
-    for (unsigned i = 0; i < a->window_len; i++)
-        good += (unsigned)((a->window[i / 64] >> (i % 64)) & 1u);
-    a->link.success_rate = (double)good / (double)a->window_len;
+    if (ok) {
+        *w |= bit;
+        a->window_good++;
+    } else {
+        *w &= ~bit;
+    }
+    a->window_pos = (pos + 1) % 100;
+    a->link.success_rate = (double)a->window_good / (double)a->window_len;
 }
 
 /* ---- entering FAULT -------------------------------------------------------- */
@@ -272,6 +276,19 @@ static void io_error(pa10_t *a, int rc)
 }
 
 /*
+ * Consecutive missing replies that mean the link is lost: as many cycles as
+ * fill limits.link_timeout at the configured rate (the cabinet goes on
+ * executing the host's commands that long; docs/limits.md), and never fewer
+ * than missed_replies.
+ */
+static uint64_t lost_after(const pa10_t *a)
+{
+    double n = ceil(a->opt.limits.link_timeout * a->opt.rate - 1e-9);
+    uint64_t c = n < 1.0 ? 1 : n > 1e6 ? 1000000 : (uint64_t)n;
+    return c > a->opt.missed_replies ? c : a->opt.missed_replies;
+}
+
+/*
  * Send one payload and wait for its reply until the reply deadline.
  * Returns 0 (reply decoded into *rep for 'C'), PA10_ETIMEDOUT (missing),
  * PA10_ELINK (missing, and too many in a row), PA10_EIO/PA10_ECLOSED.
@@ -339,7 +356,7 @@ static int exchange(pa10_t *a, const uint8_t *out, size_t n, pa10_reply_c_t *rep
     a->missed_seq[a->missed_count % 4] = seq;
     a->missed_count++;
     window_push(a, false);
-    if (a->link.consecutive_missing >= a->opt.missed_replies)
+    if (a->link.consecutive_missing >= lost_after(a))
         return PA10_ELINK;
     return PA10_ETIMEDOUT;
 }
@@ -447,6 +464,18 @@ static void store_feedback(pa10_t *a, const pa10_reply_c_t *r)
     }
     a->fb.cpu_status = r->cpu_status;
     a->fb.valid = true;
+    memcpy(a->est_lo, a->fb.angle, sizeof a->est_lo); /* measured: no spread */
+    memcpy(a->est_hi, a->fb.angle, sizeof a->est_hi);
+}
+
+/* A C went without its reply: the cabinet executed `prev` over the period
+ * (its watchdog is fed by commands): widen the angle bounds by it. */
+static void predict(pa10_t *a, const double prev[PA10_AXES])
+{
+    double speed[PA10_AXES];
+    for (int i = 0; i < PA10_AXES; i++)
+        speed[i] = a->fb.valid ? pa10_counts_to_speed(a->fb.speed[i]) : prev[i];
+    pa10_limit_predict(&a->opt.limits, a->est_lo, a->est_hi, speed, prev);
 }
 
 /*
@@ -463,8 +492,13 @@ static int control_exchange(pa10_t *a, uint16_t word, const double want[PA10_AXE
     double prev[PA10_AXES];
     for (int i = 0; i < PA10_AXES; i++)
         prev[i] = pa10_counts_to_speed(a->cmd[i]); /* exactly what was sent */
-    int lrc = pa10_limit_check(&a->opt.joints, &a->opt.limits, prev, a->fb.angle,
-                               moving ? want : zero, cmd, counts, &a->clamps);
+    /* While replies are missing the setpoint is zero: the arm decelerates
+     * at each axis's maximum and never accelerates on predicted angles. */
+    if (a->link.consecutive_missing > 0)
+        want = zero;
+    int lrc = pa10_limit_check_guarded(&a->limit_guard, &a->opt.joints, &a->opt.limits, prev,
+                                       a->est_lo, a->est_hi, moving ? want : zero, cmd, counts,
+                                       &a->clamps);
     if (lrc == PA10_EINVAL) {
         memset(cmd, 0, sizeof cmd);
         memset(counts, 0, sizeof counts);
@@ -499,8 +533,10 @@ static int control_exchange(pa10_t *a, uint16_t word, const double want[PA10_AXE
             return PA10_EFAULT;
         return PA10_OK;
     }
-    if (rc == PA10_ETIMEDOUT)
+    if (rc == PA10_ETIMEDOUT) {
+        predict(a, prev);
         return rc;
+    }
     return link_failed(a, rc);
 }
 

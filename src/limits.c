@@ -56,6 +56,7 @@ int pa10_limit_params_default(pa10_limit_params_t *p, double period)
     for (unsigned i = 0; i < PA10_AXES; i++)
         p->brake_decel[i] = brake_decel[i];
     p->return_fraction = 0.25;
+    p->link_timeout = p->watchdog; /* as long as the cabinet goes on without a command */
     return PA10_OK;
 }
 
@@ -74,7 +75,8 @@ static bool params_ok(const pa10_limit_params_t *p)
     if (!(isfinite(p->period) && p->period > 0.0))
         return false;
     if (!(isfinite(p->lag) && p->lag >= 0.0 && isfinite(p->watchdog) && p->watchdog >= 0.0 &&
-          isfinite(p->brake_delay) && p->brake_delay >= 0.0))
+          isfinite(p->brake_delay) && p->brake_delay >= 0.0 && isfinite(p->link_timeout) &&
+          p->link_timeout >= 0.0))
         return false;
     if (!(isfinite(p->return_fraction) && p->return_fraction >= 0.0 &&
           p->return_fraction <= 1.0))
@@ -203,18 +205,19 @@ typedef struct window {
 } window_t;
 
 /* Stage 4a: a joint at or beyond a software limit may only move back
- * toward its range, at most at return_fraction * max_speed. */
+ * toward its range, at most at return_fraction * max_speed. `hi` and `lo`
+ * bound the angle (equal when it was measured). */
 static double stage_range(const pa10_joint_t *j, const pa10_limit_params_t *p, unsigned i,
-                          double angle, double v, window_t *w, pa10_limit_counters_t *cnt)
+                          double lo, double hi, double v, window_t *w, pa10_limit_counters_t *cnt)
 {
     /* MUTATION-POINT: range */
     {
         const double back = p->return_fraction * j->max_speed;
-        if (angle >= j->soft_limit) {
+        if (hi >= j->soft_limit) {
             w->hi = 0.0;
             if (-back > w->lo)
                 w->lo = -back;
-        } else if (angle <= -j->soft_limit) {
+        } else if (lo <= -j->soft_limit) {
             w->lo = 0.0;
             if (back < w->hi)
                 w->hi = back;
@@ -228,19 +231,46 @@ static double stage_range(const pa10_joint_t *j, const pa10_limit_params_t *p, u
     return v;
 }
 
+/*
+ * The distance to a software limit from which pa10_limit_brake_speed
+ * allows at least max_speed (so the braking stage cannot narrow the
+ * window): the stopping distance from max_speed of both laws, with a
+ * relative margin of 1e-9 that rounding cannot eat. Cheap: no root.
+ */
+static double free_distance(const pa10_joint_t *j, const pa10_limit_params_t *p, unsigned i)
+{
+    const double v = j->max_speed;
+    const double lag = LAG_FACTOR * p->lag + p->period;
+    const double host = v * lag + v * v / (2.0 * j->max_accel);
+    const double link = v * (lag + p->watchdog + p->brake_delay) +
+                        v * v / (2.0 * p->brake_decel[i]) - (j->servo_limit - j->soft_limit);
+    const double d = host > link ? host : link;
+    return d * (1.0 + 1e-9) + 1e-12;
+}
+
+/* One side of stage 4b: the braking speed toward a limit d away, or
+ * max_speed (which leaves the window as it is) when d is beyond the
+ * free distance. */
+static double side_speed(const pa10_joint_t *j, const pa10_limit_params_t *p, unsigned i,
+                         double d, double free)
+{
+    return d >= free ? j->max_speed : pa10_limit_brake_speed(j, p, i, d);
+}
+
 /* Stage 4b: braking distance. Toward each software limit the speed must
  * let the axis stop before it (host stop) and before the servo limit if
- * the link is lost now; the measured angle is known to half a count. May
- * decelerate harder than stage 3, never accelerates. */
+ * the link is lost now; the angle is known to half a count beyond the
+ * bounds lo..hi. May decelerate harder than stage 3, never accelerates. */
 static double stage_brake(const pa10_joint_t *j, const pa10_limit_params_t *p, unsigned i,
-                          double angle, double v, window_t *w, pa10_limit_counters_t *cnt)
+                          double lo, double hi, double v, window_t *w, pa10_limit_counters_t *cnt)
 {
     /* MUTATION-POINT: brake */
     {
-        const double d_pos = j->soft_limit - angle - HALF_ANGLE_COUNT;
-        const double d_neg = j->soft_limit + angle - HALF_ANGLE_COUNT;
-        const double up = pa10_limit_brake_speed(j, p, i, d_pos);
-        const double down = -pa10_limit_brake_speed(j, p, i, d_neg);
+        const double d_pos = j->soft_limit - hi - HALF_ANGLE_COUNT;
+        const double d_neg = j->soft_limit + lo - HALF_ANGLE_COUNT;
+        const double free = free_distance(j, p, i);
+        const double up = side_speed(j, p, i, d_pos, free);
+        const double down = -side_speed(j, p, i, d_neg, free);
         if (up < w->hi)
             w->hi = up;
         if (down > w->lo)
@@ -254,6 +284,19 @@ static double stage_brake(const pa10_joint_t *j, const pa10_limit_params_t *p, u
     return v;
 }
 
+/* lround() without the library call: |x| is at most a few 10^4 here, so
+ * truncation and the fraction are exact. */
+static long round_half_away(double x)
+{
+    long t = (long)x;
+    const double f = x - (double)t;
+    if (f >= 0.5)
+        t++;
+    else if (f <= -0.5)
+        t--;
+    return t;
+}
+
 /* Stage 5: speed counts, rounded to nearest, never above the axis maximum:
  * 2π rad/s is 31415.93 counts and goes out as 31415. */
 static long stage_counts(const pa10_joint_t *j, const pa10_limit_params_t *p, unsigned i,
@@ -261,8 +304,9 @@ static long stage_counts(const pa10_joint_t *j, const pa10_limit_params_t *p, un
 {
     const double dv = j->max_accel * p->period;
     const double per = (double)PA10_SPEED_COUNTS_PER_RAD_S;
-    const long cmax = (long)floor(j->max_speed * per + 1e-9);
-    long c = lround(v * per);
+    /* positive: truncation is floor */
+    const long cmax = (long)(j->max_speed * per + 1e-9);
+    long c = round_half_away(v * per);
     /* Rounding must not step further from last cycle's command than
      * stage 3 allows (a count at most; only where stage 3 bounded v). */
     /* MUTATION-POINT: accel-rounding */
@@ -299,25 +343,23 @@ static long stage_counts(const pa10_joint_t *j, const pa10_limit_params_t *p, un
 
 /* Stages 2 to 5 for one used axis, from the velocity stage 1 left. */
 static long check_axis(const pa10_joint_t *j, const pa10_limit_params_t *p, unsigned i,
-                       double prev, double angle, double v, pa10_limit_counters_t *cnt)
+                       double prev, double lo, double hi, double v, pa10_limit_counters_t *cnt)
 {
     v = stage_speed(j, i, v, cnt);
     v = stage_accel(j, p, i, prev, v, cnt);
     window_t w = {-j->max_speed, j->max_speed};
-    v = stage_range(j, p, i, angle, v, &w, cnt);
-    v = stage_brake(j, p, i, angle, v, &w, cnt);
+    v = stage_range(j, p, i, lo, hi, v, &w, cnt);
+    v = stage_brake(j, p, i, lo, hi, v, &w, cnt);
     return stage_counts(j, p, i, prev, v, &w, cnt);
 }
 
-int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
-                     const double prev[PA10_AXES], const double angle[PA10_AXES],
-                     const double setpoint[PA10_AXES], double cmd[PA10_AXES],
-                     int16_t counts[PA10_AXES], pa10_limit_counters_t *cnt)
+/* Stages 1 to 5 on arguments already found valid. */
+static int run_stages(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
+                      const double prev[PA10_AXES], const double lo[PA10_AXES],
+                      const double hi[PA10_AXES], const double setpoint[PA10_AXES],
+                      double cmd[PA10_AXES], int16_t counts[PA10_AXES],
+                      pa10_limit_counters_t *cnt)
 {
-    if (!args_ok(t, p, prev, angle, setpoint, cmd, counts)) {
-        zero_out(cmd, counts);
-        return PA10_EINVAL;
-    }
     const int rc = stage_nonfinite(setpoint, cnt);
     for (unsigned i = 0; i < PA10_AXES; i++) {
         const pa10_joint_t *j = &t->joint[i];
@@ -330,9 +372,127 @@ int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
         }
         /* END MUTATION-POINT */
         const double v = rc == PA10_OK ? setpoint[i] : 0.0;
-        const long c = check_axis(j, p, i, prev[i], angle[i], v, cnt);
+        const long c = check_axis(j, p, i, prev[i], lo[i], hi[i], v, cnt);
         counts[i] = (int16_t)c;
         cmd[i] = (double)c / (double)PA10_SPEED_COUNTS_PER_RAD_S;
     }
     return rc;
+}
+
+int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
+                     const double prev[PA10_AXES], const double angle[PA10_AXES],
+                     const double setpoint[PA10_AXES], double cmd[PA10_AXES],
+                     int16_t counts[PA10_AXES], pa10_limit_counters_t *cnt)
+{
+    if (!args_ok(t, p, prev, angle, setpoint, cmd, counts)) {
+        zero_out(cmd, counts);
+        return PA10_EINVAL;
+    }
+    return run_stages(t, p, prev, angle, angle, setpoint, cmd, counts, cnt);
+}
+
+/* ---- the cycle's path: validated once, guarded by a checksum ------------ */
+
+/* Fold n bytes into a Fletcher-like pair of 64-bit sums (whole words; the
+ * structures summed are multiples of 8 bytes). */
+static void fold(uint64_t s[2], const void *data, size_t n)
+{
+    const unsigned char *b = data;
+    uint64_t a = s[0], c = s[1];
+    size_t k = 0;
+    for (; k + 32 <= n; k += 32) { /* four words a round */
+        uint64_t w[4];
+        memcpy(w, b + k, sizeof w);
+        a += w[0];
+        c += a;
+        a += w[1];
+        c += a;
+        a += w[2];
+        c += a;
+        a += w[3];
+        c += a;
+    }
+    for (; k + 8 <= n; k += 8) {
+        uint64_t w;
+        memcpy(&w, b + k, sizeof w);
+        a += w;
+        c += a;
+    }
+    s[0] = a;
+    s[1] = c;
+}
+
+_Static_assert(sizeof(pa10_joint_table_t) % 8 == 0, "the table is summed in whole words");
+_Static_assert(sizeof(pa10_limit_params_t) % 8 == 0, "the parameters are summed in whole words");
+
+/* The stamp of a table and its parameters as they are in memory; never 0. */
+static uint64_t stamp_of(const pa10_joint_table_t *t, const pa10_limit_params_t *p)
+{
+    uint64_t s[2] = {0x9e3779b97f4a7c15u, 0};
+    fold(s, t, sizeof *t);
+    fold(s, p, sizeof *p);
+    const uint64_t st = s[0] ^ (s[1] * 0xff51afd7ed558ccdu);
+    return st != 0 ? st : 1;
+}
+
+int pa10_limit_prepare(pa10_limit_guard_t *g, const pa10_joint_table_t *t,
+                       const pa10_limit_params_t *p)
+{
+    if (g == NULL)
+        return PA10_EINVAL;
+    g->stamp = 0;
+    if (t == NULL || p == NULL || !params_ok(p) || pa10_joints_validate(t) != PA10_OK)
+        return PA10_EINVAL;
+    g->stamp = stamp_of(t, p);
+    return PA10_OK;
+}
+
+int pa10_limit_check_guarded(pa10_limit_guard_t *g, const pa10_joint_table_t *t,
+                             const pa10_limit_params_t *p, const double prev[PA10_AXES],
+                             const double lo[PA10_AXES], const double hi[PA10_AXES],
+                             const double setpoint[PA10_AXES], double cmd[PA10_AXES],
+                             int16_t counts[PA10_AXES], pa10_limit_counters_t *cnt)
+{
+    if (g == NULL || t == NULL || p == NULL || prev == NULL || lo == NULL || hi == NULL ||
+        setpoint == NULL || cmd == NULL || counts == NULL) {
+        zero_out(cmd, counts);
+        return PA10_EINVAL;
+    }
+    /* MUTATION-POINT: guard */
+    if (g->stamp == 0 || stamp_of(t, p) != g->stamp) {
+        /* changed or corrupted since it was last found valid: validate again */
+        if (pa10_limit_prepare(g, t, p) != PA10_OK) {
+            zero_out(cmd, counts);
+            return PA10_EINVAL;
+        }
+    }
+    /* END MUTATION-POINT */
+    for (unsigned i = 0; i < PA10_AXES; i++) {
+        /* x - x is 0 for a finite sum and NaN when any term is NaN or infinite */
+        const double sum = lo[i] + hi[i] + prev[i];
+        if (!(sum - sum == 0.0) || lo[i] > hi[i]) {
+            zero_out(cmd, counts);
+            return PA10_EINVAL;
+        }
+    }
+    return run_stages(t, p, prev, lo, hi, setpoint, cmd, counts, cnt);
+}
+
+/*
+ * One cycle whose reply is missing: the cabinet executed `prev` over the
+ * period, its servo following from the speed measured last; the speed in
+ * that period lies between the two, so the angle bounds move by the
+ * smaller and the larger of them.
+ */
+void pa10_limit_predict(const pa10_limit_params_t *p, double lo[PA10_AXES],
+                        double hi[PA10_AXES], const double speed[PA10_AXES],
+                        const double prev[PA10_AXES])
+{
+    if (p == NULL || lo == NULL || hi == NULL || speed == NULL || prev == NULL)
+        return;
+    for (unsigned i = 0; i < PA10_AXES; i++) {
+        const double a = speed[i], b = prev[i];
+        lo[i] += (a < b ? a : b) * p->period;
+        hi[i] += (a > b ? a : b) * p->period;
+    }
 }

@@ -145,7 +145,8 @@ static bool used(const pa10_sim_t *s, unsigned i)
  * direction of increasing angle (away from upright, as the sag). */
 static double gravity_torque(const pa10_sim_t *s, unsigned i, double a)
 {
-    return s->p.gravity_torque[i] * sin(a);
+    const double g = s->p.gravity_torque[i];
+    return g == 0.0 ? 0.0 : g * sin(a); /* most joints carry no gravity load: no sin() */
 }
 
 /* Motor torque reported, N·m at the motor. */
@@ -384,6 +385,7 @@ PA10_API int pa10_sim_set_lag(pa10_sim_t *s, unsigned axis, double lag)
     if (!nonneg_finite(lag))
         return PA10_ERANGE;
     s->p.lag[axis] = lag;
+    s->step_h = 0.0; /* the lag factors are computed again at the next step */
     return 0;
 }
 
@@ -439,7 +441,7 @@ static uint8_t step_joint(pa10_sim_t *s, unsigned i, double h)
 
     if (speed_servo) {
         /* Target, cut to zero outward while at/over the servo limit. */
-        double target = pa10_counts_to_speed(j->act_speed);
+        double target = (double)j->act_speed / (double)PA10_SPEED_COUNTS_PER_RAD_S; /* as the codec */
         if (j->angle >= lim && target > 0.0)
             target = 0.0;
         if (j->angle <= -lim && target < 0.0)
@@ -449,7 +451,7 @@ static uint8_t step_joint(pa10_sim_t *s, unsigned i, double h)
         if (p->lag[i] <= 0.0)
             v = j->ramp;
         else
-            v += (j->ramp - v) * (1.0 - exp(-h / p->lag[i]));
+            v += (j->ramp - v) * s->step_alpha[i]; /* 1 - exp(-h / lag), see step_factors */
     } else if (j->brake_engaged) {
         /* Braked: decelerate to zero, then hold; gravity does nothing. */
         v = toward(v, 0.0, p->brake_decel[i] * h);
@@ -459,7 +461,8 @@ static uint8_t step_joint(pa10_sim_t *s, unsigned i, double h)
         v += (tau + gravity_torque(s, i, j->angle)) / p->inertia[i] * h;
     } else {
         /* Free joint: gravity sag and viscous friction. */
-        v += (p->gravity_accel[i] * sin(j->angle) - p->friction * v) * h;
+        const double g = p->gravity_accel[i] == 0.0 ? 0.0 : p->gravity_accel[i] * sin(j->angle);
+        v += (g - p->friction * v) * h;
     }
     if (j->pinned)
         v = 0.0; /* blocked: cannot move, whatever drives it */
@@ -510,6 +513,15 @@ static uint8_t step_joint(pa10_sim_t *s, unsigned i, double h)
     return raise;
 }
 
+/* The speed lag's factor per axis for sub-steps of h: computed once for a
+ * run of equal steps instead of one exp() per axis and step. */
+static void step_factors(pa10_sim_t *s, double h)
+{
+    for (unsigned i = 0; i < PA10_AXES; i++)
+        s->step_alpha[i] = s->p.lag[i] > 0.0 ? 1.0 - exp(-h / s->p.lag[i]) : 1.0;
+    s->step_h = h;
+}
+
 static void substep(pa10_sim_t *s, double h)
 {
     s->time += h;
@@ -540,6 +552,8 @@ PA10_API int pa10_sim_advance(pa10_sim_t *s, double dt)
         return PA10_EINVAL;
     uint64_t n = (uint64_t)nd;
     double h = dt / nd;
+    if (h != s->step_h)
+        step_factors(s, h);
     for (uint64_t k = 0; k < n; k++)
         substep(s, h);
     return 0;
@@ -600,8 +614,8 @@ static int reply_c(const pa10_sim_t *s, uint8_t seq, uint8_t *reply, size_t cap)
         r.axis[i].status = axis_status(s, i);
         r.axis[i].angle = pa10_angle_to_counts(j->angle);
         r.axis[i].speed = pa10_speed_to_counts(j->speed);
-        r.axis[i].torque =
-            pa10_torque_to_counts(motor_torque(s, i), s->p.joints.joint[i].rated_torque);
+        const double tq = motor_torque(s, i);
+        r.axis[i].torque = tq == 0.0 ? 0 : pa10_torque_to_counts(tq, s->p.joints.joint[i].rated_torque);
     }
     r.cpu_status = cpu_status(s);
     r.has_inputs = s->p.extended_reply;

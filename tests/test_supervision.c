@@ -102,6 +102,14 @@ static double feedback_cmd(const pa10_t *a, int i)
 
 static const double V_S1[7] = {0.3, 0, 0, 0, 0, 0, 0};
 
+/* The cycle number of the last cycle. */
+static uint64_t pa10_fb_cycle(const pa10_t *a)
+{
+    pa10_feedback_t fb;
+    assert_int_equal(pa10_get_feedback(a, &fb), 0);
+    return fb.cycle;
+}
+
 /*
  * After any fault: reset recovers to HOLD, and after on the arm does not
  * move until a fresh setpoint is written (the one streamed before the
@@ -255,7 +263,18 @@ static void test_hung_setpoint_source(void **unused)
 
 /* ---- missing replies and the link ------------------------------------------ */
 
-/* One missing reply is counted as lost; two in a row are link lost (FAULT). */
+/*
+ * Missing replies are ridden through for limits.link_timeout (default 6 ms,
+ * the cabinet's watchdog: 6 cycles at 1 kHz): one or five in a row are
+ * counted, six in a row are link lost (FAULT).
+ */
+#define LOST_AFTER 6
+
+static double s1_cmd(const pa10_t *a)
+{
+    return feedback_cmd(a, S1);
+}
+
 static void test_missing_replies(void **unused)
 {
     (void)unused;
@@ -277,13 +296,16 @@ static void test_missing_replies(void **unused)
     assert_int_equal(pa10_get_state(&A), PA10_STATE_ACTIVE);
 
     size_t mark = nsent;
-    gate.drop = 2;
-    stream(&A, V_S1, 1);
+    gate.drop = LOST_AFTER;
+    const uint64_t first = pa10_fb_cycle(&A) + 1; /* the first cycle without a reply */
+    stream(&A, V_S1, LOST_AFTER - 1);
     assert_int_equal(pa10_get_state(&A), PA10_STATE_ACTIVE);
     faults(&A, PA10_FAULT_LINK_LOST);
+    /* at the stated cycle: the 6th in a row without a reply */
+    assert_int_equal(fault_of(&A).cycle, first + LOST_AFTER - 1);
     pa10_link_stats_t l2 = link_stats(&A);
-    assert_int_equal(l2.lost - l1.lost, 2);
-    assert_int_equal(l2.consecutive_missing, 2);
+    assert_int_equal(l2.lost - l1.lost, LOST_AFTER);
+    assert_int_equal(l2.consecutive_missing, LOST_AFTER);
     /* on a lost link no E is sent: the cabinet's own watchdog brakes */
     assert_int_equal(count_sent(mark, 'E'), 0);
     pa10_sim_state_t s = mstate(m);
@@ -296,13 +318,138 @@ static void test_missing_replies(void **unused)
     pa10_close(&A);
 }
 
-/* The number of missing replies that means link lost is an option. */
+/*
+ * A gap shorter than the limit rides through: no FAULT; the setpoint is
+ * ignored while replies are missing and the command decelerates toward
+ * zero at the axis's maximum (S1: 2 rad/s² = 10 counts a cycle at 1 kHz),
+ * never accelerates; the cabinet, fed by the commands, keeps executing
+ * them (no watchdog trip); the limit checker works on the angle predicted
+ * from the last measured one and the commands since; after the gap the
+ * stream takes over again.
+ */
+static void test_gap_rides_through(void **unused)
+{
+    (void)unused;
+    pa10_sim_t *m = open_gated(&A, "sim:");
+    moving(&A);
+    stream(&A, V_S1, 100);
+    assert_true(fabs(s1_cmd(&A) - 0.3) < 1e-12);
+    const double measured = A.fb.angle[S1];
+    gate.drop = LOST_AFTER - 1;
+    double before = s1_cmd(&A), travel = 0.0;
+    for (int k = 0; k < LOST_AFTER - 1; k++) {
+        stream(&A, V_S1, 1);
+        assert_int_equal(pa10_get_state(&A), PA10_STATE_ACTIVE);
+        const double now = s1_cmd(&A);
+        /* the first cycle of the gap is sent before its reply is missed:
+         * the setpoint; after it, the maximum deceleration */
+        const double want = k == 0 ? 0.3 : before - 0.002;
+        assert_true(fabs(now - want) < 1e-12);
+        /* the prediction the checker uses: the measured angle moved, over
+         * each period without a reply, at a speed between the last
+         * measured one (0.3 rad/s) and the command then in force */
+        travel += before * 0.001;
+        assert_true(fabs(A.est_lo[S1] - (measured + travel)) < 1e-9);
+        assert_true(fabs(A.est_hi[S1] - (measured + 0.0003 * (k + 1))) < 1e-9);
+        assert_true(A.est_hi[S1] > measured);
+        before = now;
+    }
+    assert_true(A.est_hi[S1] > measured + 0.001);
+    assert_int_equal(link_stats(&A).consecutive_missing, LOST_AFTER - 1);
+    assert_int_equal(mstate(m).watchdog_trips, 0);
+    assert_int_equal(mstate(m).mode, PA10_SIM_CONTROL);
+    stream(&A, V_S1, 1); /* a reply again: the bounds are the measured angle */
+    assert_int_equal(link_stats(&A).consecutive_missing, 0);
+    assert_true(A.est_lo[S1] == A.fb.angle[S1] && A.est_hi[S1] == A.fb.angle[S1]);
+    stream(&A, V_S1, 100);
+    assert_true(fabs(s1_cmd(&A) - 0.3) < 1e-12);
+    assert_int_equal(pa10_get_state(&A), PA10_STATE_ACTIVE);
+    pa10_close(&A);
+}
+
+/*
+ * Near a software limit the checker brakes on the predicted angle: with
+ * S1 driven against its upper limit, a gap of replies ends with the
+ * command no higher than the checker gives for the predicted bounds, and
+ * the true angle never crosses the limit.
+ */
+static void test_gap_near_limit(void **unused)
+{
+    (void)unused;
+    pa10_sim_t *m = open_gated(&A, "sim:");
+    moving(&A);
+    const double fast[7] = {1.0, 0, 0, 0, 0, 0, 0};
+    const double soft = A.opt.joints.joint[S1].soft_limit;
+    stream(&A, fast, 2900); /* from near 0 to 3.09 rad at up to 1 rad/s: not there yet */
+    for (int gap = 0; gap < 40 && pa10_get_state(&A) == PA10_STATE_ACTIVE; gap++) {
+        stream(&A, fast, 40);
+        gate.drop = LOST_AFTER - 1;
+        for (int k = 0; k < LOST_AFTER - 1; k++) {
+            double prev[7], cmd[7];
+            int16_t counts[7];
+            for (int i = 0; i < 7; i++)
+                prev[i] = pa10_counts_to_speed(A.cmd[i]);
+            pa10_limit_guard_t g = {0};
+            const double zero7[7] = {0};
+            /* zero once a reply is known to be missing */
+            const double *want = A.link.consecutive_missing ? zero7 : fast;
+            assert_int_equal(pa10_limit_check_guarded(&g, &A.opt.joints, &A.opt.limits, prev,
+                                                      A.est_lo, A.est_hi, want, cmd, counts,
+                                                      NULL),
+                             0);
+            stream(&A, fast, 1);
+            assert_int_equal(A.cmd[S1], counts[S1]); /* what the checker gives for the bounds */
+            assert_true(mstate(m).axis[S1].angle < soft);
+        }
+    }
+    assert_int_equal(pa10_get_state(&A), PA10_STATE_ACTIVE);
+    assert_true(mstate(m).axis[S1].angle > soft - 0.05); /* it did get near the limit */
+    assert_true(A.clamps.n[S1][PA10_CLAMP_BRAKE] > 0);
+    pa10_close(&A);
+}
+
+/*
+ * missed_replies is a floor under the time: at 1 kHz with 8, seven
+ * missing replies ride through and the eighth is link lost; and the time
+ * itself is an option: limits.link_timeout = 3 ms is 3 cycles.
+ */
 static void test_missed_replies_option(void **unused)
+{
+    (void)unused;
+    static const struct {
+        unsigned missed;
+        double timeout;
+        int lost_after;
+    } cases[] = {{8, 0.006, 8}, {2, 0.003, 3}, {1, 0.0, 1}};
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        pa10_options_t o;
+        pa10_options_default(&o);
+        o.missed_replies = cases[k].missed;
+        o.limits.link_timeout = cases[k].timeout;
+        check(&A, pa10_open_opts(&A, "sim:", &o), "open");
+        model(&A);
+        memset(&gate, 0, sizeof gate);
+        gate.inner = pa10_get_transport(&A, &gate.inner_st);
+        check(&A, pa10_attach(&A, &gate_ops, &gate, NULL, &o), "attach");
+        moving(&A);
+        gate.drop = (unsigned)cases[k].lost_after - 1;
+        stream(&A, V_S1, cases[k].lost_after - 1);
+        assert_int_equal(pa10_get_state(&A), PA10_STATE_ACTIVE);
+        stream(&A, V_S1, 5);
+        gate.drop = (unsigned)cases[k].lost_after;
+        stream(&A, V_S1, cases[k].lost_after - 1);
+        faults(&A, PA10_FAULT_LINK_LOST);
+        pa10_close(&A);
+    }
+}
+
+/* The time is converted to cycles at the configured rate: 6 ms at 500 Hz is 3 cycles. */
+static void test_link_timeout_at_rate(void **unused)
 {
     (void)unused;
     pa10_options_t o;
     pa10_options_default(&o);
-    o.missed_replies = 4;
+    o.rate = 500.0;
     check(&A, pa10_open_opts(&A, "sim:", &o), "open");
     model(&A);
     memset(&gate, 0, sizeof gate);
@@ -310,12 +457,10 @@ static void test_missed_replies_option(void **unused)
     check(&A, pa10_attach(&A, &gate_ops, &gate, NULL, &o), "attach");
     moving(&A);
     gate.drop = 3;
-    stream(&A, V_S1, 3);
+    stream(&A, V_S1, 2);
     assert_int_equal(pa10_get_state(&A), PA10_STATE_ACTIVE);
-    stream(&A, V_S1, 5);
-    gate.drop = 4;
-    stream(&A, V_S1, 3);
     faults(&A, PA10_FAULT_LINK_LOST);
+    assert_int_equal(link_stats(&A).consecutive_missing, 3);
     pa10_close(&A);
 }
 
@@ -337,15 +482,15 @@ static void test_cut_link(void **unused)
     check(&A, pa10_on(&A), "on");
     stream(&A, V_S1, 100); /* commands after_reset+1 .. +100 pass */
     assert_int_equal(link_stats(&A).lost, 0);
-    stream(&A, V_S1, 1); /* the first command swallowed: one lost */
-    assert_int_equal(link_stats(&A).lost, 1);
+    stream(&A, V_S1, LOST_AFTER - 1); /* the first commands swallowed: lost, ridden through */
+    assert_int_equal(link_stats(&A).lost, LOST_AFTER - 1);
     assert_int_equal(pa10_get_state(&A), PA10_STATE_ACTIVE);
-    faults(&A, PA10_FAULT_LINK_LOST); /* the second: link lost */
+    faults(&A, PA10_FAULT_LINK_LOST); /* the sixth: link lost */
     pa10_fault_stats_t f = fstats(&A);
     assert_int_equal(f.cut, 1);
-    assert_int_equal(f.commands, after_reset + 102);
-    assert_int_equal(link_stats(&A).lost, 2);
-    /* the model saw its last C 2 cycles ago; 6 ms without one trips its
+    assert_int_equal(f.commands, after_reset + 100 + LOST_AFTER);
+    assert_int_equal(link_stats(&A).lost, LOST_AFTER);
+    /* the model saw its last C 6 cycles ago; 6 ms without one trips its
      * watchdog; the brakes hold 10 ms later */
     cycles(&A, 30);
     pa10_sim_state_t s = mstate(m);
@@ -412,13 +557,13 @@ static void test_delay_every_reply(void **unused)
     (void)unused;
     open_opts(&A, "fault:sim:#delay=900us", NULL);
     /* reset's first A: its reply comes 0.9 ms later, after the 0.8 ms
-     * deadline; the second A's reply too: two missing in a row */
+     * deadline; the next exchanges' replies too: six missing in a row */
     assert_int_equal(pa10_reset(&A), PA10_EFAULT);
     assert_int_equal(fault_of(&A).kind, PA10_FAULT_LINK_LOST);
     pa10_link_stats_t l = link_stats(&A);
     assert_int_equal(l.replies, 0);
-    assert_int_equal(l.lost, 2);
-    assert_int_equal(l.late, 1); /* the first A's reply, drained during the second exchange */
+    assert_int_equal(l.lost, LOST_AFTER);
+    assert_int_equal(l.late, LOST_AFTER - 1); /* each reply drained during the next exchange */
     pa10_close(&A);
 }
 
@@ -430,10 +575,10 @@ static void test_wrong_sequence(void **unused)
     assert_int_equal(pa10_reset(&A), PA10_EFAULT);
     assert_int_equal(fault_of(&A).kind, PA10_FAULT_LINK_LOST);
     pa10_link_stats_t l = link_stats(&A);
-    assert_int_equal(l.out_of_seq, 2);
-    assert_int_equal(l.lost, 2);
+    assert_int_equal(l.out_of_seq, LOST_AFTER);
+    assert_int_equal(l.lost, LOST_AFTER);
     assert_int_equal(l.replies, 0);
-    assert_int_equal(fstats(&A).seq_replaced, 2);
+    assert_int_equal(fstats(&A).seq_replaced, LOST_AFTER);
     pa10_close(&A);
 }
 
@@ -824,7 +969,10 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_hung_setpoint_source),
         cmocka_unit_test(test_missing_replies),
+        cmocka_unit_test(test_gap_rides_through),
+        cmocka_unit_test(test_gap_near_limit),
         cmocka_unit_test(test_missed_replies_option),
+        cmocka_unit_test(test_link_timeout_at_rate),
         cmocka_unit_test(test_cut_link),
         cmocka_unit_test(test_cut_during_end),
         cmocka_unit_test(test_delay_within_deadline),

@@ -61,6 +61,8 @@ typedef struct pa10_limit_params {
     double brake_delay;            /**< s, brake engage delay */
     double brake_decel[PA10_AXES]; /**< rad/s², weakest braked deceleration */
     double return_fraction;        /**< of max speed, for moving back into range (0.25) */
+    double link_timeout;           /**< s of missing replies after which the host declares the
+                                        link lost (default: `watchdog`, 0.006) */
 } pa10_limit_params_t;
 
 /** Fill `p` with the defaults for a period in seconds. Returns 0 or PA10_EINVAL. */
@@ -68,7 +70,8 @@ PA10_API int pa10_limit_params_default(pa10_limit_params_t *p, double period);
 
 /**
  * Check parameters the way pa10_limit_check does: finite, period > 0,
- * times >= 0, brake decelerations > 0, return_fraction in 0..1. Returns 0,
+ * times (link_timeout included) >= 0, brake decelerations > 0,
+ * return_fraction in 0..1. Returns 0,
  * PA10_EINVAL (NULL) or PA10_ERANGE.
  */
 PA10_API int pa10_limit_params_validate(const pa10_limit_params_t *p);
@@ -110,6 +113,54 @@ PA10_API int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_para
                               const double prev[PA10_AXES], const double angle[PA10_AXES],
                               const double setpoint[PA10_AXES], double cmd[PA10_AXES],
                               int16_t counts[PA10_AXES], pa10_limit_counters_t *cnt);
+
+/*
+ * The cycle's path. pa10_limit_check validates its table and parameters on
+ * every call; a host cycle validates them once (pa10_limit_prepare) and
+ * then only checks, cheaply, that they are still the ones found valid.
+ */
+
+/** A table and parameters found valid: their checksum (0: none yet). */
+typedef struct pa10_limit_guard {
+    uint64_t stamp; /**< checksum of the table and parameters as validated, 0 = none */
+} pa10_limit_guard_t;
+
+/**
+ * Validate `t` and `p` (as pa10_limit_check does) and stamp `g` with their
+ * checksum. Returns 0, or PA10_EINVAL (NULL, or a table or parameters
+ * refused; the stamp is then 0).
+ */
+PA10_API int pa10_limit_prepare(pa10_limit_guard_t *g, const pa10_joint_table_t *t,
+                                const pa10_limit_params_t *p);
+
+/**
+ * One cycle of the checker for a host whose angle is known to lie in
+ * lo[i]..hi[i] (equal bounds: measured; apart: predicted while replies
+ * are missing, pa10_limit_predict). The software-limit stages use hi
+ * toward the upper limit and lo toward the lower one, so the command is
+ * safe for every angle in the bounds. The table and parameters are not
+ * validated again unless their checksum differs from `g`'s stamp (changed
+ * or corrupted): then they are, and `g` is stamped anew. Same results as
+ * pa10_limit_check otherwise; PA10_EINVAL also for lo > hi or non-finite
+ * bounds (cmd/counts are then zero).
+ */
+PA10_API int pa10_limit_check_guarded(pa10_limit_guard_t *g, const pa10_joint_table_t *t,
+                                      const pa10_limit_params_t *p,
+                                      const double prev[PA10_AXES], const double lo[PA10_AXES],
+                                      const double hi[PA10_AXES],
+                                      const double setpoint[PA10_AXES], double cmd[PA10_AXES],
+                                      int16_t counts[PA10_AXES], pa10_limit_counters_t *cnt);
+
+/**
+ * Move the angle bounds lo/hi over one cycle whose reply is missing: the
+ * cabinet executed `prev` (rad/s, the command in force during that period)
+ * and its servo follows from `speed` (rad/s, the speed measured last), so
+ * each axis moved at a speed between the two: lo grows by the smaller times
+ * the period, hi by the larger. Does nothing with a NULL argument.
+ */
+PA10_API void pa10_limit_predict(const pa10_limit_params_t *p, double lo[PA10_AXES],
+                                 double hi[PA10_AXES], const double speed[PA10_AXES],
+                                 const double prev[PA10_AXES]);
 
 #ifdef __cplusplus
 }

@@ -248,6 +248,13 @@ typedef struct pa10 {
     pa10_link_stats_t link;
     uint64_t window[2];
     unsigned window_len, window_pos;
+    /* The cycle's own (src/arm.c): the success window's count of replies,
+     * the stamp of the limits found valid, the angle bounds the limit
+     * checker uses (the measured angle, widened by prediction while replies
+     * are missing). */
+    unsigned window_good;
+    pa10_limit_guard_t limit_guard;
+    double est_lo[PA10_AXES], est_hi[PA10_AXES];
     pa10_fault_info_t fault;
     int os_error;
     char detail[160];

@@ -148,7 +148,10 @@ typedef struct pa10_sim {
      * bytes so that the model keeps its size. */
     bool link_cut;
     uint64_t lost;
-    uint8_t reserved[64 - 16];
+    /* Added for the cost of a step: 1 - exp(-h / lag[i]) for the sub-step
+     * h = step_h (0: none yet), recomputed when h or a lag changes. */
+    double step_h;
+    double step_alpha[PA10_AXES];
 } pa10_sim_t;
 
 /**
