@@ -235,7 +235,7 @@ static void test_nested_fault(void **unused)
     assert_int_equal(fi.kind, PA10_FAULT_LINK_LOST);
     pa10_fault_stats_t fs;
     assert_int_equal(pa10_fault_get_stats(&A, &fs), 0);
-    assert_int_equal(fs.commands, 2);
+    assert_int_equal(fs.commands, 6); /* link lost after 6 ms of missing replies: 6 at 1 kHz */
     assert_int_equal(fs.replies, 0);
     assert_int_equal(fs.dropped, 0);
     pa10_close(&A);
