@@ -39,6 +39,10 @@
 
 #define PERIOD 0.001
 #define DEFAULT_RANDOM_CYCLES 1000000L
+/* rad: a measured angle is known to half a count; the measured speed to
+ * half a speed count, and the servo's lag moves the speed a little beyond
+ * the two the prediction spans: 0.5 urad more (measured: 0.19 urad) */
+#define BOUNDS_TOL (3.14159265358979323846 / PA10_ANGLE_COUNTS_PER_REV + 0.5e-6)
 
 /* ---- totals for the summary line --------------------------------------- */
 
@@ -86,6 +90,11 @@ typedef struct rig {
     int last_rc;             /* pa10_limit_check's result, last cycle */
     double cmd[PA10_AXES];   /* command sent this cycle, rad/s */
     double cmd_from[PA10_AXES]; /* the measured angle it was computed from */
+    /* the host's ride-through of missing replies (rig_cycle_host) */
+    double speed[PA10_AXES];    /* speeds from the last reply, rad/s */
+    double lo[PA10_AXES], hi[PA10_AXES]; /* angle bounds: measured, or predicted */
+    unsigned missing;           /* replies missing in a row */
+    pa10_limit_guard_t guard;
 } rig_t;
 
 static void fail_at(const rig_t *r, unsigned axis, const char *what, double value, int line)
@@ -96,6 +105,24 @@ static void fail_at(const rig_t *r, unsigned axis, const char *what, double valu
     fail();
 }
 #define FAIL_AT(r, i, what, v) fail_at((r), (i), (what), (v), __LINE__)
+
+/* Send one C to the model and let its reply be lost (`tx`: the command too). */
+static void exchange_lost(rig_t *r, const int16_t counts[PA10_AXES], bool tx)
+{
+    pa10_cmd_c_t c;
+    memset(&c, 0, sizeof c);
+    c.seq = r->seq;
+    for (unsigned i = 0; i < PA10_AXES; i++) {
+        c.axis[i].word = PA10_WORD_VELOCITY;
+        c.axis[i].speed = counts[i];
+    }
+    uint8_t buf[PA10_LEN_C], reply[PA10_LEN_C_REPLY_EXT];
+    assert_int_equal(pa10_encode_c(buf, sizeof buf, &c), PA10_LEN_C);
+    if (!tx)
+        assert_int_equal(pa10_sim_handle(&r->sim, buf, sizeof buf, reply, sizeof reply),
+                         PA10_LEN_C_REPLY);
+    r->seq = (uint8_t)((r->seq + 1u) & PA10_SEQ_MAX);
+}
 
 /* Send one C and read its reply: angles into r->meas, status checked. */
 static void exchange(rig_t *r, uint16_t word, const int16_t counts[PA10_AXES], bool check_status)
@@ -115,6 +142,8 @@ static void exchange(rig_t *r, uint16_t word, const int16_t counts[PA10_AXES], b
     assert_int_equal(pa10_decode_c_reply(reply, (size_t)n, r->seq, &rep), 0);
     for (unsigned i = 0; i < PA10_AXES; i++) {
         r->meas[i] = pa10_counts_to_angle(rep.axis[i].angle);
+        r->speed[i] = pa10_counts_to_speed(rep.axis[i].speed);
+        r->lo[i] = r->hi[i] = r->meas[i];
         if (!check_status || !r->t.joint[i].used)
             continue;
         uint16_t st = rep.axis[i].status;
@@ -210,6 +239,68 @@ static void rig_cycle(rig_t *r, const double sp[PA10_AXES], bool in_range)
     assert_int_equal(pa10_sim_advance(&r->sim, PERIOD), 0);
     total_cycles++;
     check_model(r, in_range);
+}
+
+static double worst_outside; /* largest distance of a true angle outside its predicted bounds */
+
+/* The prediction is honest: the angle a lost reply would have carried (the
+ * model's true angle when it answered) lies within the predicted bounds,
+ * give or take BOUNDS_TOL. */
+static void check_bounds(const rig_t *r)
+{
+    pa10_sim_state_t st;
+    assert_int_equal(pa10_sim_get_state(&r->sim, &st), 0);
+    for (unsigned i = 0; i < PA10_AXES; i++) {
+        const double a = st.axis[i].angle;
+        const double out = a > r->hi[i] ? a - r->hi[i] : a < r->lo[i] ? r->lo[i] - a : 0.0;
+        if (out > worst_outside)
+            worst_outside = out;
+        if (out > BOUNDS_TOL)
+            FAIL_AT(r, i, "true angle outside the predicted bounds (rad)", out);
+    }
+}
+
+/*
+ * One host cycle as src/arm.c runs it, with the reply lost when `drop`
+ * (and the command too when `tx`): the checker works on the angle bounds
+ * (measured, or predicted from the last measured angle and the commands
+ * since: pa10_limit_predict), with the setpoint at zero while a reply is
+ * known to be missing. The bounds' commanded angles and the true angle
+ * must stay within the software limits.
+ */
+static void rig_cycle_host(rig_t *r, const double sp[PA10_AXES], bool drop, bool tx)
+{
+    static const double zero[PA10_AXES];
+    int16_t counts[PA10_AXES];
+    int rc = pa10_limit_check_guarded(&r->guard, &r->t, &r->p, r->prev, r->lo, r->hi,
+                                      r->missing ? zero : sp, r->cmd, counts, &r->cnt);
+    r->last_rc = rc;
+    if (rc != 0 && rc != PA10_ENONFINITE)
+        FAIL_AT(r, 0, "pa10_limit_check_guarded failed", rc);
+    for (unsigned i = 0; i < PA10_AXES; i++) {
+        const double soft = r->t.joint[i].soft_limit;
+        if (r->hi[i] + r->cmd[i] * PERIOD > soft && r->cmd[i] > 0.0)
+            FAIL_AT(r, i, "commanded upper bound crossed the software limit", r->hi[i]);
+        if (r->lo[i] + r->cmd[i] * PERIOD < -soft && r->cmd[i] < 0.0)
+            FAIL_AT(r, i, "commanded lower bound crossed the software limit", r->lo[i]);
+    }
+    if (drop) {
+        exchange_lost(r, counts, tx);
+        pa10_limit_predict(&r->p, r->lo, r->hi, r->speed, r->prev);
+        r->missing++;
+        check_bounds(r);
+    } else {
+        exchange(r, PA10_WORD_VELOCITY, counts, true);
+        r->missing = 0;
+        for (unsigned i = 0; i < PA10_AXES; i++) {
+            if (fabs(r->meas[i]) > r->t.joint[i].soft_limit)
+                FAIL_AT(r, i, "measured angle crossed the software limit (rad)", r->meas[i]);
+        }
+    }
+    memcpy(r->prev, r->cmd, sizeof r->prev);
+    assert_int_equal(pa10_sim_advance(&r->sim, PERIOD), 0);
+    total_cycles++;
+    check_model(r, true);
 }
 
 /* ---- setpoint generator ------------------------------------------------- */
@@ -477,6 +568,60 @@ static void test_link_loss_random(void **state)
 }
 
 /*
+ * The random run with windows of missing replies: now and then 1 to 5
+ * replies in a row are lost (a third of the windows of up to 4 lose the
+ * commands too, shorter than the cabinet's watchdog), ridden through on predicted angles; one window in eight lasts the
+ * link timeout (6 ms: 6 cycles), and the host declares the link lost: it
+ * sends nothing more, the watchdog must stop every joint before its servo
+ * limit; then a fresh rig goes on.
+ */
+static void test_random_run_gaps(void **state)
+{
+    (void)state;
+    pa10_limit_params_t p;
+    assert_int_equal(pa10_limit_params_default(&p, PERIOD), 0);
+    const unsigned lost_after = (unsigned)ceil(p.link_timeout / PERIOD - 1e-9);
+    assert_int_equal(lost_after, 6);
+    rig_t r;
+    rig_init(&r, PA10_VARIANT_7C, NULL);
+    sp_gen_t g;
+    memset(&g, 0, sizeof g);
+    g.rng.s = 0x51A9E7C3D2B14F6Bull;
+    long n = random_cycles() / 2;
+    unsigned gap = 0, windows = 0, long_windows = 0;
+    unsigned long ridden = 0;
+    bool tx = false;
+    for (long k = 0; k < n; k++) {
+        if (gap == 0 && rng_below(&g.rng, 300) == 0) {
+            windows++;
+            gap = rng_below(&g.rng, 8) == 0 ? lost_after : 1 + rng_below(&g.rng, lost_after - 1);
+            /* commands lost for 5 ms or more trip the cabinet's watchdog
+             * (it stops the arm itself): a window that loses them is shorter */
+            tx = gap < lost_after - 1 && rng_below(&g.rng, 3) == 0;
+        }
+        double sp[PA10_AXES];
+        gen_next(&g, &r.t, sp);
+        rig_cycle_host(&r, sp, gap > 0, tx);
+        if (gap > 0 && --gap == 0 && r.missing < lost_after)
+            ridden += r.missing;
+        if (r.missing >= lost_after) {
+            long_windows++;
+            lose_link(&r);
+            rig_init(&r, PA10_VARIANT_7C, NULL);
+        }
+    }
+    for (unsigned i = 0; i < PA10_AXES; i++) {
+        if (n >= 100000 && r.cnt.n[i][PA10_CLAMP_BRAKE] == 0 && long_windows == 0)
+            FAIL_AT(&r, i, "braking stage never acted", 0);
+    }
+    if (n >= 100000)
+        assert_true(windows > 100 && long_windows > 5 && ridden > 100);
+    printf("safety: %u windows of missing replies (%lu replies ridden through, %u link losses); "
+           "true angle at most %.2f urad outside the predicted bounds\n",
+           windows, ridden, long_windows, worst_outside * 1e6);
+}
+
+/*
  * A joint started beyond its software limit (within its servo limit) may
  * only move back toward its range, at most at a quarter of its speed; once
  * back in range the usual promise holds.
@@ -563,6 +708,7 @@ int main(void)
         cmocka_unit_test(test_full_speed_runs),
         cmocka_unit_test(test_random_run),
         cmocka_unit_test(test_random_run_6c),
+        cmocka_unit_test(test_random_run_gaps),
         cmocka_unit_test(test_link_loss_toward_limit),
         cmocka_unit_test(test_link_loss_random),
         cmocka_unit_test(test_start_beyond_soft_limit),
