@@ -421,6 +421,16 @@ static bool supervise(pa10_t *a, const pa10_reply_c_t *r, bool servo_expected)
         enter_fault(a, PA10_FAULT_DEADMAN, -1, cpu_code);
         return false;
     }
+    /* The usual case in one pass: no used axis reports any bit checked
+     * below, nor the comm CPU an alarm code. */
+    const uint16_t checked = (uint16_t)(PA10_WITH_ALARM(0u, 0xFFu) | PA10_AX_LIMIT_POS |
+                                        PA10_AX_LIMIT_NEG | PA10_AX_UNCONTROLLABLE |
+                                        (servo_expected ? PA10_AX_SERVO_OFF : 0u));
+    unsigned any = 0;
+    for (int i = 0; i < PA10_AXES; i++)
+        any |= used(a, i) ? r->axis[i].status : 0u;
+    if (!cpu_code && !(any & checked))
+        return true;
     for (int i = 0; i < PA10_AXES; i++) {
         unsigned code = PA10_ALARM_CODE(r->axis[i].status);
         if (used(a, i) && code) {

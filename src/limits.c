@@ -393,33 +393,29 @@ int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
 
 /* ---- the cycle's path: validated once, guarded by a checksum ------------ */
 
-/* Fold n bytes into a Fletcher-like pair of 64-bit sums (whole words; the
- * structures summed are multiples of 8 bytes). */
-static void fold(uint64_t s[2], const void *data, size_t n)
+/* Fold n bytes (whole words) into four lanes of 64-bit sums, word k into
+ * lane k % 4: any one corrupted word changes its lane, as do most changes
+ * of several. */
+static void fold(uint64_t s[4], const void *data, size_t n)
 {
     const unsigned char *b = data;
-    uint64_t a = s[0], c = s[1];
     size_t k = 0;
-    for (; k + 32 <= n; k += 32) { /* four words a round */
-        uint64_t w[4];
-        memcpy(w, b + k, sizeof w);
-        a += w[0];
-        c += a;
-        a += w[1];
-        c += a;
-        a += w[2];
-        c += a;
-        a += w[3];
-        c += a;
+    for (; k + 32 <= n; k += 32) {
+        uint64_t w0, w1, w2, w3;
+        memcpy(&w0, b + k, 8);
+        memcpy(&w1, b + k + 8, 8);
+        memcpy(&w2, b + k + 16, 8);
+        memcpy(&w3, b + k + 24, 8);
+        s[0] += w0;
+        s[1] += w1;
+        s[2] += w2;
+        s[3] += w3;
     }
     for (; k + 8 <= n; k += 8) {
         uint64_t w;
-        memcpy(&w, b + k, sizeof w);
-        a += w;
-        c += a;
+        memcpy(&w, b + k, 8);
+        s[0] += w;
     }
-    s[0] = a;
-    s[1] = c;
 }
 
 _Static_assert(sizeof(pa10_joint_table_t) % 8 == 0, "the table is summed in whole words");
@@ -428,10 +424,12 @@ _Static_assert(sizeof(pa10_limit_params_t) % 8 == 0, "the parameters are summed 
 /* The stamp of a table and its parameters as they are in memory; never 0. */
 static uint64_t stamp_of(const pa10_joint_table_t *t, const pa10_limit_params_t *p)
 {
-    uint64_t s[2] = {0x9e3779b97f4a7c15u, 0};
+    uint64_t s[4] = {0x9e3779b97f4a7c15u, 0, 0, 0};
     fold(s, t, sizeof *t);
     fold(s, p, sizeof *p);
-    const uint64_t st = s[0] ^ (s[1] * 0xff51afd7ed558ccdu);
+    /* mix the lanes so that equal changes in two lanes do not cancel */
+    const uint64_t st = s[0] ^ (s[1] * 0xff51afd7ed558ccdu) ^ (s[2] * 0xc4ceb9fe1a85ec53u) ^
+                        ((s[3] << 31 | s[3] >> 33) * 0x9e3779b97f4a7c15u);
     return st != 0 ? st : 1;
 }
 
@@ -490,9 +488,11 @@ void pa10_limit_predict(const pa10_limit_params_t *p, double lo[PA10_AXES],
 {
     if (p == NULL || lo == NULL || hi == NULL || speed == NULL || prev == NULL)
         return;
+    /* MUTATION-POINT: predict */
     for (unsigned i = 0; i < PA10_AXES; i++) {
         const double a = speed[i], b = prev[i];
         lo[i] += (a < b ? a : b) * p->period;
         hi[i] += (a > b ? a : b) * p->period;
     }
+    /* END MUTATION-POINT */
 }

@@ -106,6 +106,7 @@ static void test_params_default(void **state)
     assert_true(p.watchdog == 0.006);
     assert_true(p.brake_delay == 0.030);
     assert_true(p.return_fraction == 0.25);
+    assert_true(p.link_timeout == p.watchdog); /* 6 ms, as long as the cabinet goes on */
     static const double decel[PA10_AXES] = {5, 5, 5, 10, 20, 20, 20};
     for (unsigned i = 0; i < PA10_AXES; i++)
         assert_true(p.brake_decel[i] == decel[i]);
@@ -797,6 +798,193 @@ static void test_determinism(void **state)
     assert_memory_equal(&p, &a.p, sizeof p);
 }
 
+/* ---- the cycle's path: validated once, guarded ------------------------- */
+
+/* The guarded path gives what pa10_limit_check gives, bit for bit, on
+ * measured angles (lo = hi), over random inputs near and far from limits. */
+static void test_guarded_same_results(void **state)
+{
+    (void)state;
+    fix_t a, b;
+    fix_init(&a, PA10_VARIANT_7C);
+    fix_init(&b, PA10_VARIANT_7C);
+    pa10_limit_guard_t g = {0};
+    assert_int_equal(pa10_limit_prepare(&g, &b.t, &b.p), 0);
+    assert_true(g.stamp != 0);
+    rng_state = 0xFEEDFACE12345678ull;
+    for (int n = 0; n < 100000; n++) {
+        for (unsigned i = 0; i < PA10_AXES; i++) {
+            const pa10_joint_t *j = &a.t.joint[i];
+            a.angle[i] = b.angle[i] = urand() < 0.5 ? sym(j->soft_limit * 1.01)
+                                                    : sym(j->soft_limit * 0.2);
+            a.sp[i] = b.sp[i] = sym(2.0 * j->max_speed);
+        }
+        if (n % 997 == 3)
+            a.sp[n % PA10_AXES] = b.sp[n % PA10_AXES] = INFINITY;
+        int ra = cycle(&a);
+        int rb = pa10_limit_check_guarded(&g, &b.t, &b.p, b.prev, b.angle, b.angle, b.sp, b.cmd,
+                                          b.counts, &b.cnt);
+        memcpy(b.prev, b.cmd, sizeof b.prev);
+        assert_int_equal(ra, rb);
+        assert_memory_equal(a.counts, b.counts, sizeof a.counts);
+        assert_memory_equal(a.cmd, b.cmd, sizeof a.cmd);
+        assert_memory_equal(&a.cnt, &b.cnt, sizeof a.cnt);
+    }
+}
+
+/* Angle bounds apart: the upper limit is braked for from hi, the lower
+ * from lo; the same as pa10_limit_check at that end. */
+static void test_guarded_bounds(void **state)
+{
+    (void)state;
+    fix_t f;
+    fix_init(&f, PA10_VARIANT_7C);
+    pa10_limit_guard_t g = {0};
+    const double soft = f.t.joint[S1].soft_limit;
+    double lo[PA10_AXES] = {0}, hi[PA10_AXES] = {0}, cmd[PA10_AXES];
+    int16_t counts[PA10_AXES];
+    for (int side = -1; side <= 1; side += 2) {
+        /* S1 at 0.5 rad/s toward a limit 0.05..0.06 rad away */
+        const double near = side * (soft - 0.05), far = side * (soft - 0.06);
+        lo[S1] = side > 0 ? far : near;
+        hi[S1] = side > 0 ? near : far;
+        f.prev[S1] = side * 0.5;
+        f.sp[S1] = side * 1.0;
+        assert_int_equal(pa10_limit_check_guarded(&g, &f.t, &f.p, f.prev, lo, hi, f.sp, cmd,
+                                                  counts, NULL),
+                         0);
+        f.angle[S1] = near;
+        assert_int_equal(cycle(&f), 0);
+        f.prev[S1] = side * 0.5;
+        assert_int_equal(counts[S1], f.counts[S1]); /* braked for from the nearer bound */
+        assert_true(side * counts[S1] < 0.5 * 5000);
+        f.angle[S1] = far;
+        assert_int_equal(cycle(&f), 0);
+        f.prev[S1] = side * 0.5;
+        assert_true(side * f.counts[S1] > side * counts[S1]); /* from the farther: faster */
+    }
+    /* at the limit by the upper bound only: outward motion removed */
+    lo[S1] = soft - 0.01;
+    hi[S1] = soft;
+    f.prev[S1] = 0.0;
+    f.sp[S1] = 1.0;
+    assert_int_equal(pa10_limit_check_guarded(&g, &f.t, &f.p, f.prev, lo, hi, f.sp, cmd, counts,
+                                              NULL),
+                     0);
+    assert_int_equal(counts[S1], 0);
+    /* bounds the wrong way round, or not finite: refused, zero */
+    lo[S1] = 0.1;
+    hi[S1] = 0.0;
+    assert_int_equal(pa10_limit_check_guarded(&g, &f.t, &f.p, f.prev, lo, hi, f.sp, cmd, counts,
+                                              NULL),
+                     PA10_EINVAL);
+    for (unsigned i = 0; i < PA10_AXES; i++)
+        assert_true(cmd[i] == 0.0 && counts[i] == 0);
+    lo[S1] = hi[S1] = 0.0;
+    const double bad[] = {NAN, INFINITY, -INFINITY};
+    for (unsigned k = 0; k < 3; k++) {
+        hi[E1] = bad[k];
+        assert_int_equal(pa10_limit_check_guarded(&g, &f.t, &f.p, f.prev, lo, hi, f.sp, cmd,
+                                                  counts, NULL),
+                         PA10_EINVAL);
+        hi[E1] = 0.0;
+        f.prev[W2] = bad[k];
+        assert_int_equal(pa10_limit_check_guarded(&g, &f.t, &f.p, f.prev, lo, hi, f.sp, cmd,
+                                                  counts, NULL),
+                         PA10_EINVAL);
+        f.prev[W2] = 0.0;
+    }
+    assert_int_equal(pa10_limit_check_guarded(NULL, &f.t, &f.p, f.prev, lo, hi, f.sp, cmd,
+                                              counts, NULL),
+                     PA10_EINVAL);
+    assert_int_equal(pa10_limit_check_guarded(&g, &f.t, &f.p, f.prev, NULL, hi, f.sp, cmd,
+                                              counts, NULL),
+                     PA10_EINVAL);
+}
+
+/* A table or parameters changed or corrupted after they were found valid
+ * are validated again: refused when invalid (zero command), taken when
+ * valid; a corrupted stamp only costs a validation. */
+static void test_guard(void **state)
+{
+    (void)state;
+    fix_t f;
+    fix_init(&f, PA10_VARIANT_7C);
+    pa10_limit_guard_t g = {0};
+    double lo[PA10_AXES] = {0}, cmd[PA10_AXES];
+    int16_t counts[PA10_AXES];
+    f.prev[S1] = 0.5;
+    f.sp[S1] = 1.0;
+#define GUARDED() \
+    pa10_limit_check_guarded(&g, &f.t, &f.p, f.prev, lo, lo, f.sp, cmd, counts, NULL)
+    assert_int_equal(GUARDED(), 0); /* stamp 0: validated on first use */
+    const uint64_t stamp = g.stamp;
+    assert_true(stamp != 0);
+    assert_int_equal(counts[S1], 2510); /* 0.5 + 2 rad/s² * 1 ms */
+    /* a corrupted table: refused however the bytes changed */
+    f.t.joint[S1].max_speed = 100.0;
+    assert_int_equal(GUARDED(), PA10_EINVAL);
+    for (unsigned i = 0; i < PA10_AXES; i++)
+        assert_true(cmd[i] == 0.0 && counts[i] == 0);
+    assert_true(g.stamp == 0);
+    f.t.joint[S1].max_speed = 1.0;
+    f.t.joint[E2].rated_torque = NAN;
+    assert_int_equal(GUARDED(), PA10_EINVAL);
+    f.t.joint[E2].rated_torque = 0.29;
+    f.p.brake_decel[W1] = -1.0;
+    assert_int_equal(GUARDED(), PA10_EINVAL);
+    f.p.brake_decel[W1] = 20.0;
+    f.p.link_timeout = NAN;
+    assert_int_equal(GUARDED(), PA10_EINVAL);
+    f.p.link_timeout = f.p.watchdog;
+    /* restored: valid again, the same stamp */
+    assert_int_equal(GUARDED(), 0);
+    assert_true(g.stamp == stamp);
+    assert_int_equal(counts[S1], 2510);
+    /* a valid change is taken: S1 lowered to 0.3 rad/s */
+    assert_int_equal(pa10_joints_lower(&f.t, S1, 0.3, 0.0), 0);
+    assert_int_equal(GUARDED(), 0);
+    assert_true(g.stamp != stamp);
+    assert_int_equal(counts[S1], 1500);
+    /* a corrupted stamp: validated again, nothing else changes */
+    g.stamp ^= 0x40;
+    assert_int_equal(GUARDED(), 0);
+    assert_int_equal(counts[S1], 1500);
+#undef GUARDED
+    assert_int_equal(pa10_limit_prepare(NULL, &f.t, &f.p), PA10_EINVAL);
+    assert_int_equal(pa10_limit_prepare(&g, NULL, &f.p), PA10_EINVAL);
+    assert_int_equal(pa10_limit_prepare(&g, &f.t, NULL), PA10_EINVAL);
+    f.t.joint[S2].soft_limit = 2.0; /* beyond its servo limit */
+    assert_int_equal(pa10_limit_prepare(&g, &f.t, &f.p), PA10_EINVAL);
+    assert_true(g.stamp == 0);
+}
+
+/* One cycle without its reply: each bound moves by the smaller (lo) or
+ * larger (hi) of the last measured speed and the command, times the period. */
+static void test_predict(void **state)
+{
+    (void)state;
+    pa10_limit_params_t p;
+    assert_int_equal(pa10_limit_params_default(&p, 0.002), 0);
+    double lo[PA10_AXES] = {1.0, 1.0, -1.0, 0, 0, 0, 0};
+    double hi[PA10_AXES] = {1.0, 1.1, -1.0, 0, 0, 0, 0};
+    const double speed[PA10_AXES] = {0.5, -0.2, -1.0, 0, 0, 0, 0};
+    const double prev[PA10_AXES] = {0.3, 0.4, -1.0, 0, 0, 0, 2.0};
+    pa10_limit_predict(&p, lo, hi, speed, prev);
+    ASSERT_NEAR(lo[0], 1.0 + 0.3 * 0.002, 1e-15);
+    ASSERT_NEAR(hi[0], 1.0 + 0.5 * 0.002, 1e-15);
+    ASSERT_NEAR(lo[1], 1.0 - 0.2 * 0.002, 1e-15);
+    ASSERT_NEAR(hi[1], 1.1 + 0.4 * 0.002, 1e-15);
+    ASSERT_NEAR(lo[2], -1.002, 1e-15);
+    ASSERT_NEAR(hi[2], -1.002, 1e-15);
+    ASSERT_NEAR(lo[6], 0.0, 0.0);
+    ASSERT_NEAR(hi[6], 0.004, 1e-15);
+    double keep = lo[0];
+    pa10_limit_predict(NULL, lo, hi, speed, prev);
+    pa10_limit_predict(&p, lo, hi, NULL, prev);
+    assert_true(lo[0] == keep);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -809,6 +997,8 @@ int main(void)
         cmocka_unit_test(test_invalid),        cmocka_unit_test(test_unused_s3_6c),
         cmocka_unit_test(test_counters),       cmocka_unit_test(test_properties),
         cmocka_unit_test(test_determinism),
+        cmocka_unit_test(test_guarded_same_results), cmocka_unit_test(test_guarded_bounds),
+        cmocka_unit_test(test_guard),          cmocka_unit_test(test_predict),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -128,7 +128,7 @@ typedef struct pa10_options {
     bool pacing;                 /**< pa10_cycle waits for the cycle's deadline (true) */
     bool realtime;               /**< simulated transports run in real time by default (false) */
     double reply_deadline;       /**< fraction of the period to wait for a reply (0.8) */
-    unsigned missed_replies;     /**< consecutive missing replies that mean link lost (2) */
+    unsigned missed_replies;     /**< fewest missing replies in a row for link lost (2); limits.link_timeout */
     double setpoint_timeout;     /**< s, setpoint watchdog (0.1) */
     double init_speed;           /**< fraction of each max speed for init/move_to (0.25) */
     double standby[PA10_AXES];   /**< rad, standby posture of init (all 0) */

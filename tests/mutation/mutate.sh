@@ -43,7 +43,7 @@ fi
 
 # Copy the tree to $1.
 copy_tree() {
-    mkdir -p "$1" && cp -R "$root/src" "$root/include" "$root/tests" "$root/Makefile" "$1/"
+    mkdir -p "$1" && cp -R "$root/src" "$root/include" "$root/drivers" "$root/tests" "$root/Makefile" "$1/"
 }
 
 # Build test $2 in tree $1; log in $3. Returns make's status.
