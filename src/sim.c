@@ -441,7 +441,8 @@ static uint8_t step_joint(pa10_sim_t *s, unsigned i, double h)
 
     if (speed_servo) {
         /* Target, cut to zero outward while at/over the servo limit. */
-        double target = (double)j->act_speed / (double)PA10_SPEED_COUNTS_PER_RAD_S; /* as the codec */
+        /* as pa10_counts_to_speed, without the call */
+        double target = (double)j->act_speed / (double)PA10_SPEED_COUNTS_PER_RAD_S;
         if (j->angle >= lim && target > 0.0)
             target = 0.0;
         if (j->angle <= -lim && target < 0.0)
@@ -615,7 +616,8 @@ static int reply_c(const pa10_sim_t *s, uint8_t seq, uint8_t *reply, size_t cap)
         r.axis[i].angle = pa10_angle_to_counts(j->angle);
         r.axis[i].speed = pa10_speed_to_counts(j->speed);
         const double tq = motor_torque(s, i);
-        r.axis[i].torque = tq == 0.0 ? 0 : pa10_torque_to_counts(tq, s->p.joints.joint[i].rated_torque);
+        r.axis[i].torque =
+            tq == 0.0 ? 0 : pa10_torque_to_counts(tq, s->p.joints.joint[i].rated_torque);
     }
     r.cpu_status = cpu_status(s);
     r.has_inputs = s->p.extended_reply;

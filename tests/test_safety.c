@@ -570,10 +570,11 @@ static void test_link_loss_random(void **state)
 /*
  * The random run with windows of missing replies: now and then 1 to 5
  * replies in a row are lost (a third of the windows of up to 4 lose the
- * commands too, shorter than the cabinet's watchdog), ridden through on predicted angles; one window in eight lasts the
- * link timeout (6 ms: 6 cycles), and the host declares the link lost: it
- * sends nothing more, the watchdog must stop every joint before its servo
- * limit; then a fresh rig goes on.
+ * commands too, shorter than the cabinet's watchdog), ridden through on
+ * predicted angles; one window in eight lasts the link timeout (6 ms: 6
+ * cycles), and the host declares the link lost: it sends nothing more, the
+ * watchdog must stop every joint before its servo limit; then a fresh rig
+ * goes on.
  */
 static void test_random_run_gaps(void **state)
 {
