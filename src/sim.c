@@ -448,7 +448,7 @@ static uint8_t step_joint(pa10_sim_t *s, unsigned i, double h)
         if (j->angle <= -lim && target < 0.0)
             target = 0.0;
         j->target = target;
-        j->ramp = toward(j->ramp, target, p->accel[i] * h);
+        j->ramp = toward(j->ramp, target, s->step_ramp[i]); /* accel * h */
         if (p->lag[i] <= 0.0)
             v = j->ramp;
         else
@@ -496,7 +496,7 @@ static uint8_t step_joint(pa10_sim_t *s, unsigned i, double h)
     j->speed = v;
 
     /* Over-velocity (servo on). */
-    if (j->servo_on && fabs(v) > p->overvel_ratio * jt->max_speed) {
+    if (j->servo_on && fabs(v) > s->step_overvel[i]) { /* overvel_ratio * max_speed */
         j->overvel_timer += h;
         if (j->overvel_timer > p->overvel_time + SIM_TEPS)
             raise = PA10_ALARM_OVER_VELOCITY;
@@ -518,8 +518,11 @@ static uint8_t step_joint(pa10_sim_t *s, unsigned i, double h)
  * run of equal steps instead of one exp() per axis and step. */
 static void step_factors(pa10_sim_t *s, double h)
 {
-    for (unsigned i = 0; i < PA10_AXES; i++)
+    for (unsigned i = 0; i < PA10_AXES; i++) {
         s->step_alpha[i] = s->p.lag[i] > 0.0 ? 1.0 - exp(-h / s->p.lag[i]) : 1.0;
+        s->step_ramp[i] = s->p.accel[i] * h;
+        s->step_overvel[i] = s->p.overvel_ratio * s->p.joints.joint[i].max_speed;
+    }
     s->step_h = h;
 }
 
@@ -615,7 +618,9 @@ static int reply_c(const pa10_sim_t *s, uint8_t seq, uint8_t *reply, size_t cap)
         r.axis[i].status = axis_status(s, i);
         r.axis[i].angle = pa10_angle_to_counts(j->angle);
         r.axis[i].speed = pa10_speed_to_counts(j->speed);
-        const double tq = motor_torque(s, i);
+        /* speed mode holds against gravity: nothing to report without a load */
+        const bool no_load = !(j->act_word & PA10_CW_TORQUE) && s->p.gravity_torque[i] == 0.0;
+        const double tq = no_load ? 0.0 : motor_torque(s, i);
         r.axis[i].torque =
             tq == 0.0 ? 0 : pa10_torque_to_counts(tq, s->p.joints.joint[i].rated_torque);
     }

@@ -148,10 +148,13 @@ typedef struct pa10_sim {
      * bytes so that the model keeps its size. */
     bool link_cut;
     uint64_t lost;
-    /* Added for the cost of a step: 1 - exp(-h / lag[i]) for the sub-step
-     * h = step_h (0: none yet), recomputed when h or a lag changes. */
+    /* Added for the cost of a step, for the sub-step h = step_h (0: none
+     * yet), recomputed when h or a lag changes: per axis 1 - exp(-h / lag),
+     * the ramp's step accel * h, and the over-velocity threshold. */
     double step_h;
     double step_alpha[PA10_AXES];
+    double step_ramp[PA10_AXES];
+    double step_overvel[PA10_AXES];
 } pa10_sim_t;
 
 /**
