@@ -284,7 +284,7 @@ static void io_error(pa10_t *a, int rc)
 static uint64_t lost_after(const pa10_t *a)
 {
     double n = ceil(a->opt.limits.link_timeout * a->opt.rate - 1e-9);
-    uint64_t c = n < 1.0 ? 1 : n > 1e6 ? 1000000 : (uint64_t)n;
+    uint64_t c = !(n >= 1.0) ? 1 : n > 1e6 ? 1000000 : (uint64_t)n; /* NaN: 1 */
     return c > a->opt.missed_replies ? c : a->opt.missed_replies;
 }
 
@@ -1683,6 +1683,8 @@ int pa10_attach_checked(pa10_t *a, const pa10_transport_ops_t *ops, void *state,
     a->magic = ARM_MAGIC;
     a->opt = o;
     a->opt.limits.period = 1.0 / o.rate;
+    /* validated once here (check_options did); each cycle only compares the stamp */
+    (void)pa10_limit_prepare(&a->limit_guard, &a->opt.joints, &a->opt.limits);
     if (props.virtual_time)
         a->opt.pacing = true; /* simulated time only advances by pacing; it costs nothing */
     a->ops = ops;

@@ -1092,6 +1092,35 @@ static void test_stream_s1_one_second(void **unused)
 }
 
 /*
+ * The cycle validates the joint table once and then only compares its
+ * checksum: a table corrupted in the handle after open is caught at the
+ * next cycle (every command 0, as pa10_limit_check refuses it), and once
+ * restored it is validated again and the stream resumes.
+ */
+static void test_corrupted_table_in_handle(void **unused)
+{
+    (void)unused;
+    open_uri(&A, "sim:");
+    ok(pa10_reset(&A));
+    ok(pa10_on(&A));
+    static const double v[7] = {0.3, 0, 0, 0, 0, 0, 0};
+    stream(&A, v, 200);
+    assert_true(fabs(feedback(&A).command[S1] - 0.3) < 1e-12);
+    const double good = A.opt.joints.joint[S1].max_speed;
+    A.opt.joints.joint[S1].max_speed = 50.0; /* looser than the built-in: refused */
+    stream(&A, v, 1);
+    pa10_feedback_t fb = feedback(&A);
+    for (int i = 0; i < 7; i++)
+        assert_true(fb.command[i] == 0.0);
+    A.opt.joints.joint[S1].max_speed = good;
+    stream(&A, v, 1);
+    assert_true(fabs(feedback(&A).command[S1] - 0.002) < 1e-12); /* ramping again at 2 rad/s² */
+    stream(&A, v, 200);
+    assert_true(fabs(feedback(&A).command[S1] - 0.3) < 1e-12);
+    pa10_close(&A);
+}
+
+/*
  * 5 rad/s on S2 from rest for 1.0 s: clamped to S2's 1 rad/s, reached at
  * 2 rad/s² in 0.5 s (0.25 rad), then 0.5 s at 1 rad/s (0.5 rad): 0.75 rad,
  * less the servo lag (5 ms at 1 rad/s = 5 mrad). The count rises by at most
@@ -1740,6 +1769,7 @@ int main(void)
         cmocka_unit_test(test_flag_drops_setpoints),
         cmocka_unit_test(test_spec_set_flg_sequence),
         cmocka_unit_test(test_stream_s1_one_second),
+        cmocka_unit_test(test_corrupted_table_in_handle),
         cmocka_unit_test(test_s2_five_rad_s),
         cmocka_unit_test(test_soft_limits_default),
         cmocka_unit_test(test_soft_limits_worst),
