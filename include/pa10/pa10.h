@@ -128,7 +128,7 @@ typedef struct pa10_options {
     bool pacing;                 /**< pa10_cycle waits for the cycle's deadline (true) */
     bool realtime;               /**< simulated transports run in real time by default (false) */
     double reply_deadline;       /**< fraction of the period to wait for a reply (0.8) */
-    unsigned missed_replies;     /**< consecutive missing replies that mean link lost (2) */
+    unsigned missed_replies;     /**< fewest missing replies in a row for link lost (2); limits.link_timeout */
     double setpoint_timeout;     /**< s, setpoint watchdog (0.1) */
     double init_speed;           /**< fraction of each max speed for init/move_to (0.25) */
     double standby[PA10_AXES];   /**< rad, standby posture of init (all 0) */
@@ -243,6 +243,13 @@ typedef struct pa10 {
     pa10_link_stats_t link;
     uint64_t window[2];
     unsigned window_len, window_pos;
+    /* The cycle's own (src/arm.c): the success window's count of replies,
+     * the stamp of the limits found valid, the angle bounds the limit
+     * checker uses (the measured angle, widened by prediction while replies
+     * are missing). */
+    unsigned window_good;
+    pa10_limit_guard_t limit_guard;
+    double est_lo[PA10_AXES], est_hi[PA10_AXES];
     pa10_fault_info_t fault;
     int os_error;
     char detail[160];
