@@ -12,14 +12,7 @@
 #error "build this file with -DPA10_TRANSPORT_STORAGE=16"
 #endif
 
-/*
- * Not yet counted: the simulator's parameters and the node and bit-rate
- * options still in pa10_options_t, which leave it in issue 10. Once they
- * are gone, this is 0 and the handle itself fits 2 KiB.
- */
-#define NOT_YET_MOVED (sizeof(pa10_sim_params_t) + 16)
-
-_Static_assert(sizeof(pa10_t) - NOT_YET_MOVED <= 2048,
+_Static_assert(sizeof(pa10_t) <= 2048,
                "pa10_t with 16 bytes of transport storage fits 2 KiB on the Cortex-M4");
 _Static_assert(offsetof(pa10_t, transport) % _Alignof(max_align_t) == 0,
                "the transport storage is aligned for any driver state");
