@@ -85,8 +85,8 @@ FUZZ_BIN := $(FUZZ_SRC:tests/%.c=$(O)/tests/%)
 EXAMPLE_SRC := $(sort $(wildcard examples/*.c))
 EXAMPLE_BIN := $(EXAMPLE_SRC:examples/%.c=$(O)/examples/%)
 
-BENCH_SRC := $(sort $(wildcard bench/*.c))
-BENCH_BIN := $(BENCH_SRC:bench/%.c=$(O)/bench/%)
+BENCH_SRC := $(filter-out bench/alloc_shim.c,$(sort $(wildcard bench/*.c)))
+BENCH_BIN := $(BENCH_SRC:bench/%.c=$(O)/bench/%) $(O)/bench/alloc_shim.so
 
 STATIC_LIB := $(O)/libpa10.a
 SHARED_LIB := $(O)/libpa10.so.$(VERSION)
@@ -97,7 +97,7 @@ MAN1 := $(sort $(wildcard docs/*.1))
 MAN3 := $(sort $(wildcard docs/*.3))
 
 .PHONY: all lib tools tests examples bench check unit integration asan ubsan valgrind fuzz \
-        cross install uninstall clean demo bench-build deps deps-build deps-test deps-ci
+        cross install uninstall clean demo bench-build deps deps-build deps-test deps-ci deps-bench
 
 all: lib tools examples
 
@@ -106,8 +106,9 @@ tools: $(TOOL_BIN)
 tests: $(TEST_BIN) $(FUZZ_BIN)
 examples: $(EXAMPLE_BIN)
 bench-build: $(BENCH_BIN)
-bench: deps-test all bench-build
-	$(Q)O=$(O) bash bench/run.sh
+# make bench [BENCH_ARGS=--quick]: every figure of docs/performance.md.
+bench: deps-bench all bench-build
+	$(Q)O=$(O) bash bench/run.sh $(BENCH_ARGS)
 
 $(O)/src/%.o: src/%.c
 	$(call msg,CC,$<)
@@ -180,11 +181,17 @@ $(O)/bench/%: bench/%.c $(STATIC_LIB)
 	@mkdir -p $(dir $@)
 	$(Q)$(CC) $(BASE_CPPFLAGS) $(OS_CPPFLAGS) $(CPPFLAGS) $(BASE_CFLAGS) $(CFLAGS) $(LDFLAGS) -o $@ $< $(STATIC_LIB) $(LIB_LIBS)
 
+# The allocation counter of bench/run.sh, preloaded into a pa10ctl session.
+$(O)/bench/alloc_shim.so: bench/alloc_shim.c
+	$(call msg,CC,$@)
+	@mkdir -p $(dir $@)
+	$(Q)$(CC) $(BASE_CPPFLAGS) $(OS_CPPFLAGS) $(CPPFLAGS) $(BASE_CFLAGS) $(CFLAGS) -fPIC -shared $(LDFLAGS) -o $@ $< -ldl -lpthread
+
 # ---- tests ---------------------------------------------------------------
 
 # The Debian packages of each purpose (scripts/install-deps.sh says which).
 deps: deps-test
-deps-build deps-test deps-ci:
+deps-build deps-test deps-ci deps-bench:
 	@scripts/install-deps.sh --if-missing $(@:deps-%=%)
 
 check: deps-test

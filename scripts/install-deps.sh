@@ -4,12 +4,13 @@
 #   build   building the library, the tools and the examples (make, make demo)
 #   test    the test suite besides (make check)
 #   ci      what CI adds: clang, the Cortex-M cross build, load and latency tools
+#   bench   make bench: build, callgrind, cyclictest (rt-tests), python3 for the tables
 #
-#   scripts/install-deps.sh [--if-missing] [build|test|ci]   install what is missing
+#   scripts/install-deps.sh [--if-missing] [build|test|ci|bench]   install what is missing
 #                                     (default: ci, which includes test and build;
 #                                     test includes build); --if-missing: silent
 #                                     when nothing is missing
-#   scripts/install-deps.sh --list [build|test|ci]          print the package list
+#   scripts/install-deps.sh --list [build|test|ci|bench]          print the package list
 #
 # Needs root (or sudo) only when something is missing. Python packages come
 # from PyPI into a virtual environment: scripts/venv.sh.
@@ -17,6 +18,7 @@ set -eu
 
 BUILD="build-essential pkg-config libinih-dev"
 TEST="libcmocka-dev valgrind python3 python3-venv locales man-db groff-base"
+BENCH="valgrind rt-tests python3"
 CI="clang gcc-arm-none-eabi libnewlib-arm-none-eabi stress-ng"
 
 list=0
@@ -26,7 +28,8 @@ case "${1:-ci}" in
 build) PACKAGES="$BUILD" ;;
 test) PACKAGES="$BUILD $TEST" ;;
 ci) PACKAGES="$BUILD $TEST $CI" ;;
-*) echo "install-deps: unknown group '$1' (build, test or ci)" >&2; exit 2 ;;
+bench) PACKAGES="$BUILD $BENCH" ;;
+*) echo "install-deps: unknown group '$1' (build, test, ci or bench)" >&2; exit 2 ;;
 esac
 if [ "$list" -eq 1 ]; then echo $PACKAGES; exit 0; fi
 

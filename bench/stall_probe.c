@@ -1,0 +1,93 @@
+/*
+ * Benchmark helper: a stall probe. Runs beside a pa10ctl scenario at the
+ * same scheduling policy and priority, sleeps 1 ms in a loop and records
+ * every gap between two wake-ups longer than a threshold, so that a run that
+ * ended in FAULT can be matched with a platform stall seen by a program that
+ * does nothing but wake up.
+ *
+ *   stall_probe PRIORITY THRESHOLD_US OUT
+ *
+ * PRIORITY: SCHED_FIFO priority (0 keeps normal scheduling; a refused
+ * priority is reported on standard error and the probe runs anyway).
+ * Each gap longer than THRESHOLD_US is appended to OUT at once as a line
+ *
+ *   gap END_REALTIME_S GAP_MS
+ *
+ * (the wall-clock time the late wake-up happened, the gap's length). On
+ * SIGTERM or SIGINT it appends "done LOOPS MAX_GAP_MS" and exits 0.
+ */
+#ifndef _GNU_SOURCE
+#define _GNU_SOURCE
+#endif
+#include <errno.h>
+#include <fcntl.h>
+#include <sched.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <time.h>
+#include <unistd.h>
+
+static volatile sig_atomic_t stop;
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    stop = 1;
+}
+
+static long long ns_of(clockid_t c)
+{
+    struct timespec ts;
+    clock_gettime(c, &ts);
+    return (long long)ts.tv_sec * 1000000000LL + ts.tv_nsec;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc != 4) {
+        fprintf(stderr, "usage: stall_probe PRIORITY THRESHOLD_US OUT\n");
+        return 2;
+    }
+    int prio = atoi(argv[1]);
+    long long threshold = atoll(argv[2]) * 1000LL;
+    FILE *out = fopen(argv[3], "a");
+    if (!out) {
+        fprintf(stderr, "stall_probe: %s: %s\n", argv[3], strerror(errno));
+        return 1;
+    }
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigaction(SIGTERM, &sa, NULL);
+    sigaction(SIGINT, &sa, NULL);
+    if (prio > 0) {
+        struct sched_param sp = {.sched_priority = prio};
+        if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0)
+            fprintf(stderr, "stall_probe: SCHED_FIFO %d refused (%s): normal priority\n", prio,
+                    strerror(errno));
+    }
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
+        fprintf(stderr, "stall_probe: mlockall: %s\n", strerror(errno));
+    fprintf(out, "start %.6f\n", (double)ns_of(CLOCK_REALTIME) / 1e9);
+    fflush(out);
+    long long prev = ns_of(CLOCK_MONOTONIC), max_gap = 0, loops = 0;
+    const struct timespec ms = {0, 1000000};
+    while (!stop) {
+        clock_nanosleep(CLOCK_MONOTONIC, 0, &ms, NULL);
+        long long now = ns_of(CLOCK_MONOTONIC), gap = now - prev;
+        prev = now;
+        loops++;
+        if (gap > max_gap)
+            max_gap = gap;
+        if (gap > threshold) {
+            fprintf(out, "gap %.6f %.3f\n", (double)ns_of(CLOCK_REALTIME) / 1e9, (double)gap / 1e6);
+            fflush(out);
+        }
+    }
+    fprintf(out, "done %lld %.3f\n", loops, (double)max_gap / 1e6);
+    fclose(out);
+    return 0;
+}
