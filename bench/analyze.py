@@ -3,18 +3,20 @@
 
   analyze.py lateness TRACE RATE [FROM_S TO_S]
       The C commands ('>' frames, command character 0x43) of a pa10ctl
-      trace between the wall-clock times FROM_S and TO_S. Each send is
-      given its deadline on the library's cycle grid, rebuilt as pa10_cycle
-      keeps it (the next deadline is one period on; after an overrun the grid
-      skips to the next slot after the late start, without a catch-up burst;
-      the trace shows the send, not the start, so the skip is assumed where
-      the next send is not earlier than the skipped-to slot), starting from
-      the first send; the lateness of a send is its time minus
-      its deadline, shifted so that the earliest send of the window counts
-      as on time (so it leaves out the constant part of the wake-up latency
-      that cyclictest's minimum shows). Also: the mean rate drift (the mean
-      send interval against the period, ppm), stalls (gaps between
-      consecutive sends longer than 1.5 periods) and the longest gap.
+      trace between the wall-clock times FROM_S and TO_S. pa10_cycle keeps
+      one cycle grid while it streams (an overrun skips to a later slot of
+      the same grid, without a catch-up burst), so a send's lateness is its
+      phase on that grid: the send time minus the latest grid slot before it,
+      modulo one period (a send more than a period late shows as the rest;
+      such delays are what the stall count and the longest gap report). The
+      grid's phase is taken where the sends begin (the earliest 0.1 % of
+      phases count as on time); the maximum is the larger of the largest
+      phase and the longest gap minus one period. The figures leave out the
+      constant part of the wake-up latency that cyclictest's minimum shows.
+      Also: the mean
+      rate drift (the mean send interval against the period, ppm), stalls
+      (gaps between consecutive sends longer than 1.5 periods) and the
+      longest gap.
   analyze.py cyclictest FILE RATE
       The same figures from `cyclictest -v` (one latency per loop, in us):
       lateness is the latency as cyclictest measures it (against the
@@ -69,7 +71,7 @@ def speed_counts(data, axis):
     return v - 65536 if v >= 32768 else v
 
 
-def summary(late_us, times_s, period_s, prefix):
+def summary(late_us, times_s, period_s, prefix, max_from_gap=False):
     late = sorted(late_us)
     n = len(times_s)
     gaps = [b - a for a, b in zip(times_s, times_s[1:])]
@@ -78,7 +80,10 @@ def summary(late_us, times_s, period_s, prefix):
     print(f"{prefix}samples={n}")
     for name, p in (("p50", 50), ("p99", 99), ("p999", 99.9)):
         print(f"{prefix}{name}_us={pct(late, p):.1f}")
-    print(f"{prefix}max_us={late[-1] if late else float('nan'):.1f}")
+    mx = late[-1] if late else float("nan")
+    if max_from_gap and gaps:  # a send after the longest gap is at least this late
+        mx = max(mx, (max(gaps) - period_s) * 1e6)
+    print(f"{prefix}max_us={mx:.1f}")
     print(f"{prefix}min_us={late[0] if late else float('nan'):.1f}")
     print(f"{prefix}drift_ppm={drift:.1f}")
     print(f"{prefix}stalls={stalls}")
@@ -94,22 +99,21 @@ def lateness(args):
         print("error=fewer than two C commands in the window")
         return 1
     period = 1.0 / rate
-    d = sends[0]
-    realigned = d
-    raw = []
-    for t in sends:
-        # The deadline of this send. pa10_cycle moves it one period on, or,
-        # when a cycle starts after its deadline, to the first grid slot after
-        # that start; a send is never before its deadline, so the realigned
-        # slot applies only if this send is not earlier than it.
-        if t >= realigned - 2e-6:
-            d = realigned
-        late = t - d
-        raw.append(late)
-        realigned = d + period * (1 + int(max(0.0, late) // period))
-        d += period
-    base = min(raw)
-    summary([(x - base) * 1e6 for x in raw], sends, period, "")
+    # pa10_cycle keeps one grid during streaming (an overrun realigns to the
+    # next slot of the same grid), so the phase of every send on that grid is
+    # its lateness modulo one period. The grid's phase is where the sends
+    # begin: the densest 20 us of phases is moved to a quarter period, and the
+    # earliest 0.1 % of the phases from there on count as on time.
+    ph = [((t - sends[0]) % period) for t in sends]
+    bins = {}
+    for x in ph:
+        bins[int(x / 20e-6)] = bins.get(int(x / 20e-6), 0) + 1
+    dense = max(bins, key=bins.get) * 20e-6
+    shift = period / 4 - dense
+    rot = sorted((x + shift) % period for x in ph)
+    onset = rot[int(0.001 * (len(rot) - 1))]
+    raw = [((x + shift) % period - onset) % period for x in ph]
+    summary([x * 1e6 for x in raw], sends, period, "", max_from_gap=True)
     return 0
 
 

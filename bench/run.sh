@@ -11,6 +11,7 @@
 #             run (about seven minutes)
 #   --only    run only the named parts: insn alloc wall session buffered
 #             alloc_session lockstep scenario
+#   --keep    copy the traces, logs and outputs of the run into DIR
 #
 # Loopback only (sim:, pa10-sim on 127.0.0.1 and on a pty). Every process
 # started here is ended on every path by the EXIT trap: pa10-sim daemons,
@@ -23,12 +24,14 @@ O=${O:-build}
 json=$O/bench/results.json
 quick=0
 only=""
+keep=""
 while [ $# -gt 0 ]; do
     case $1 in
     --quick) quick=1 ;;
     --json) json=$2; shift ;;
     --only) only="$only $2"; shift ;;
-    *) echo "usage: bench/run.sh [--quick] [--json FILE] [--only PART]..." >&2; exit 2 ;;
+    --keep) keep=$2; shift ;;
+    *) echo "usage: bench/run.sh [--quick] [--json FILE] [--only PART]... [--keep DIR]" >&2; exit 2 ;;
     esac
     shift
 done
@@ -73,6 +76,7 @@ cleanup() {
         kill -KILL "$p" 2>/dev/null
         wait "$p" 2>/dev/null
     done
+    if [ -n "$keep" ]; then mkdir -p "$keep" && cp -r "$tmp"/. "$keep"/ 2>/dev/null; fi
     rm -rf "$tmp"
 }
 trap cleanup EXIT
@@ -240,7 +244,7 @@ session_rows() { # STATE-AT-END
         for f in p50 p99 p999 max; do
             s=$(kv "$tmp/sess.kv" ${f}_us); c=$(kv "$tmp/ct.kv" ${f}_us)
             row "wake-up lateness $f" "$s" us "cyclictest" "${c:-n/a}" "$note"
-            note="session: send time - its grid deadline (trace); cyclictest: its own latency"
+            note="session: phase of its sends on the cycle grid (trace; from 0, modulo a period); cyclictest: its latency (min $(kv "$tmp/ct.kv" min_us) us)"
         done
         s=$(kv "$tmp/sess.kv" p99_us); c=$(kv "$tmp/ct.kv" p99_us)
         row "lateness p99 ratio session/cyclictest" \
@@ -355,7 +359,9 @@ sim_start() {
 sim_stop() { local p; p=$(cat "$tmp/$1.pid"); kill -TERM "$p" 2>/dev/null; wait "$p" 2>/dev/null; }
 
 # The fastest lock-step rate with under 1 % missing replies: step the rate
-# up until two rates in a row miss 1 % or more.
+# up until two rates in a row miss 1 % or more. The daemon's watchdog is
+# 10 s here: a platform stall must not stop the model's arm, only the
+# replies are counted.
 bench_lockstep() {
     local tr listen uri r out frac best fails lsopt=() note
     if "$SIM" --help 2>&1 | grep -q -- '--lock-step'; then
@@ -365,7 +371,7 @@ bench_lockstep() {
     fi
     for tr in udp pty; do
         [ $tr = udp ] && listen=udp://127.0.0.1:0 || listen=pty
-        sim_start lock$tr $listen "${lsopt[@]}" || { na "lock-step rate $tr" "pa10-sim did not start"; continue; }
+        sim_start lock$tr $listen --watchdog 10s "${lsopt[@]}" || { na "lock-step rate $tr" "pa10-sim did not start"; continue; }
         uri=$SURI
         best=0 fails=0
         for r in $LOCK_RATES; do
@@ -380,7 +386,7 @@ bench_lockstep() {
         done
         sim_stop lock$tr
         row "lock-step rate $tr" "$best" Hz "default rate" $RATE \
-            "fastest of: $LOCK_RATES with < 1 % missing over ${LOCK_S} s; budget forced off (force_rate); $note"
+            "fastest of: $LOCK_RATES with < 1 % missing over ${LOCK_S} s; budget forced off (force_rate); pa10-sim --watchdog 10s; $note"
     done
 }
 
