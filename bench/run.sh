@@ -318,15 +318,20 @@ bench_alloc_session() {
         session_end $dev; return 1
     fi
     timeout 10 "$CTL" -d $dev on >/dev/null
-    stream_run $dev $((ALLOC_S * RATE + 2000)) live &
+    # the sampler: cycles and allocations 1.5 s into the stream and ALLOC_S later
+    (
+        sleep 1.5
+        timeout 10 "$CTL" -d $dev status --json >"$tmp/a0.json"; sleep 0.05
+        sed -n 's/.*allocs=\([0-9]*\).*/\1/p' "$f" >"$tmp/a0"
+        sleep "$ALLOC_S"
+        sed -n 's/.*allocs=\([0-9]*\).*/\1/p' "$f" >"$tmp/a1"
+        timeout 10 "$CTL" -d $dev status --json >"$tmp/a1.json"
+    ) &
     wp=$!
     pids+=("$wp")
-    sleep 1.5
-    timeout 10 "$CTL" -d $dev status --json >"$tmp/a0.json"; sleep 0.05
-    a0=$(sed -n 's/.*allocs=\([0-9]*\).*/\1/p' "$f")
-    sleep "$ALLOC_S"
-    a1=$(sed -n 's/.*allocs=\([0-9]*\).*/\1/p' "$f")
-    timeout 10 "$CTL" -d $dev status --json >"$tmp/a1.json"
+    stream_run $dev $((ALLOC_S * RATE + 2500)) live
+    wait "$wp"
+    a0=$(cat "$tmp/a0"); a1=$(cat "$tmp/a1")
     c0=$(jget "$tmp/a0.json" cycle); c1=$(jget "$tmp/a1.json" cycle)
     wait "$wp"
     session_end $dev
@@ -334,7 +339,7 @@ bench_alloc_session() {
         na "allocs/cycle session" "no cycle count from pa10ctl status"; return 1
     fi
     row "allocs/cycle session" "$(calc "($a1 - $a0) / ($c1 - $c0)" 4)" allocs "allocs" "$((a1 - a0))" \
-        "target 0; $((c1 - c0)) cycles of live streaming, LD_PRELOAD counting shim (one status request inside)"
+        "target 0; $((c1 - c0)) cycles of live streaming, LD_PRELOAD counting shim, sampled between two status requests"
 }
 
 # ---- pa10-sim over udp and a pty -------------------------------------------
@@ -444,6 +449,13 @@ bench_scenario() {
             "FAULTs coinciding with a probe gap > ${WATCHDOG_MS} ms; other failures: $fails; probe: $all; pa10-sim at FIFO $PRIO"
     done
 }
+
+# The instruments first: a shim or an analysis that gives wrong answers
+# on known input must not report anything.
+if ! O=$O bash "$root/bench/selftest.sh"; then
+    log "the benchmark's instruments fail their self-test (bench/selftest.sh): no figures"
+    exit 1
+fi
 
 status=0
 for b in insn alloc wall session buffered alloc_session lockstep scenario; do
