@@ -7,6 +7,8 @@
 #   make cross           freestanding build of src/ for a Cortex-M; its handle fits 2 KiB
 #   make install         PREFIX=/usr/local, DESTDIR for staging
 #   make demo            the quick-start: pa10ctl on the built-in simulator
+#   make bench           every benchmark, one table and JSON (BENCH_ARGS=--quick: short run);
+#                        docs/performance.md
 #
 # Variables: O=DIR (build directory, default build), V=1 (show commands),
 # WERROR=1 (warnings are errors; CI sets it), CC CFLAGS CPPFLAGS LDFLAGS.

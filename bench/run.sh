@@ -369,8 +369,10 @@ sim_stop() { local p; p=$(cat "$tmp/$1.pid"); kill -TERM "$p" 2>/dev/null; wait 
 # replies are counted.
 bench_lockstep() {
     local tr listen uri r out frac best fails lsopt=() note
-    if "$SIM" --help 2>&1 | grep -q -- '--lock-step'; then
-        lsopt=(--lock-step); note="pa10-sim --lock-step"
+    local ls
+    ls=$("$SIM" --help 2>&1 | grep -o -E -- '--lock-?step' | head -1)
+    if [ -n "$ls" ]; then
+        lsopt=("$ls"); note="pa10-sim $ls"
     else
         note="pa10-sim has no lock-step mode: its model runs on its own clock"
     fi
