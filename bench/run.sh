@@ -36,9 +36,11 @@ while [ $# -gt 0 ]; do
     shift
 done
 
-CTL=$root/$O/pa10ctl
-SIM=$root/$O/pa10-sim
-B=$root/$O/bench
+case $O in /*) OD=$O ;; *) OD=$root/$O ;; esac
+OD=$(cd "$OD" 2>/dev/null && pwd -P) || { echo "bench: $O is not built (make bench-build)" >&2; exit 1; }
+CTL=$OD/pa10ctl
+SIM=$OD/pa10-sim
+B=$OD/bench
 PY=python3
 AN="$PY $root/bench/analyze.py"
 RATE=1000     # Hz, the session's default cycle rate
@@ -61,19 +63,27 @@ export XDG_RUNTIME_DIR=$tmp/run XDG_CONFIG_HOME=$tmp/config PA10_CONFIG_SYSTEM=$
 mkdir -m 700 "$XDG_RUNTIME_DIR"
 pids=()     # processes started here (daemons, probes, writers), by PID
 sessions=() # pa10ctl devices whose session may run
+# owned PID: the process is still one of ours (a program of this build, or a
+# job of this shell), not a later process that got the same number.
+owned() {
+    local e
+    e=$(readlink "/proc/$1/exe" 2>/dev/null) || return 1
+    [[ $e == "$OD/"* ]] || [[ " $(jobs -p | tr '\n' ' ') " == *" $1 "* ]]
+}
 cleanup() {
-    local d p
+    local d p live=()
     for d in "${sessions[@]}"; do
         timeout 10 "$CTL" -d "$d" end >/dev/null 2>&1
     done
     # a session that `end` could not reach, by the PID in its lock file
     for p in $(cat "$XDG_RUNTIME_DIR"/pa10/*.lock 2>/dev/null | awk '{print $1}'); do
-        kill -0 "$p" 2>/dev/null && pids+=("$p")
+        pids+=("$p")
     done
-    for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null; done
-    for p in "${pids[@]}"; do
+    for p in "${pids[@]}"; do owned "$p" && live+=("$p"); done
+    for p in "${live[@]}"; do kill -TERM "$p" 2>/dev/null; done
+    for p in "${live[@]}"; do
         for _ in 1 2 3 4 5 6 7 8 9 10; do kill -0 "$p" 2>/dev/null || break; sleep 0.1; done
-        kill -KILL "$p" 2>/dev/null
+        kill -0 "$p" 2>/dev/null && kill -KILL "$p" 2>/dev/null
         wait "$p" 2>/dev/null
     done
     if [ -n "$keep" ]; then mkdir -p "$keep" && cp -r "$tmp"/. "$keep"/ 2>/dev/null; fi
@@ -392,6 +402,7 @@ bench_lockstep() {
             fi
         done
         sim_stop lock$tr
+        [ "$best" = 0 ] && best=n/a note="no rate had under 1 % missing; $note"
         row "lock-step rate $tr" "$best" Hz "default rate" $RATE \
             "fastest of: $LOCK_RATES with < 1 % missing over ${LOCK_S} s; budget forced off (force_rate); pa10-sim --watchdog 10s; $note"
     done

@@ -13,7 +13,8 @@ set -u
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root" || exit 1
 O=${O:-build}
-B=$root/$O/bench
+case $O in /*) OD=$O ;; *) OD=$root/$O ;; esac
+B=$OD/bench
 AN="python3 $root/bench/analyze.py"
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/pa10-bench-selftest.XXXXXX") || exit 1
 trap 'rm -rf "$tmp"' EXIT
@@ -28,14 +29,14 @@ kv() { sed -n "s/^$2=//p" "$1" | head -1; }
 # ---- the allocation shim
 so=$B/alloc_shim.so
 mkdir -p "$tmp/a1" "$tmp/a2" "$tmp/a3"
-PA10_BENCH_ALLOC_DIR=$tmp/a1 LD_PRELOAD=$so "$root/$O/pa10ctl" --help >/dev/null
+PA10_BENCH_ALLOC_DIR=$tmp/a1 LD_PRELOAD=$so "$OD/pa10ctl" --help >/dev/null
 line=$(cat "$tmp"/a1/*.alloc 2>/dev/null)
 expect "shim loaded into pa10ctl --help: one file" "$(ls "$tmp"/a1 | wc -l)" 1
 case $line in
 *probe=1\ allocs=[1-9]*) ok ;;
 *) bad "shim in pa10ctl --help: probe=1 and allocations expected, got '$line'" ;;
 esac
-PA10_BENCH_ALLOC_DIR=$tmp/a2 "$root/$O/pa10ctl" --help >/dev/null
+PA10_BENCH_ALLOC_DIR=$tmp/a2 "$OD/pa10ctl" --help >/dev/null
 expect "without LD_PRELOAD no file" "$(ls "$tmp"/a2 | wc -l)" 0
 # A program that exports a malloc of its own: the shim must say it cannot count there.
 cat >"$tmp/own.c" <<'EOF'
