@@ -113,6 +113,10 @@ $(SHARED_LIB): $(LIB_OBJ)
 	$(Q)ln -sf libpa10.so.$(VERSION) $(O)/$(SONAME)
 	$(Q)ln -sf $(SONAME) $(O)/libpa10.so
 
+# pa10ctl's Modbus gateway (tools/pa10ctl/modbus.c): libmodbus and threads.
+TOOL_CFLAGS_pa10ctl := $(shell pkg-config --cflags libmodbus 2>/dev/null || echo -I/usr/include/modbus) -pthread
+TOOL_LIBS_pa10ctl := $(shell pkg-config --libs libmodbus 2>/dev/null || echo -lmodbus) -pthread
+
 # Tools: every directory tools/NAME/ builds the program NAME from its *.c.
 define tool_rule
 $(O)/$(1): $(patsubst %.c,$(O)/%.o,$(wildcard tools/$(1)/*.c)) $(STATIC_LIB)
@@ -124,7 +128,7 @@ $(foreach t,$(TOOLS),$(eval $(call tool_rule,$(t))))
 $(O)/tools/%.o: tools/%.c
 	$(call msg,CC,$<)
 	@mkdir -p $(dir $@)
-	$(Q)$(CC) $(BASE_CPPFLAGS) $(OS_CPPFLAGS) $(CPPFLAGS) $(BASE_CFLAGS) $(CFLAGS) -c $< -o $@
+	$(Q)$(CC) $(BASE_CPPFLAGS) $(OS_CPPFLAGS) $(CPPFLAGS) $(BASE_CFLAGS) $(CFLAGS) $(TOOL_CFLAGS_$(firstword $(subst /, ,$*))) -c $< -o $@
 
 # Tests: one CMocka binary per tests/test_*.c, linked against the static
 # library. Every __wrap_NAME the test defines becomes -Wl,--wrap=NAME;

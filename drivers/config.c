@@ -81,6 +81,9 @@ static const cfg_key_t keys[] = {
     {"session", "runtime_dir", T_STRING, 0, 0, V(runtime_dir), -1, "path"},
     {"session", "trace", T_STRING, 0, 0, V(trace), -1, "path"},
     {"session", "priority", T_INTEGER, 0, 99, V(session_priority), -1, ""},
+    {"modbus", "listen", T_STRING, 0, 0, V(modbus_listen), -1, "URI"}, /* docs/modbus.md */
+    {"modbus", "motion", T_BOOL, 0, 1, V(modbus_motion), -1, ""},
+    {"modbus", "unit", T_INTEGER, 1, 247, V(modbus_unit), -1, ""},
     {"udp", "timeout", T_NUMBER, 0, 10, V(udp_timeout), -1, "s"},
     {"udp", "max_rate", T_NUMBER, 0, 1e6, V(udp_max_rate), -1, "Hz"},
     {"serial", "baud", T_BAUD, 9600, 4000000, V(serial_baud), -1, "baud"},
@@ -171,6 +174,7 @@ int pa10_config_init(pa10_config_t *c)
     v->sim_brake_release_delay = sp.brake_release_delay;
     v->sim_axis_base = sp.axis_base;
     v->session_priority = 20;
+    v->modbus_unit = 1;
     v->serial_baud = 3000000;
     v->serial_low_latency = 1;
     strcpy(v->pa10sim_listen, "udp://127.0.0.1:7010");

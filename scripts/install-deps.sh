@@ -10,7 +10,8 @@
 set -eu
 
 PACKAGES="build-essential pkg-config libcmocka-dev libinih-dev gcc-arm-none-eabi
-libnewlib-arm-none-eabi valgrind man-db groff-base python3 python3-venv"
+libnewlib-arm-none-eabi valgrind man-db groff-base python3 python3-venv
+libmodbus-dev mbpoll"
 
 case "${1:-}" in
 --list) echo $PACKAGES; exit 0 ;;

@@ -87,6 +87,9 @@ typedef struct pa10_config_values {
     double pa10sim_priority, pa10sim_duration, pa10sim_quiet;
     /* [session]: SCHED_FIFO priority of a pa10ctl session (0: normal) */
     double session_priority;
+    /* [modbus]: pa10ctl's Modbus gateway (docs/modbus.md); "" listens nowhere */
+    char modbus_listen[PA10_CONFIG_PATH_MAX];
+    double modbus_motion, modbus_unit;
 } pa10_config_values_t;
 
 /** Room in the origin table (at least the number of keys). */

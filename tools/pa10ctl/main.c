@@ -33,7 +33,8 @@ enum {
     OPT_READY_FD,
     OPT_PRIORITY,
     OPT_CONFIG,
-    OPT_SET
+    OPT_SET,
+    OPT_MODBUS, OPT_MODBUS_MOTION /* modbus gateway (modbus.c) */
 };
 
 static const struct option long_opts[] = {
@@ -55,6 +56,8 @@ static const struct option long_opts[] = {
     {"priority", required_argument, NULL, OPT_PRIORITY},
     {"config", required_argument, NULL, OPT_CONFIG},
     {"set", required_argument, NULL, OPT_SET},
+    {"modbus", required_argument, NULL, OPT_MODBUS},        /* modbus gateway */
+    {"modbus-motion", no_argument, NULL, OPT_MODBUS_MOTION}, /* modbus gateway */
     {"help", no_argument, NULL, 'h'},
     {"version", no_argument, NULL, 'V'},
     {NULL, 0, NULL, 0},
@@ -105,6 +108,8 @@ static void usage(FILE *f)
         "      --log FILE          messages of a new session (or serve) go to FILE\n"
         "      --priority N        SCHED_FIFO priority of a new session or monitor\n"
         "                          (20; 0: none): session.priority\n"
+        "      --modbus URI        a new session serves Modbus: modbus.listen\n"
+        "      --modbus-motion     Modbus masters may move the arm: modbus.motion\n"
         "      --pace HZ           stream: one record every rate/HZ cycles\n"
         "      --timed             stream: the first column is a time in seconds\n"
         "      --every N           stream/monitor: print angles every N cycles\n"
@@ -242,6 +247,13 @@ static int parse_opts(int argc, char **argv, ctl_opts_t *o)
             break;
         case OPT_SET:
             if (set_opt(o, optarg))
+                return CTL_EXIT_USAGE;
+            break;
+        case OPT_MODBUS: /* modbus gateway */
+        case OPT_MODBUS_MOTION:
+            if (add_setting(o, c == OPT_MODBUS ? "--modbus" : "--modbus-motion",
+                            c == OPT_MODBUS ? "modbus.listen" : "modbus.motion",
+                            c == OPT_MODBUS ? optarg : "1", NULL))
                 return CTL_EXIT_USAGE;
             break;
         case OPT_DEG:

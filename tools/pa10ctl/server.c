@@ -47,6 +47,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "modbus.h" /* modbus gateway */
 #include "pa10ctl.h"
 #include "record.h"
 
@@ -99,6 +100,8 @@ typedef struct server {
     char trace_path[4096];
     conn_t conn[MAX_CONNS];
     stream_t st;
+    ctl_modbus_t *gw; /* modbus gateway (modbus.c), or NULL */
+    bool req_modbus;  /* modbus gateway: the request is the gateway's (its `end` keeps the session) */
 } server_t;
 
 /* ---- logging ------------------------------------------------------------- */
@@ -252,6 +255,7 @@ static void start_request(server_t *s, int ci, pa10_op_t op, const double *arg)
 {
     if (s->req_pending && s->req_op == op && op != PA10_OP_MOVE_TO) {
         s->req_waiters |= 1u << ci;
+        s->req_modbus = false; /* modbus gateway */
         return;
     }
     if (s->req_pending && s->req_op == PA10_OP_END) {
@@ -272,7 +276,29 @@ static void start_request(server_t *s, int ci, pa10_op_t op, const double *arg)
     s->req_pending = true;
     s->req_waiters = 1u << ci;
     s->req_op = op;
+    s->req_modbus = false; /* modbus gateway */
     slog("%s started", ctl_op_name(op));
+}
+
+/* ---- modbus gateway: its service requests (tools/pa10ctl/modbus.h) ---- */
+static int modbus_request(void *ctx, pa10_op_t op)
+{
+    server_t *s = ctx;
+    if (s->req_pending && s->req_op == op)
+        return 0; /* joins it, as a second `pa10ctl reset` would */
+    if (s->req_pending && s->req_op == PA10_OP_END && !s->req_modbus)
+        return PA10_EBUSY; /* the session is ending */
+    int rc = pa10_request(&s->arm, op, NULL);
+    if (rc)
+        return rc;
+    if (s->req_pending)
+        reply_waiters(s, PA10_ECANCELED, "superseded by a Modbus command");
+    s->req_pending = true;
+    s->req_waiters = 0;
+    s->req_op = op;
+    s->req_modbus = true;
+    slog("%s started (Modbus)", ctl_op_name(op));
+    return 0;
 }
 
 static void check_request(server_t *s)
@@ -290,7 +316,8 @@ static void check_request(server_t *s)
     else
         slog("%s failed: %s", ctl_op_name(s->req_op), pa10_strerror(st));
     reply_waiters(s, st, pid);
-    if (s->req_op == PA10_OP_END || pa10_get_state(&s->arm) == PA10_STATE_ENDED)
+    if ((s->req_op == PA10_OP_END || pa10_get_state(&s->arm) == PA10_STATE_ENDED) &&
+        !s->req_modbus) /* modbus gateway: its `end` keeps the session */
         s->quit = true;
 }
 
@@ -947,6 +974,12 @@ static int serve_setup(server_t *s)
     s->listen_fd = listen_socket(s, err, sizeof err);
     if (s->listen_fd < 0)
         return startup_fail(s, PA10_EIO, err);
+    /* modbus gateway */
+    if (ctl_modbus_start(&s->gw, &s->o->cfg.v, s->timeout, err, sizeof err) != 0)
+        return startup_fail(s, PA10_EIO, err);
+    if (s->gw)
+        slog("Modbus gateway: %s%s", ctl_modbus_where(s->gw),
+             s->o->cfg.v.modbus_motion ? ", motion allowed" : ", read and commands only");
     /* A background session read its files and opened its trace in the
      * client's directory; now it leaves it. */
     if (s->o->ready_fd >= 0 && chdir("/") != 0) {
@@ -957,6 +990,8 @@ static int serve_setup(server_t *s)
 
 static void serve_teardown(server_t *s)
 {
+    ctl_modbus_stop(s->gw); /* modbus gateway */
+    s->gw = NULL;
     if (s->listen_fd >= 0) {
         unlink(s->paths.sock);
         close(s->listen_fd);
@@ -999,6 +1034,7 @@ static void begin_end(server_t *s, int sig)
     s->req_pending = true;
     s->req_waiters = 0;
     s->req_op = PA10_OP_END;
+    s->req_modbus = false; /* modbus gateway */
 }
 
 int ctl_serve(const ctl_opts_t *o)
@@ -1053,6 +1089,9 @@ int ctl_serve(const ctl_opts_t *o)
             break; /* the handle is closed: nothing more to run */
         stream_after(s);
         check_request(s);
+        /* modbus gateway: one mailbox exchange per cycle */
+        ctl_modbus_cycle(s->gw, &(ctl_mb_host_t){&s->arm, s->req_pending, s->req_op,
+                                                 s->st.owner >= 0, modbus_request, s});
         ctl_trace_tick(&s->trace);
         poll_io(s);
     }
