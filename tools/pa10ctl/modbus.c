@@ -36,6 +36,7 @@
 #define HR_STATUS 1
 #define HR_ERROR 2
 #define HR_ENABLE 3
+#define HR_RESERVED 4 /* 4..9: read 0, written 0 (one write can span enable..W2) */
 #define HR_VEL 10
 #define HR_N 17
 /* Input registers. */
@@ -75,7 +76,7 @@ typedef struct block {
     unsigned lo, hi; /* [lo, hi) */
 } block_t;
 
-static const block_t hr_blocks[] = {{0, 4}, {10, 17}};
+static const block_t hr_blocks[] = {{0, 17}};
 static const block_t ir_blocks[] = {{0, 24}, {30, 37}, {40, 47}, {50, 57}, {60, 71}};
 
 enum slot_state { SLOT_FREE, SLOT_RUN, SLOT_DONE };
@@ -119,6 +120,7 @@ struct ctl_modbus {
     /* the cycle thread's own */
     bool busy;
     pa10_op_t busy_op;
+    pa10_state_t prev_state;
     double last_sp;
 };
 
@@ -275,10 +277,13 @@ static int post_command(struct ctl_modbus *g, uint16_t code)
     return ex;
 }
 
-/* Motion enable falls: forget the velocity registers; the cycle commands zero. */
-static void disable_locked(struct ctl_modbus *g)
+/*
+ * Motion enable falls: forget the velocity registers; with `zero` the
+ * cycle commands zero, else the setpoint watchdog ends the last setpoint.
+ */
+static void disable_locked(struct ctl_modbus *g, bool zero)
 {
-    if (g->hr[HR_ENABLE])
+    if (g->hr[HR_ENABLE] && zero)
         g->zero_req = true;
     g->hr[HR_ENABLE] = 0;
     memset(g->hr + HR_VEL, 0, PA10_AXES * sizeof g->hr[0]);
@@ -293,7 +298,7 @@ static int write_enable(struct ctl_modbus *g, const master_t *m, unsigned v)
     pthread_mutex_lock(&g->mu);
     unsigned state = g->ir[IR_STATE];
     if (v == 0) {
-        disable_locked(g);
+        disable_locked(g, true);
     } else if (!g->motion) {
         ex = EX_FUNCTION; /* the session was not started with --modbus-motion */
     } else if ((state != PA10_STATE_HOLD && state != PA10_STATE_ACTIVE) || g->ir[IR_REQUEST]) {
@@ -328,21 +333,33 @@ static int write_velocity(struct ctl_modbus *g, const uint8_t *p)
     return ex;
 }
 
-/* A write of n registers at addr, values at p (big-endian). 0 or an exception. */
+/*
+ * A write of n registers at addr, values at p (big-endian). 0 or an
+ * exception. One write may span motion enable, the reserved registers and
+ * the velocities: enable applies first.
+ */
 static int check_write(struct ctl_modbus *g, const master_t *m, unsigned addr, unsigned n,
                        const uint8_t *p)
 {
-    if (!in_map(hr_blocks, 2, addr, n))
+    unsigned end = addr + n;
+    if (!in_map(hr_blocks, 1, addr, n))
         return EX_ADDRESS;
-    if (addr <= HR_ERROR && addr + n > HR_STATUS)
+    if (addr <= HR_ERROR && end > HR_STATUS)
         return EX_ADDRESS; /* read-only: command status, command error */
-    if (addr >= HR_VEL || addr + n > HR_VEL) {
-        if (addr != HR_VEL || n != PA10_AXES)
-            return EX_VALUE; /* a partial velocity write */
-        return write_velocity(g, p);
+    if (end > HR_VEL && (addr > HR_VEL || end < HR_VEL + PA10_AXES))
+        return EX_VALUE; /* a partial velocity write */
+    for (unsigned a = addr; a < end; a++)
+        if (a >= HR_RESERVED && a < HR_VEL && be16(p + 2 * (a - addr)) != 0)
+            return EX_VALUE; /* reserved: 0 only */
+    if (addr == HR_ENABLE) {
+        int ex = write_enable(g, m, be16(p));
+        if (ex)
+            return ex;
     }
-    if (addr == HR_ENABLE)
-        return write_enable(g, m, be16(p));
+    if (end > HR_VEL)
+        return write_velocity(g, p + 2 * (HR_VEL - addr));
+    if (addr != HR_COMMAND)
+        return 0;
     unsigned code = be16(p);
     if (code < 1 || code > 8)
         return EX_VALUE;
@@ -361,7 +378,7 @@ static int check_pdu(struct ctl_modbus *g, const master_t *m, const uint8_t *pdu
         if (n < 1 || n > MODBUS_MAX_READ_REGISTERS)
             return EX_VALUE;
         if (fn == MODBUS_FC_READ_HOLDING_REGISTERS)
-            return in_map(hr_blocks, 2, addr, n) ? 0 : EX_ADDRESS;
+            return in_map(hr_blocks, 1, addr, n) ? 0 : EX_ADDRESS;
         return in_map(ir_blocks, sizeof ir_blocks / sizeof ir_blocks[0], addr, n) ? 0
                                                                                 : EX_ADDRESS;
     case MODBUS_FC_WRITE_SINGLE_REGISTER:
@@ -378,7 +395,7 @@ static int check_pdu(struct ctl_modbus *g, const master_t *m, const uint8_t *pdu
         if (n < 1 || n > MODBUS_MAX_WR_READ_REGISTERS || wn < 1 ||
             wn > MODBUS_MAX_WR_WRITE_REGISTERS || pdu[9] != 2 * wn || len < 10 + 2 * (int)wn)
             return EX_VALUE;
-        if (!in_map(hr_blocks, 2, addr, n))
+        if (!in_map(hr_blocks, 1, addr, n))
             return EX_ADDRESS;
         return check_write(g, m, waddr, wn, pdu + 10);
     }
@@ -434,7 +451,7 @@ static void *master_main(void *arg)
         modbus_free(ctx); /* does not close the socket */
     pthread_mutex_lock(&g->mu);
     if (g->hr[HR_ENABLE] && g->enable_owner == m->id)
-        disable_locked(g); /* the master that enabled motion is gone */
+        disable_locked(g, false); /* the master that enabled motion is gone */
     close(m->fd);
     m->fd = -1;
     g->masters--;
@@ -619,8 +636,7 @@ static uint16_t speed_reg(double radps)
 }
 
 /* The input-register image of this cycle (IR_MASTERS is the gateway's). */
-static void build_image(const ctl_modbus_t *g, const ctl_mb_host_t *h, bool enabled,
-                        uint16_t ir[IR_N])
+static void build_image(const ctl_modbus_t *g, const ctl_mb_host_t *h, uint16_t ir[IR_N])
 {
     memset(ir, 0, IR_N * sizeof ir[0]);
     pa10_feedback_t fb;
@@ -641,7 +657,7 @@ static void build_image(const ctl_modbus_t *g, const ctl_mb_host_t *h, bool enab
     ir[IR_FAULT_AXIS] = f.kind != PA10_FAULT_NONE && f.axis >= 0 ? (uint16_t)(f.axis + 1) : 0;
     ir[IR_FAULT_CODE] = (uint16_t)f.code;
     ir[IR_CPU_STATUS] = fb.cpu_status;
-    ir[IR_SP_TIMEOUT] = enabled && state == PA10_STATE_ACTIVE && !h->streaming &&
+    ir[IR_SP_TIMEOUT] = state == PA10_STATE_ACTIVE && !h->streaming &&
                         ctl_now() - g->last_sp > g->timeout;
     ir[IR_STREAMING] = h->streaming;
     ir[IR_REQUEST] = h->req_pending ? (uint16_t)h->req_op : 0;
@@ -686,6 +702,7 @@ static int run_command(ctl_modbus_t *g, const ctl_mb_host_t *h, unsigned code)
     if (rc == 0) {
         g->hr[HR_COMMAND] = (uint16_t)code;
         if (code <= 5 && code != 3) {
+            disable_locked(g, true); /* reset, init, off, end: motion enable clears */
             g->busy = true;
             g->busy_op = ops[code];
             g->hr[HR_STATUS] = CMD_BUSY;
@@ -710,7 +727,7 @@ void ctl_modbus_cycle(ctl_modbus_t *g, const ctl_mb_host_t *h)
     if (!g)
         return;
     uint16_t ir[IR_N];
-    build_image(g, h, g->hr[HR_ENABLE] != 0, ir); /* a racy read of enable: display only */
+    build_image(g, h, ir);
     if (pthread_mutex_trylock(&g->mu) != 0)
         return; /* a master holds the mailbox: next cycle */
     follow_request(g, h);
@@ -722,8 +739,10 @@ void ctl_modbus_cycle(ctl_modbus_t *g, const ctl_mb_host_t *h)
     }
     pa10_state_t state = pa10_get_state(h->arm);
     if (g->hr[HR_ENABLE] &&
-        ((state != PA10_STATE_HOLD && state != PA10_STATE_ACTIVE) || h->req_pending))
-        disable_locked(g); /* a fault, off, end, or another service call */
+        ((state != PA10_STATE_HOLD && state != PA10_STATE_ACTIVE) || h->req_pending ||
+         (g->prev_state == PA10_STATE_ACTIVE && state != PA10_STATE_ACTIVE)))
+        disable_locked(g, true); /* a fault, off, end, or another service call */
+    g->prev_state = state;
     if (g->zero_req) {
         g->zero_req = false;
         command_zero(h);

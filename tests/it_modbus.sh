@@ -1,0 +1,293 @@
+#!/usr/bin/env bash
+# Integration test of pa10ctl's Modbus gateway (docs/modbus.md): sessions
+# on the built-in simulator with the gateway on a loopback TCP port and on
+# one end of a pseudo-terminal pair (Modbus RTU), driven by mbpoll (Debian)
+# and by pymodbus (PyPI, in the venv of scripts/venv.sh). It waits for
+# conditions, polling with generous bounds, never for a fixed time and never
+# asserts a duration. The EXIT trap ends every session (by its pid if `end`
+# fails) and every process it started.
+#
+#   O=build bash tests/it_modbus.sh
+set -u
+
+O=${O:-build}
+P="$O/pa10ctl"
+[ -x "$P" ] || { echo "it_modbus: $P not built" >&2; exit 1; }
+P=$(cd "$(dirname "$P")" && pwd)/$(basename "$P")
+HERE=$(cd "$(dirname "$0")" && pwd)
+if ! command -v mbpoll >/dev/null 2>&1; then
+    echo "it_modbus: mbpoll is not installed (scripts/install-deps.sh)" >&2
+    exit 1
+fi
+VENV="$O/venv"
+"$HERE/../scripts/venv.sh" "$VENV" || { echo "it_modbus: no venv" >&2; exit 1; }
+PY="$VENV/bin/python"
+
+T=$(mktemp -d "${TMPDIR:-/tmp}/it_modbus.XXXXXX")
+export XDG_RUNTIME_DIR="$T/run"
+mkdir -m 700 "$XDG_RUNTIME_DIR"
+unset PA10_DEVICE
+export XDG_CONFIG_HOME="$T/config"
+export PA10_CONFIG_SYSTEM="$T/no-system.conf"
+
+# A longer cabinet watchdog than the simulator's default: a loaded machine
+# may stall a session for a few ms. Each string is a different device.
+D1='sim:?watchdog=100ms'
+D2='sim:?watchdog=100ms&lag=1ms'
+PIDS=()
+passed=0
+failed=0
+
+ok()   { passed=$((passed + 1)); echo "ok   - $1"; }
+fail() { failed=$((failed + 1)); echo "FAIL - $1"; }
+check() { local name=$1; shift; if "$@"; then ok "$name"; else fail "$name"; fi; }
+
+wait_for() {
+    local limit=$1; shift
+    local end=$((SECONDS + limit + 1))
+    while [ $SECONDS -lt $end ]; do
+        "$@" && return 0
+        sleep 0.05
+    done
+    return 1
+}
+
+session_pid() {
+    "$P" -d "$1" status --json 2>/dev/null |
+        python3 -c 'import json,sys; print(json.load(sys.stdin)["session"]["pid"])' 2>/dev/null
+}
+
+cleanup() {
+    for d in "$D1" "$D2"; do
+        local pid
+        pid=$(session_pid "$d")
+        if ! "$P" -d "$d" end >/dev/null 2>&1 && [ -n "$pid" ]; then
+            kill "$pid" 2>/dev/null
+        fi
+    done
+    for p in "${PIDS[@]}"; do
+        kill "$p" 2>/dev/null
+        wait "$p" 2>/dev/null
+    done
+    rm -rf "$T"
+}
+trap cleanup EXIT
+
+# A free loopback TCP port.
+free_port() {
+    python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])'
+}
+
+# ---- mbpoll, Modbus TCP -------------------------------------------------------
+
+PORT=$(free_port)
+# mbpoll ARGS... : one request (-1) to the TCP gateway, its values or error only
+mb() {
+    mbpoll -m tcp -p "$PORT" -0 -1 -q -o 2 "$@" 2>&1 |
+        grep -E '^\[|failed|Written' | sed 's/^\[[0-9]*\]:[[:space:]]*//'
+}
+mbr()  { mb -t "$1" -r "$2" -c "${3:-1}" 127.0.0.1; }           # TABLE ADDR [COUNT]
+mbw()  { local a=$1; shift; mb -t 4 -r "$a" 127.0.0.1 "$@"; }  # ADDR VALUES...
+state_is()   { [ "$(mbr 3 0)" = "$1" ]; }
+cmd_done()   { [ "$(mbr 4 1)" = 2 ]; }
+# COMMAND CODE, then wait until it is done and the state is STATE
+command() { mbw 0 "$1" | grep -q Written && wait_for 20 cmd_done && wait_for 20 state_is "$2"; }
+s1_counts()  { mb -t 3:int -B -r 10 -c 1 127.0.0.1; }
+s1_speed()   { mb -t 3 -r 30 -c 1 127.0.0.1; }
+
+"$P" -d "$D1" --modbus "tcp://127.0.0.1:$PORT" --modbus-motion --log "$T/session1.log" reset \
+    >/dev/null 2>&1
+check "session with the gateway starts" [ -n "$(session_pid "$D1")" ]
+check "the session log names the gateway" grep -q "Modbus gateway: tcp 127.0.0.1:$PORT" \
+    "$T/session1.log"
+check "mbpoll: reset" command 1 2
+check "mbpoll: init" command 2 2
+check "mbpoll: on (active)" command 3 3
+check "mbpoll: velocity refused while not enabled (exception 01)" \
+    bash -c "$(declare -f mb mbw); PORT=$PORT; mbw 10 2500 0 0 0 0 0 0 | grep -q 'Illegal function'"
+check "mbpoll: an address outside the map (exception 02)" \
+    bash -c "$(declare -f mb mbr); PORT=$PORT; mbr 3 24 | grep -q 'Illegal data address'"
+check "mbpoll: a write beyond the map (exception 02)" \
+    bash -c "$(declare -f mb mbw); PORT=$PORT; mbw 17 1 | grep -q 'Illegal data address'"
+check "mbpoll: a read across a gap of the input registers (exception 02)" \
+    bash -c "$(declare -f mb mbr); PORT=$PORT; mbr 3 20 12 | grep -q 'Illegal data address'"
+check "mbpoll: an unknown command code (exception 03)" \
+    bash -c "$(declare -f mb mbw); PORT=$PORT; mbw 0 9 | grep -q 'Illegal data value'"
+check "mbpoll: a partial velocity write (exception 03)" \
+    bash -c "$(declare -f mb mbw); PORT=$PORT; mbw 10 2500 0 0 | grep -q 'Illegal data value'"
+check "mbpoll: a write to the read-only command status (exception 02)" \
+    bash -c "$(declare -f mb mbw); PORT=$PORT; mbw 1 0 | grep -q 'Illegal data address'"
+
+# Motion: every mbpoll is a master of its own that writes once and
+# disconnects (which clears motion enable), so each write sets enable and
+# the seven velocities together (3..16: reserved 4..9 are 0); S1 = +0.5
+# rad/s (2500 counts), rewritten in a loop within the setpoint timeout.
+# vel_loop TRANSPORT-OPTIONS... HOST-OR-DEVICE, until vel_stop
+vel_loop() {
+    local dev=${*: -1}
+    set -- "${@:1:$#-1}"
+    while [ ! -e "$T/vel.stop" ]; do
+        mbpoll "$@" -0 -1 -q -o 2 -t 4 -r 3 "$dev" 1 0 0 0 0 0 0 2500 0 0 0 0 0 0 \
+            >/dev/null 2>&1
+    done
+}
+vel_stop() { touch "$T/vel.stop"; wait "$VEL_PID" 2>/dev/null; rm -f "$T/vel.stop"; }
+check "mbpoll: enable alone does not outlive its master's connection" bash -c \
+    "$(declare -f mb mbw mbr); PORT=$PORT; mbw 3 1 | grep -q Written && [ \"\$(mbr 4 3)\" = 0 ]"
+START=$(s1_counts)
+vel_loop -m tcp -p "$PORT" 127.0.0.1 &
+VEL_PID=$!
+PIDS+=("$VEL_PID")
+# 0.05 rad of S1 is 6519 encoder counts
+moved() { local c; c=$(s1_counts); [ -n "$c" ] && [ $((c - START)) -gt 6519 ]; }
+check "mbpoll: velocity writes move S1 positive in the angle registers" wait_for 20 moved
+sp=$(s1_speed)
+check "mbpoll: the speed register shows S1 moving ($sp counts)" [ "${sp:-0}" -gt 500 ]
+E1=$(mb -t 3:int -B -r 16 -c 1 127.0.0.1)
+check "mbpoll: E1 stays where it was ($E1 counts)" [ "${E1#-}" -lt 100 ]
+vel_stop
+still() { [ "$(s1_speed)" = 0 ]; }
+check "the master goes silent: S1 ramps to zero" wait_for 20 still
+check "the setpoint-timeout register is 1" bash -c \
+    "$(declare -f mb mbr); PORT=$PORT; [ \"\$(mbr 3 7)\" = 1 ]"
+check "still active after the setpoint watchdog" state_is 3
+check "enable is 0 once its master is gone" bash -c \
+    "$(declare -f mb mbr); PORT=$PORT; [ \"\$(mbr 4 3)\" = 0 ]"
+
+# ---- a silent and a garbage client disturb neither the cycle nor a master ----
+
+# link.cycles and link.overruns of the session
+link() {
+    "$P" -d "$D1" status --json | python3 -c \
+        'import json,sys; l=json.load(sys.stdin)["link"]; print(l["cycles"], l["overruns"])'
+}
+# overruns over the next N cycles while "$@" runs (nothing: a quiet run)
+overruns_over() {
+    local n=$1 c0 r0 c r
+    read -r c0 r0 < <(link)
+    while :; do
+        read -r c r < <(link)
+        [ $((c - c0)) -ge "$n" ] && break
+        sleep 0.1
+    done
+    echo $((r - r0))
+}
+BASE=$(overruns_over 2000)
+"$PY" - "$PORT" <<'EOF' &
+import os, socket, sys, time
+port = int(sys.argv[1])
+silent = socket.create_connection(("127.0.0.1", port))   # connects, sends nothing
+junk = socket.create_connection(("127.0.0.1", port))
+end = time.monotonic() + 60
+while time.monotonic() < end:
+    try:
+        junk.sendall(os.urandom(97))
+    except OSError:      # the gateway dropped it: connect again, more garbage
+        junk = socket.create_connection(("127.0.0.1", port))
+    time.sleep(0.005)
+EOF
+BAD_PID=$!
+PIDS+=("$BAD_PID")
+answered=0
+for _ in 1 2 3 4 5; do
+    # mbpoll's time-out is 2 s (-o 2): answered within it, or an error line
+    [ "$(mbr 3 0)" = 3 ] && answered=$((answered + 1))
+done
+WITH=$(overruns_over 2000)
+kill "$BAD_PID"; wait "$BAD_PID" 2>/dev/null
+check "another master is answered within its time-out while they run ($answered/5)" \
+    [ "$answered" -eq 5 ]
+# margin: the quiet run's count, twice, plus 20 (a loaded machine misses a few deadlines)
+check "overruns over 2000 cycles: $WITH with them, $BASE without (margin 2x+20)" \
+    [ "$WITH" -le $((2 * BASE + 20)) ]
+
+# ---- pymodbus, a second master the project did not write ----------------------
+
+"$PY" "$HERE/modbus_client.py" "$PORT" > "$T/pymodbus.out" 2>&1
+pyrc=$?
+sed 's/^/  /' "$T/pymodbus.out"
+check "pymodbus: the whole scenario ($(grep -c '^ok' "$T/pymodbus.out") checks passed)" \
+    test "$pyrc" -eq 0
+
+# ---- velocity writes while `pa10ctl stream` plays: exception 06 --------------
+
+check "mbpoll: on again" command 3 3
+python3 -c 'print("\n".join("0 0 0 0 0 0 0" for _ in range(4000)))' > "$T/zero.txt"
+"$P" -d "$D1" stream "$T/zero.txt" >/dev/null 2>&1 &
+ST_PID=$!
+PIDS+=("$ST_PID")
+check "the stream plays (register 8)" wait_for 20 bash -c \
+    "$(declare -f mb mbr); PORT=$PORT; [ \"\$(mbr 3 8)\" = 1 ]"
+check "velocity write while the stream plays: exception 06" bash -c \
+    "$(declare -f mb mbw); PORT=$PORT; mbw 3 1 0 0 0 0 0 0 2500 0 0 0 0 0 0 | grep -q busy"
+wait "$ST_PID"
+
+# ---- mbpoll: off, end (the session keeps serving), reset, pa10ctl end ---------
+
+check "mbpoll: off (hold)" command 4 2
+check "mbpoll: end (ended)" command 5 7
+check "the session is still there after a Modbus end" [ -n "$(session_pid "$D1")" ]
+check "mbpoll: reset after that end" command 1 2
+PID1=$(session_pid "$D1")
+check "pa10ctl end stops the session" "$P" -d "$D1" end
+# gone: no such process, or a zombie that init has not reaped yet
+gone() {
+    local st
+    st=$(sed 's/^.*) //' "/proc/$PID1/stat" 2>/dev/null | cut -d' ' -f1)
+    [ -z "$st" ] || [ "$st" = Z ]
+}
+check "the session is gone after pa10ctl end" wait_for 20 gone
+
+# ---- Modbus RTU on a pseudo-terminal pair --------------------------------------
+
+"$PY" "$HERE/modbus_pty_pair.py" "$T/ptys" &
+PTY_PID=$!
+PIDS+=("$PTY_PID")
+wait_for 10 test -s "$T/ptys"
+GW_TTY=$(sed -n 1p "$T/ptys")
+MB_TTY=$(sed -n 2p "$T/ptys")
+"$P" -d "$D2" --modbus "rtu:$GW_TTY?baud=19200&parity=E&unit=5" --modbus-motion \
+    --log "$T/session2.log" reset >/dev/null 2>&1
+check "RTU: session with the gateway on $GW_TTY starts" [ -n "$(session_pid "$D2")" ]
+mb() {
+    mbpoll -m rtu -b 19200 -P even -a 5 -0 -1 -q -o 2 "$@" 2>&1 |
+        grep -E '^\[|failed|Written' | sed 's/^\[[0-9]*\]:[[:space:]]*//'
+}
+mbr()  { mb -t "$1" -r "$2" -c "${3:-1}" "$MB_TTY"; }
+mbw()  { local a=$1; shift; mb -t 4 -r "$a" "$MB_TTY" "$@"; }
+s1_counts()  { mb -t 3:int -B -r 10 -c 1 "$MB_TTY"; }
+check "RTU mbpoll: reset" command 1 2
+check "RTU mbpoll: init" command 2 2
+check "RTU mbpoll: on" command 3 3
+check "RTU mbpoll: velocity refused while not enabled (exception 01)" bash -c \
+    "$(declare -f mb mbw); MB_TTY=$MB_TTY; mbw 10 2500 0 0 0 0 0 0 | grep -q 'Illegal function'"
+check "RTU mbpoll: an address outside the map (exception 02)" bash -c \
+    "$(declare -f mb mbr); MB_TTY=$MB_TTY; mbr 3 37 | grep -q 'Illegal data address'"
+check "RTU mbpoll: an unknown command code (exception 03)" bash -c \
+    "$(declare -f mb mbw); MB_TTY=$MB_TTY; mbw 0 0 | grep -q 'Illegal data value'"
+check "RTU mbpoll: a partial velocity write (exception 03)" bash -c \
+    "$(declare -f mb mbw); MB_TTY=$MB_TTY; mbw 11 1 2 3 4 5 6 | grep -q 'Illegal data value'"
+check "RTU mbpoll: enable" bash -c \
+    "$(declare -f mb mbw); MB_TTY=$MB_TTY; mbw 3 1 | grep -q Written"
+START=$(s1_counts)
+# the RTU line has one master at a time: the velocity loop alone
+vel_loop -m rtu -b 19200 -P even -a 5 "$MB_TTY" &
+VEL_PID=$!
+PIDS+=("$VEL_PID")
+s1_angle_rad() {
+    "$P" -d "$D2" angles | awk '{print $1}'
+}
+moved_rtu() { python3 -c "import sys; sys.exit(0 if float('$(s1_angle_rad)') > 0.05 else 1)"; }
+check "RTU: velocity writes move S1 positive" wait_for 20 moved_rtu
+vel_stop
+moved_counts() { local c; c=$(s1_counts); [ -n "$c" ] && [ $((c - START)) -gt 6519 ]; }
+check "RTU mbpoll: the angle registers show it" moved_counts
+check "RTU mbpoll: off" command 4 2
+check "RTU mbpoll: enable cleared by off" bash -c \
+    "$(declare -f mb mbr); MB_TTY=$MB_TTY; [ \"\$(mbr 4 3)\" = 0 ]"
+check "RTU mbpoll: end" command 5 7
+check "RTU mbpoll: reset after that end" command 1 2
+check "RTU: pa10ctl end stops the session" "$P" -d "$D2" end
+
+echo "it_modbus: $passed passed, $failed failed"
+[ "$failed" -eq 0 ]
