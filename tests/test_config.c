@@ -370,12 +370,12 @@ static void test_key_list_matches_doc(void **state)
         "session.trace", "session.priority", "udp.timeout", "udp.max_rate", "serial.baud",
         "serial.timeout", "serial.low_latency", "pa10-sim.listen", "pa10-sim.ready_file",
         "pa10-sim.state_file", "pa10-sim.fault", "pa10-sim.priority", "pa10-sim.duration",
-        "pa10-sim.quiet"};
+        "pa10-sim.quiet", "modbus.listen", "modbus.motion", "modbus.unit"};
     const unsigned ndoc = (unsigned)(sizeof doc / sizeof doc[0]);
     /* 17 [arm] + 4 per axis x 7 + 7 [sim] + 3 [session] + 2 [udp] + 3 [serial]
-     * + 7 [pa10-sim] = 67 */
-    assert_int_equal(ndoc + 4 * PA10_AXES, 67);
-    assert_int_equal(pa10_config_key_count(), 67);
+     * + 7 [pa10-sim] + 3 [modbus] = 70 */
+    assert_int_equal(ndoc + 4 * PA10_AXES, 70);
+    assert_int_equal(pa10_config_key_count(), 70);
     assert_true(pa10_config_key_count() <= PA10_CONFIG_KEYS);
     pa10_config_t c;
     assert_int_equal(pa10_config_init(&c), 0);
@@ -394,7 +394,7 @@ static void test_key_list_matches_doc(void **state)
             assert_string_equal(o, "default");
         }
     }
-    assert_int_equal(pa10_config_describe(&c, 67, name, sizeof name, v, sizeof v, o, sizeof o),
+    assert_int_equal(pa10_config_describe(&c, 70, name, sizeof name, v, sizeof v, o, sizeof o),
                      PA10_EINVAL);
     assert_int_equal(pa10_config_describe(NULL, 0, name, sizeof name, v, sizeof v, o, sizeof o),
                      PA10_EINVAL);
@@ -1301,6 +1301,7 @@ static const struct otherkey {
      NULL},
     {"pa10-sim", "duration", K_REAL, 0, 1e6, 0, offsetof(pa10_config_values_t, pa10sim_duration),
      NULL},
+    {"modbus", "unit", K_INT, 1, 247, 1, offsetof(pa10_config_values_t, modbus_unit), NULL},
 };
 #define N_OTHERKEYS (sizeof OTHERKEYS / sizeof OTHERKEYS[0])
 

@@ -19,6 +19,7 @@
 #include <netdb.h>
 #include <poll.h>
 #include <pthread.h>
+#include <sched.h>
 #include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -429,6 +430,28 @@ static void serve_one(struct ctl_modbus *g, const master_t *m, modbus_t *ctx,
 
 /* ---- threads --------------------------------------------------------------- */
 
+/*
+ * Start a gateway thread at normal scheduling: a session's cycle may run
+ * SCHED_FIFO, and a thread would inherit that and compete with it.
+ */
+static int start_thread(pthread_t *th, void *(*fn)(void *), void *arg)
+{
+    pthread_attr_t a;
+    struct sched_param sp = {.sched_priority = 0};
+    int rc = pthread_attr_init(&a);
+    if (rc)
+        return rc;
+    rc = pthread_attr_setinheritsched(&a, PTHREAD_EXPLICIT_SCHED);
+    if (!rc)
+        rc = pthread_attr_setschedpolicy(&a, SCHED_OTHER);
+    if (!rc)
+        rc = pthread_attr_setschedparam(&a, &sp);
+    if (!rc)
+        rc = pthread_create(th, &a, fn, arg);
+    pthread_attr_destroy(&a);
+    return rc;
+}
+
 static void *master_main(void *arg)
 {
     master_t *m = arg;
@@ -501,7 +524,7 @@ static void *listener_main(void *arg)
         m->state = SLOT_RUN;
         g->masters++;
         pthread_mutex_unlock(&g->mu);
-        if (pthread_create(&m->th, NULL, master_main, m) != 0) {
+        if (start_thread(&m->th, master_main, m) != 0) {
             pthread_mutex_lock(&g->mu);
             close(fd);
             m->fd = -1;
@@ -563,7 +586,7 @@ int ctl_modbus_start(ctl_modbus_t **gw, const pa10_config_values_t *v, double ti
     else
         rc = fail(err, cap, "modbus.listen: '%s': want tcp://ADDR:PORT or rtu:DEVICE?...", u);
     if (rc == 0) {
-        rc = pthread_create(&g->listener, NULL, g->rtu ? rtu_main : listener_main, g);
+        rc = start_thread(&g->listener, g->rtu ? rtu_main : listener_main, g);
         if (rc != 0)
             rc = fail(err, cap, "modbus: cannot start a thread: %s", strerror(rc));
         else

@@ -979,7 +979,7 @@ static int serve_setup(server_t *s)
         return startup_fail(s, PA10_EIO, err);
     if (s->gw)
         slog("Modbus gateway: %s%s", ctl_modbus_where(s->gw),
-             s->o->cfg.v.modbus_motion ? ", motion allowed" : ", read and commands only");
+             s->o->cfg.v.modbus_motion != 0 ? ", motion allowed" : ", read and commands only");
     /* A background session read its files and opened its trace in the
      * client's directory; now it leaves it. */
     if (s->o->ready_fd >= 0 && chdir("/") != 0) {
