@@ -287,7 +287,12 @@ check "RTU mbpoll: enable cleared by off" bash -c \
     "$(declare -f mb mbr); MB_TTY=$MB_TTY; [ \"\$(mbr 4 3)\" = 0 ]"
 check "RTU mbpoll: end" command 5 7
 check "RTU mbpoll: reset after that end" command 1 2
+PID1=$(session_pid "$D2")
 check "RTU: pa10ctl end stops the session" "$P" -d "$D2" end
+check "RTU: the session is gone" wait_for 20 gone
+# a sanitizer build (O=build-san) reports into the sessions' logs
+check "the sessions' logs report no sanitizer error" bash -c \
+    "! grep -E 'Sanitizer|runtime error:' '$T'/session*.log"
 
 echo "it_modbus: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

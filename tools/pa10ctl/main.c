@@ -166,6 +166,13 @@ static int add_setting(ctl_opts_t *o, const char *opt, const char *key, const ch
     return 0;
 }
 
+/* modbus gateway: --modbus URI (listen) and --modbus-motion */
+static int modbus_opt(ctl_opts_t *o, bool listen, const char *arg)
+{
+    return listen ? add_setting(o, "--modbus", "modbus.listen", arg, NULL)
+                  : add_setting(o, "--modbus-motion", "modbus.motion", "1", NULL);
+}
+
 /* --set KEY=VALUE */
 static int set_opt(ctl_opts_t *o, const char *arg)
 {
@@ -251,9 +258,7 @@ static int parse_opts(int argc, char **argv, ctl_opts_t *o)
             break;
         case OPT_MODBUS: /* modbus gateway */
         case OPT_MODBUS_MOTION:
-            if (add_setting(o, c == OPT_MODBUS ? "--modbus" : "--modbus-motion",
-                            c == OPT_MODBUS ? "modbus.listen" : "modbus.motion",
-                            c == OPT_MODBUS ? optarg : "1", NULL))
+            if (modbus_opt(o, c == OPT_MODBUS, optarg))
                 return CTL_EXIT_USAGE;
             break;
         case OPT_DEG:
