@@ -92,7 +92,7 @@ state_is()   { [ "$(mbr 3 0)" = "$1" ]; }
 cmd_done()   { [ "$(mbr 4 1)" = 2 ]; }
 # COMMAND CODE, then wait until it is done and the state is STATE
 command() { mbw 0 "$1" | grep -q Written && wait_for 20 cmd_done && wait_for 20 state_is "$2"; }
-s1_counts()  { mb -t 3:int -B -r 10 -c 1 127.0.0.1; }
+s1_counts()  { mb -t 3:int -B -r 10 -c 1 127.0.0.1 | grep -E "^-?[0-9]+$"; }
 s1_speed()   { mb -t 3 -r 30 -c 1 127.0.0.1; }
 
 "$P" -d "$D1" --modbus "tcp://127.0.0.1:$PORT" --modbus-motion --log "$T/session1.log" reset \
@@ -117,6 +117,10 @@ check "mbpoll: a partial velocity write (exception 03)" \
     bash -c "$(declare -f mb mbw); PORT=$PORT; mbw 10 2500 0 0 | grep -q 'Illegal data value'"
 check "mbpoll: a write to the read-only command status (exception 02)" \
     bash -c "$(declare -f mb mbw); PORT=$PORT; mbw 1 0 | grep -q 'Illegal data address'"
+check "mbpoll: unit 255 is answered on TCP" bash -c \
+    "$(declare -f mb); PORT=$PORT; [ \"\$(mb -a 255 -t 3 -r 0 127.0.0.1)\" = 3 ]"
+check "mbpoll: another unit (7) gets no answer" bash -c \
+    "$(declare -f mb); PORT=$PORT; mb -a 7 -o 0.5 -t 3 -r 0 127.0.0.1 | grep -q 'timed out'"
 
 # Motion: every mbpoll is a master of its own that writes once and
 # disconnects (which clears motion enable), so each write sets enable and
@@ -255,7 +259,7 @@ mb() {
 }
 mbr()  { mb -t "$1" -r "$2" -c "${3:-1}" "$MB_TTY"; }
 mbw()  { local a=$1; shift; mb -t 4 -r "$a" "$MB_TTY" "$@"; }
-s1_counts()  { mb -t 3:int -B -r 10 -c 1 "$MB_TTY"; }
+s1_counts()  { mb -t 3:int -B -r 10 -c 1 "$MB_TTY" | grep -E "^-?[0-9]+$"; }
 check "RTU mbpoll: reset" command 1 2
 check "RTU mbpoll: init" command 2 2
 check "RTU mbpoll: on" command 3 3
@@ -267,6 +271,30 @@ check "RTU mbpoll: an unknown command code (exception 03)" bash -c \
     "$(declare -f mb mbw); MB_TTY=$MB_TTY; mbw 0 0 | grep -q 'Illegal data value'"
 check "RTU mbpoll: a partial velocity write (exception 03)" bash -c \
     "$(declare -f mb mbw); MB_TTY=$MB_TTY; mbw 11 1 2 3 4 5 6 | grep -q 'Illegal data value'"
+# An RTU broadcast (unit 0) of command 5 (end) and of motion enable: never
+# acted on. The line is served in order, so the read that follows it sees
+# whatever the broadcast did.
+"$PY" - "$MB_TTY" <<'EOF'
+import os, sys, termios, time, tty
+def crc(b):
+    c = 0xFFFF
+    for x in b:
+        c ^= x
+        for _ in range(8):
+            c = (c >> 1) ^ 0xA001 if c & 1 else c >> 1
+    return bytes([c & 0xFF, c >> 8])
+fd = os.open(sys.argv[1], os.O_RDWR | os.O_NOCTTY)
+tty.setraw(fd)
+for pdu in (bytes([0, 6, 0, 0, 0, 5]), bytes([0, 6, 0, 3, 0, 1])):
+    os.write(fd, pdu + crc(pdu))
+    termios.tcdrain(fd)
+    time.sleep(0.05)  # the silence that ends an RTU frame
+os.close(fd)
+EOF
+check "RTU: a broadcast never starts a command (still active, command 3)" bash -c \
+    "$(declare -f mb mbr); MB_TTY=$MB_TTY; [ \"\$(mbr 3 0)\" = 3 ] && [ \"\$(mbr 4 0)\" = 3 ]"
+check "RTU: a broadcast never sets motion enable" bash -c \
+    "$(declare -f mb mbr); MB_TTY=$MB_TTY; [ \"\$(mbr 4 3)\" = 0 ]"
 check "RTU mbpoll: enable" bash -c \
     "$(declare -f mb mbw); MB_TTY=$MB_TTY; mbw 3 1 | grep -q Written"
 START=$(s1_counts)
