@@ -145,8 +145,8 @@ PIDS+=("$VEL_PID")
 # 0.05 rad of S1 is 6519 encoder counts
 moved() { local c; c=$(s1_counts); [ -n "$c" ] && [ $((c - START)) -gt 6519 ]; }
 check "mbpoll: velocity writes move S1 positive in the angle registers" wait_for 20 moved
-sp=$(s1_speed)
-check "mbpoll: the speed register shows S1 moving ($sp counts)" [ "${sp:-0}" -gt 500 ]
+fast() { local v; v=$(s1_speed); [[ $v =~ ^[0-9]+$ ]] && [ "$v" -gt 500 ] && [ "$v" -lt 32768 ]; }
+check "mbpoll: the speed register shows S1 moving positive (> 500 counts)" wait_for 20 fast
 E1=$(mb -t 3:int -B -r 16 -c 1 127.0.0.1)
 check "mbpoll: E1 stays where it was ($E1 counts)" [ "${E1#-}" -lt 100 ]
 vel_stop

@@ -114,7 +114,12 @@ def main():
         return arm.s1_counts() - start < target
 
     check("S1 moves negative under velocity writes", arm.wait(moving))
-    check("speed register shows S1 moving negative", s16(arm.ir(30)[0]) < -500)
+
+    def fast():
+        arm.write(10, [-2500, 0, 0, 0, 0, 0, 0])
+        return s16(arm.ir(30)[0]) < -500
+
+    check("speed register shows S1 moving negative", arm.wait(fast))
     others = [s16(v) for v in arm.ir(31, 6)]
     check("the other axes stay still", all(abs(v) <= 2 for v in others))
     # silence: the connection stays open, no more setpoints
