@@ -4,12 +4,13 @@
     modbus_client.py PORT
 
 Drives a pa10ctl session's gateway on 127.0.0.1:PORT over one TCP
-connection: reset, init, on, motion enable, velocity setpoints that move S1,
+connection (after checking the limit of 8 masters at once): reset, init, on, motion enable, velocity setpoints that move S1,
 silence (the arm ramps to zero while the connection stays open), the
 exceptions of docs/modbus.md, off, end and a reset after that end. Prints
 "ok - ..." / "FAIL - ..." lines; exits 1 if anything failed. Waits for
 conditions, polling, with generous bounds; never asserts a duration.
 """
+import socket
 import sys
 import time
 
@@ -86,8 +87,27 @@ class Arm:
         return self.hr(1)[0]
 
 
+def master_limit(arm, port):
+    """Eight masters at once (this one and seven silent); a ninth is closed."""
+    silent = [socket.create_connection(("127.0.0.1", port)) for _ in range(7)]
+    check("eight masters connected (register 70)", arm.wait(lambda: arm.ir(70)[0] == 8))
+    ninth = socket.create_connection(("127.0.0.1", port))
+    ninth.settimeout(5)
+    try:
+        closed = ninth.recv(1) == b""
+    except OSError:
+        closed = True
+    check("a ninth master is closed", closed)
+    check("... while the others are still answered", arm.state() in (1, 2, 3, 6, 7))
+    for c in silent + [ninth]:
+        c.close()
+    check("the silent masters' places come free",
+          arm.wait(lambda: arm.ir(70)[0] == 1))
+
+
 def main():
     arm = Arm(int(sys.argv[1]))
+    master_limit(arm, int(sys.argv[1]))
     check("reset done, hold", arm.command(1) == 2 and arm.state() == 2)
     check("init done, hold", arm.command(2) == 2 and arm.state() == 2)
     check("on: active", arm.command(3) == 2 and arm.state() == 3)
@@ -131,6 +151,9 @@ def main():
     check("velocity refused after off (exception 01)",
           arm.write(10, [2500, 0, 0, 0, 0, 0, 0]) == 1)
     check("end: ended, session still serving", arm.command(5) == 2 and arm.state() == 7)
+    check("on while ended: refused as pa10ctl refuses it (exception 06)", arm.write(0, [3]) == 6)
+    check("... status 3 failed, error 2 (PA10_ESTATE), command still 5",
+          arm.hr(0, 3) == [5, 3, 2])
     check("reset after end: hold", arm.command(1) == 2 and arm.state() == 2)
     arm.c.close()
     return 1 if failed else 0
