@@ -37,7 +37,8 @@ enum {
     OPT_READY_FD,
     OPT_PRIORITY,
     OPT_CONFIG,
-    OPT_SET
+    OPT_SET,
+    OPT_MODBUS, OPT_MODBUS_MOTION /* modbus gateway (modbus.c) */
 };
 
 static const struct option long_opts[] = {
@@ -60,6 +61,8 @@ static const struct option long_opts[] = {
     {"priority", required_argument, NULL, OPT_PRIORITY},
     {"config", required_argument, NULL, OPT_CONFIG},
     {"set", required_argument, NULL, OPT_SET},
+    {"modbus", required_argument, NULL, OPT_MODBUS},        /* modbus gateway */
+    {"modbus-motion", no_argument, NULL, OPT_MODBUS_MOTION}, /* modbus gateway */
     {"help", no_argument, NULL, 'h'},
     {"version", no_argument, NULL, 'V'},
     {NULL, 0, NULL, 0},
@@ -91,7 +94,9 @@ static void usage(FILE *f)
         "  monitor            read-only session in the foreground: angles, no motion\n"
         "  check FILE         validate a stream file offline (speeds, accelerations, limits)\n"
         "  config             every configuration key, its value and where it came from\n"
-        "\n"
+        "\n",
+        f);
+    fputs(
         "Options (the configuration files hold the same settings; see pa10ctl(1)):\n"
         "      --config FILE       read FILE after the system's and the user's files\n"
         "                          (repeatable)\n"
@@ -110,6 +115,8 @@ static void usage(FILE *f)
         "      --log FILE          messages of a new session (or serve) go to FILE\n"
         "      --priority N        SCHED_FIFO priority of a new session or monitor\n"
         "                          (20; 0: none): session.priority\n"
+        "      --modbus URI        a new session serves Modbus: modbus.listen\n"
+        "      --modbus-motion     Modbus masters may move the arm: modbus.motion\n"
         "      --pace HZ           stream: one record every rate/HZ cycles\n"
         "      --timed             stream: the first column is a time in seconds\n"
         "      --live              stream: no prefill; each record is the setpoint at the\n"
@@ -119,7 +126,9 @@ static void usage(FILE *f)
         "      --strict            check: clamped lines and limits are errors too\n"
         "  -h, --help              this help\n"
         "  -V, --version           version\n"
-        "\n"
+        "\n",
+        f);
+    fputs(
         "Stream records: one line, seven numbers S1..W2 (rad/s, or deg/s with --deg),\n"
         "separated by blanks or commas; '#' starts a comment; blank lines are skipped.\n"
         "With --timed a time in seconds comes first. Each record is one cycle's setpoint;\n"
@@ -166,6 +175,13 @@ static int add_setting(ctl_opts_t *o, const char *opt, const char *key, const ch
     s->value = value;
     s->arg = arg;
     return 0;
+}
+
+/* modbus gateway: --modbus URI (listen) and --modbus-motion */
+static int modbus_opt(ctl_opts_t *o, bool listen, const char *arg)
+{
+    return listen ? add_setting(o, "--modbus", "modbus.listen", arg, NULL)
+                  : add_setting(o, "--modbus-motion", "modbus.motion", "1", NULL);
 }
 
 /* --set KEY=VALUE */
@@ -268,6 +284,11 @@ static int parse_opts(int argc, char **argv, ctl_opts_t *o)
             break;
         case OPT_SET:
             if (set_opt(o, optarg))
+                return CTL_EXIT_USAGE;
+            break;
+        case OPT_MODBUS: /* modbus gateway */
+        case OPT_MODBUS_MOTION:
+            if (modbus_opt(o, c == OPT_MODBUS, optarg))
                 return CTL_EXIT_USAGE;
             break;
         case OPT_DEG:

@@ -40,6 +40,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "modbus.h" /* modbus gateway */
 #include "pa10ctl.h"
 #include "session.h"
 
@@ -132,6 +133,12 @@ static int serve_setup(server_t *s)
     s->listen_fd = sess_listen(s, err, sizeof err);
     if (s->listen_fd < 0)
         return startup_fail(s, PA10_EIO, err);
+    /* modbus gateway */
+    if (ctl_modbus_start(&s->gw, &s->o->cfg.v, s->timeout, err, sizeof err) != 0)
+        return startup_fail(s, PA10_EIO, err);
+    if (s->gw)
+        sess_log("Modbus gateway: %s%s", ctl_modbus_where(s->gw),
+                 s->o->cfg.v.modbus_motion != 0 ? ", motion allowed" : ", read and commands only");
     /* A background session read its files and opened its trace in the
      * client's directory; now it leaves it. */
     if (s->o->ready_fd >= 0 && chdir("/") != 0) {
@@ -142,6 +149,8 @@ static int serve_setup(server_t *s)
 
 static void serve_teardown(server_t *s)
 {
+    ctl_modbus_stop(s->gw); /* modbus gateway */
+    s->gw = NULL;
     if (s->listen_fd >= 0) {
         if (!s->sock_lost)
             unlink(s->paths.sock); /* not another session's */
@@ -189,6 +198,7 @@ static void begin_end(server_t *s, int sig)
     s->req_pending = true;
     s->req_waiters = 0;
     s->req_op = PA10_OP_END;
+    s->req_modbus = false; /* modbus gateway */
 }
 
 /*
@@ -244,6 +254,9 @@ static void run_cycles(server_t *s)
             break; /* the handle is closed: nothing more to run */
         sess_stream_after(s);
         sess_check_request(s);
+        /* modbus gateway: one mailbox exchange per cycle */
+        ctl_modbus_cycle(s->gw, &(ctl_mb_host_t){&s->arm, s->req_pending, s->req_op,
+                                                 s->st.owner >= 0, sess_modbus_request, s});
         /* ---- after the cycle, outside its critical window ---- */
         ctl_trace_tick(&s->trace);
         if (!s->sock_lost)

@@ -66,6 +66,7 @@ static void start_request(server_t *s, int ci, pa10_op_t op, const double *arg)
 {
     if (s->req_pending && s->req_op == op && op != PA10_OP_MOVE_TO) {
         s->req_waiters |= 1u << ci;
+        s->req_modbus = false; /* modbus gateway */
         return;
     }
     if (s->req_pending && s->req_op == PA10_OP_END) {
@@ -86,7 +87,29 @@ static void start_request(server_t *s, int ci, pa10_op_t op, const double *arg)
     s->req_pending = true;
     s->req_waiters = 1u << ci;
     s->req_op = op;
+    s->req_modbus = false; /* modbus gateway */
     sess_log("%s started", ctl_op_name(op));
+}
+
+/* ---- modbus gateway: its service requests (tools/pa10ctl/modbus.h) ---- */
+int sess_modbus_request(void *ctx, pa10_op_t op)
+{
+    server_t *s = ctx;
+    if (s->req_pending && s->req_op == op)
+        return 0; /* joins it, as a second `pa10ctl reset` would */
+    if (s->req_pending && s->req_op == PA10_OP_END && !s->req_modbus)
+        return PA10_EBUSY; /* the session is ending */
+    int rc = pa10_request(&s->arm, op, NULL);
+    if (rc)
+        return rc;
+    if (s->req_pending)
+        sess_reply_waiters(s, PA10_ECANCELED, "superseded by a Modbus command");
+    s->req_pending = true;
+    s->req_waiters = 0;
+    s->req_op = op;
+    s->req_modbus = true;
+    sess_log("%s started (Modbus)", ctl_op_name(op));
+    return 0;
 }
 
 void sess_check_request(server_t *s)
@@ -105,7 +128,8 @@ void sess_check_request(server_t *s)
     else
         sess_log("%s failed: %s", ctl_op_name(s->req_op), pa10_strerror(st));
     sess_reply_waiters(s, st, pid);
-    if (s->req_op == PA10_OP_END || pa10_get_state(&s->arm) == PA10_STATE_ENDED)
+    if ((s->req_op == PA10_OP_END || pa10_get_state(&s->arm) == PA10_STATE_ENDED) &&
+        !s->req_modbus) /* modbus gateway: its `end` keeps the session */
         s->quit = true;
 }
 

@@ -12,6 +12,7 @@
  *   pa10_cycle()           the cycle itself (waits for its deadline)
  *   sess_stream_after()    angles back, the end of a stream
  *   sess_check_request()   progress of the pending service request
+ *   ctl_modbus_cycle()     the Modbus gateway's mailbox, try-locked (modbus.h)
  *   --- after the cycle, outside its critical window ---
  *   trace flush, the socket-path watch, sess_poll_io() (accept, read, write)
  */
@@ -22,6 +23,7 @@
 #include <stdint.h>
 #include <sys/types.h>
 
+#include "modbus.h" /* modbus gateway */
 #include "pa10ctl.h"
 
 #define SESS_MAX_CONNS 16
@@ -83,6 +85,8 @@ typedef struct server {
     char trace_path[4096];
     conn_t conn[SESS_MAX_CONNS];
     stream_t st;
+    ctl_modbus_t *gw; /* modbus gateway (modbus.c), or NULL */
+    bool req_modbus;  /* modbus gateway: the request is the gateway's (its `end` keeps the session) */
 } server_t;
 
 /* ---- server.c ------------------------------------------------------------ */
@@ -115,6 +119,8 @@ void sess_handle_line(server_t *s, int ci, char *line);
 void sess_reply_waiters(server_t *s, int rc, const char *text);
 /* After the cycle: has the pending request finished? Replies and sets quit after `end`. */
 void sess_check_request(server_t *s);
+/* modbus gateway: start its request (ctl_mb_host_t.request; ctx is the server_t). */
+int sess_modbus_request(void *ctx, pa10_op_t op);
 
 /* ---- sess_stream.c ------------------------------------------------------- */
 
