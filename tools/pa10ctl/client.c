@@ -151,7 +151,7 @@ static void exec_session(const ctl_opts_t *o, int ready, const char *log)
      * files, PA10_DEVICE, the same settings, in the same order). */
     char fd[16];
     snprintf(fd, sizeof fd, "%d", ready);
-    size_t max = 4 + 2 * (size_t)o->nconfig + 2 * (size_t)o->nset + 4;
+    size_t max = 4 + 2 * (size_t)o->nconfig + 2 * (size_t)o->nset + 5;
     char **argv = calloc(max, sizeof *argv);
     if (!argv)
         _exit(127);
@@ -169,6 +169,8 @@ static void exec_session(const ctl_opts_t *o, int ready, const char *log)
         argv[n++] = strdup("--set");
         argv[n++] = kv;
     }
+    if (o->strict_rt)
+        argv[n++] = strdup("--strict-rt");
     argv[n++] = strdup("serve");
     argv[n++] = strdup("--ready-fd");
     argv[n++] = strdup(fd);
@@ -500,6 +502,41 @@ static int local_limits(const ctl_opts_t *o)
     return fflush(stdout) == 0 ? CTL_EXIT_OK : CTL_EXIT_FAIL;
 }
 
+int ctl_record_path(const char *path, char *out, size_t cap)
+{
+    if (!*path || strpbrk(path, " \t\r\n")) {
+        ctl_err("record '%s': want a file name without blanks", path);
+        return -1;
+    }
+    char *abs = absolute(path);
+    if (!abs || strlen(abs) >= cap) {
+        ctl_err("record '%s': path too long", path);
+        free(abs);
+        return -1;
+    }
+    snprintf(out, cap, "%s", abs);
+    free(abs);
+    return 0;
+}
+
+/* `record FILE` (absolute for the session, which is in "/") or `record stop`. */
+static int record_req(const ctl_opts_t *o, const char *arg, char *req, size_t cap)
+{
+    if (strcmp(arg, "stop") == 0) {
+        snprintf(req, cap, "record stop\n");
+        return 0;
+    }
+    char path[PATH_MAX];
+    if (ctl_record_path(arg, path, sizeof path) != 0)
+        return -1;
+    if (strlen(path) + 40 > cap) {
+        ctl_err("record '%s': path too long", arg);
+        return -1;
+    }
+    snprintf(req, cap, "record every=%lu %s\n", o->every_set ? o->every : 1ul, path);
+    return 0;
+}
+
 int ctl_client_cmd(const ctl_opts_t *o, const char *cmd, char **args, int nargs)
 {
     char req[1024];
@@ -535,6 +572,12 @@ int ctl_client_cmd(const ctl_opts_t *o, const char *cmd, char **args, int nargs)
         snprintf(req, sizeof req, "flag %s\n", args[0]);
     } else if (strcmp(cmd, "status") == 0 || strcmp(cmd, "limits") == 0) {
         snprintf(req, sizeof req, "%s%s\n", cmd, opt);
+    } else if (strcmp(cmd, "record") == 0) {
+        if (record_req(o, args[0], req, sizeof req) != 0)
+            return CTL_EXIT_USAGE;
+        may_start = strcmp(args[0], "stop") != 0;
+    } else if (strcmp(cmd, "stall") == 0) {
+        snprintf(req, sizeof req, "stall %s\n", args[0]);
     } else if (strcmp(cmd, "angles") == 0) {
         snprintf(req, sizeof req, "angles%s\n", o->deg ? " deg" : "");
     } else {

@@ -12,6 +12,7 @@
 #include <getopt.h>
 #include <math.h>
 #include <stdarg.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -38,7 +39,9 @@ enum {
     OPT_PRIORITY,
     OPT_CONFIG,
     OPT_SET,
-    OPT_MODBUS, OPT_MODBUS_MOTION /* modbus gateway (modbus.c) */
+    OPT_MODBUS, OPT_MODBUS_MOTION, /* modbus gateway (modbus.c) */
+    OPT_STRICT_RT,
+    OPT_RECORD
 };
 
 static const struct option long_opts[] = {
@@ -63,6 +66,8 @@ static const struct option long_opts[] = {
     {"set", required_argument, NULL, OPT_SET},
     {"modbus", required_argument, NULL, OPT_MODBUS},        /* modbus gateway */
     {"modbus-motion", no_argument, NULL, OPT_MODBUS_MOTION}, /* modbus gateway */
+    {"strict-rt", no_argument, NULL, OPT_STRICT_RT},
+    {"record", required_argument, NULL, OPT_RECORD},
     {"help", no_argument, NULL, 'h'},
     {"version", no_argument, NULL, 'V'},
     {NULL, 0, NULL, 0},
@@ -94,6 +99,8 @@ static void usage(FILE *f)
         "  monitor            read-only session in the foreground: angles, no motion\n"
         "  check FILE         validate a stream file offline (speeds, accelerations, limits)\n"
         "  config             every configuration key, its value and where it came from\n"
+        "  record FILE|stop   the session writes every cycle (--every N: every Nth) to FILE\n"
+        "                     as CSV (docs/recording.md), until `record stop` or `end`\n"
         "\n",
         f);
     fputs(
@@ -115,6 +122,9 @@ static void usage(FILE *f)
         "      --log FILE          messages of a new session (or serve) go to FILE\n"
         "      --priority N        SCHED_FIFO priority of a new session or monitor\n"
         "                          (20; 0: none): session.priority\n"
+        "      --strict-rt         a new session fails if memory cannot be locked or the\n"
+        "                          priority not set (otherwise: a warning)\n"
+        "      --record FILE       serve, stream: record every cycle as CSV (--every N)\n"
         "      --modbus URI        a new session serves Modbus: modbus.listen\n"
         "      --modbus-motion     Modbus masters may move the arm: modbus.motion\n"
         "      --pace HZ           stream: one record every rate/HZ cycles\n"
@@ -237,6 +247,37 @@ static const struct key_opt {
     {OPT_PRIORITY, "--priority", "session.priority"},
 };
 
+/* The options that only set a flag or keep their argument. */
+static const struct flag_opt {
+    int code;
+    size_t flag, arg; /* offsetof a bool, or of a const char * (the other is 0) */
+} flag_opts[] = {
+    {OPT_DEG, offsetof(ctl_opts_t, deg), 0},
+    {OPT_JSON, offsetof(ctl_opts_t, json), 0},
+    {OPT_TIMED, offsetof(ctl_opts_t, timed), 0},
+    {OPT_LIVE, offsetof(ctl_opts_t, live), 0},
+    {OPT_CONFIRM, offsetof(ctl_opts_t, confirm_fall), 0},
+    {OPT_STRICT, offsetof(ctl_opts_t, strict), 0},
+    {OPT_STRICT_RT, offsetof(ctl_opts_t, strict_rt), 0},
+    {OPT_LOG, 0, offsetof(ctl_opts_t, log)},
+    {OPT_RECORD, 0, offsetof(ctl_opts_t, record)},
+};
+
+/* Option c if it is a flag or keeps its argument: true (done), false (another option). */
+static bool flag_opt(ctl_opts_t *o, int c)
+{
+    for (size_t i = 0; i < sizeof flag_opts / sizeof flag_opts[0]; i++) {
+        if (flag_opts[i].code != c)
+            continue;
+        if (flag_opts[i].arg)
+            *(const char **)(void *)((char *)o + flag_opts[i].arg) = optarg;
+        else
+            *(bool *)(void *)((char *)o + flag_opts[i].flag) = true;
+        return true;
+    }
+    return false;
+}
+
 /* Option c if it sets a key: 0 or a usage exit code; -1 if it is another option. */
 static int setting_opt(ctl_opts_t *o, int c)
 {
@@ -273,6 +314,8 @@ static int parse_opts(int argc, char **argv, ctl_opts_t *o)
                 return ex;
             continue;
         }
+        if (flag_opt(o, c))
+            continue;
         unsigned long u;
         switch (c) {
         case OPT_CONFIG:
@@ -291,25 +334,10 @@ static int parse_opts(int argc, char **argv, ctl_opts_t *o)
             if (modbus_opt(o, c == OPT_MODBUS, optarg))
                 return CTL_EXIT_USAGE;
             break;
-        case OPT_DEG:
-            o->deg = true;
-            break;
-        case OPT_JSON:
-            o->json = true;
-            break;
-        case OPT_LOG:
-            o->log = optarg;
-            break;
         case OPT_PACE:
             /* below 0.001 Hz a record would be held longer than any setpoint timeout */
             if (number_opt("--pace", optarg, CTL_PACE_MIN, CTL_PACE_MAX, false, &o->pace))
                 return CTL_EXIT_USAGE;
-            break;
-        case OPT_TIMED:
-            o->timed = true;
-            break;
-        case OPT_LIVE:
-            o->live = true;
             break;
         case OPT_EVERY:
             if (ctl_parse_ulong(optarg, 1, 1000000000ul, &o->every) != 0)
@@ -319,12 +347,6 @@ static int parse_opts(int argc, char **argv, ctl_opts_t *o)
         case OPT_COUNT:
             if (ctl_parse_ulong(optarg, 1, 1000000000ul, &o->count) != 0)
                 return bad_usage("--count %s: want a whole number, 1 or more", optarg);
-            break;
-        case OPT_CONFIRM:
-            o->confirm_fall = true;
-            break;
-        case OPT_STRICT:
-            o->strict = true;
             break;
         case OPT_READY_FD:
             if (ctl_parse_ulong(optarg, 3, 1023, &u) != 0)
@@ -366,7 +388,8 @@ static const struct command {
     {"brake-release", 0, 0, K_CLIENT},
     {"stream", 0, 1, K_STREAM},      {"check", 1, 1, K_CHECK},
     {"serve", 0, 0, K_SERVE},        {"monitor", 0, 0, K_MONITOR},
-    {"config", 0, 0, K_CONFIG},
+    {"config", 0, 0, K_CONFIG},      {"record", 1, 1, K_CLIENT},
+    {"stall", 1, 1, K_CLIENT},
 };
 
 /* Arguments of a command, checked before anything else happens. */
@@ -455,6 +478,10 @@ int main(int argc, char **argv)
         return ex;
     if (o.ready_fd >= 0 && cmd->kind != K_SERVE)
         return bad_usage("%s", "--ready-fd is for serve only");
+    if (o.record && cmd->kind != K_SERVE && cmd->kind != K_STREAM)
+        return bad_usage("%s", "--record is for serve and stream (or the record command)");
+    if (o.record && (!*o.record || strpbrk(o.record, " \t\r\n")))
+        return bad_usage("--record '%s': want a file name without blanks", o.record);
     /* The configuration: files, PA10_DEVICE, then the options above. */
     unsigned flags = cmd->kind == K_CONFIG ? CTL_CONFIG_NO_OPTIONS : 0;
     if (strcmp(cmd->name, "end") == 0)

@@ -16,10 +16,25 @@ static double conv(double v, bool deg)
     return deg ? v * (180.0 / CTL_PI) : v;
 }
 
+size_t ctl_fmt_vector(char *buf, size_t cap, const double v[PA10_AXES], bool deg)
+{
+    size_t k = 0;
+    if (cap)
+        buf[0] = '\0';
+    for (int i = 0; i < PA10_AXES && k < cap; i++) {
+        int n = snprintf(buf + k, cap - k, "%s%.6f", i ? " " : "", conv(v[i], deg));
+        if (n < 0)
+            break;
+        k = k + (size_t)n < cap ? k + (size_t)n : cap - 1;
+    }
+    return k;
+}
+
 void ctl_out_vector(strbuf_t *b, const double v[PA10_AXES], bool deg)
 {
-    for (int i = 0; i < PA10_AXES; i++)
-        sb_printf(b, "%s%.6f", i ? " " : "", conv(v[i], deg));
+    char line[CTL_VECTOR_MAX];
+    size_t n = ctl_fmt_vector(line, sizeof line, v, deg);
+    sb_add(b, line, n);
 }
 
 /* Flag names of a status word, joined by ", ", or "-" when none. */
@@ -74,6 +89,45 @@ static void fault_text(strbuf_t *b, const pa10_fault_info_t *f)
     sb_printf(b, ", at cycle %llu", (unsigned long long)f->cycle);
 }
 
+/* The session's real-time health and its recording, as text. */
+static void health_text(strbuf_t *b, const ctl_status_t *s)
+{
+    sb_printf(b, "realtime  memory %s, ", s->mem_locked ? "locked" : "NOT LOCKED");
+    if (s->priority > 0)
+        sb_printf(b, "SCHED_FIFO priority %d\n", s->priority);
+    else
+        sb_puts(b, "normal scheduling\n");
+    if (s->rt_warning)
+        sb_printf(b, "          WARNING: %s\n", s->rt_warning);
+    sb_printf(b, "stalls    %llu gaps between sends over 1.5 periods, longest gap %.3f ms\n",
+              (unsigned long long)s->stalls, (double)s->longest_gap_ns * 1e-6);
+    if (s->log_dropped || s->trace_dropped)
+        sb_printf(b, "output    dropped %llu log lines, %llu trace lines (the ring was full)\n",
+                  (unsigned long long)s->log_dropped, (unsigned long long)s->trace_dropped);
+    if (s->record)
+        sb_printf(b, "record    %s: every %lu cycles, %llu rows, %llu dropped\n", s->record,
+                  s->record_every, (unsigned long long)s->record_rows,
+                  (unsigned long long)s->record_dropped);
+    else
+        sb_puts(b, "record    off\n");
+}
+
+/* The same as JSON members (each followed by ",\n"). */
+static void health_json(strbuf_t *b, const ctl_status_t *s)
+{
+    sb_printf(b, "  \"realtime\": {\"memory_locked\": %s, \"priority\": %d, \"warning\": ",
+              s->mem_locked ? "true" : "false", s->priority);
+    sb_json_str(b, s->rt_warning);
+    sb_printf(b, ", \"stalls\": %llu, \"longest_gap_ns\": %llu, \"log_dropped\": %llu, "
+              "\"trace_dropped\": %llu},\n",
+              (unsigned long long)s->stalls, (unsigned long long)s->longest_gap_ns,
+              (unsigned long long)s->log_dropped, (unsigned long long)s->trace_dropped);
+    sb_puts(b, "  \"record\": {\"file\": ");
+    sb_json_str(b, s->record);
+    sb_printf(b, ", \"every\": %lu, \"rows\": %llu, \"dropped\": %llu},\n", s->record_every,
+              (unsigned long long)s->record_rows, (unsigned long long)s->record_dropped);
+}
+
 static void status_text(strbuf_t *b, const ctl_status_t *s, bool deg)
 {
     const char *au = deg ? "deg" : "rad";
@@ -92,10 +146,12 @@ static void status_text(strbuf_t *b, const ctl_status_t *s, bool deg)
     fault_text(b, &s->fault);
     sb_puts(b, "\n");
     if (s->streaming)
-        sb_printf(b, "stream    playing: %zu queued, %llu applied, %llu cycles late\n", s->queued,
-                  (unsigned long long)s->applied, (unsigned long long)s->late);
+        sb_printf(b, "stream    playing: %zu queued, %llu applied, %llu cycles late, %llu skipped\n",
+                  s->queued, (unsigned long long)s->applied, (unsigned long long)s->late,
+                  (unsigned long long)s->skipped);
     else
         sb_puts(b, "stream    idle\n");
+    health_text(b, s);
     sb_printf(b, "cycle     %llu%s\n", (unsigned long long)s->fb.cycle,
               s->fb.valid ? "" : " (no reply read yet)");
     sb_printf(b, "\naxis  %11s %11s %9s %11s  status  flags; alarm\n", au, su, "N*m", "cmd");
@@ -186,8 +242,11 @@ static void status_json(strbuf_t *b, const ctl_status_t *s, bool deg)
     sb_printf(b, "},\n  \"stream\": {\"active\": %s, \"queued\": %zu, ",
               s->streaming ? "true" : "false", s->queued);
     u64_field(b, "applied", s->applied, true);
-    u64_field(b, "late_cycles", s->late, false);
-    sb_printf(b, "},\n  \"units\": {\"angle\": \"%s\", \"speed\": \"%s/s\", \"torque\": \"N*m\"},\n",
+    u64_field(b, "late_cycles", s->late, true);
+    u64_field(b, "skipped", s->skipped, false);
+    sb_puts(b, "},\n");
+    health_json(b, s);
+    sb_printf(b, "  \"units\": {\"angle\": \"%s\", \"speed\": \"%s/s\", \"torque\": \"N*m\"},\n",
               deg ? "deg" : "rad", deg ? "deg" : "rad");
     sb_printf(b, "  \"cycle\": %llu,\n  \"valid\": %s,\n  \"angles\": [",
               (unsigned long long)s->fb.cycle, s->fb.valid ? "true" : "false");

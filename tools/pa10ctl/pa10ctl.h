@@ -94,6 +94,8 @@ typedef struct ctl_opts {
     int ready_fd;             /* serve --ready-fd (internal) */
     int priority;             /* SCHED_FIFO priority of a session (0: normal scheduling) */
     bool priority_set;
+    bool strict_rt;           /* --strict-rt: a session refused locked memory or priority fails */
+    const char *record;       /* --record FILE (serve, stream; the record command's file) */
 } ctl_opts_t;
 
 /* ---- util.c ------------------------------------------------------------ */
@@ -107,6 +109,8 @@ typedef struct strbuf {
 void sb_init(strbuf_t *b);
 void sb_free(strbuf_t *b);
 void sb_add(strbuf_t *b, const char *s, size_t n);
+/* Make room for `extra` more bytes now (so that later adds within it do not allocate). */
+void sb_reserve(strbuf_t *b, size_t extra);
 void sb_puts(strbuf_t *b, const char *s);
 void sb_printf(strbuf_t *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 /* Drop the first n bytes. */
@@ -264,11 +268,26 @@ typedef struct ctl_status {
     pa10_joint_table_t joints;
     bool streaming;
     size_t queued;
-    uint64_t applied, late;
+    uint64_t applied, late, skipped;
+    /* the session's real-time health */
+    bool mem_locked;        /* mlockall(MCL_CURRENT|MCL_FUTURE) granted */
+    int priority;           /* SCHED_FIFO priority in force (0: normal scheduling) */
+    const char *rt_warning; /* why memory or priority was refused, or NULL */
+    uint64_t stalls;        /* gaps between consecutive sends over 1.5 periods */
+    uint64_t longest_gap_ns; /* the longest gap between consecutive sends */
+    uint64_t log_dropped, trace_dropped; /* lines the full output ring refused */
+    /* the recording (`pa10ctl record`), if one is being written */
+    const char *record;     /* its file, or NULL */
+    unsigned long record_every;
+    uint64_t record_rows, record_dropped;
 } ctl_status_t;
 
 /* Seven numbers (rad, or degrees with deg), one line without newline. */
 void ctl_out_vector(strbuf_t *b, const double v[PA10_AXES], bool deg);
+/* Room that the seven numbers of ctl_fmt_vector always fit in. */
+#define CTL_VECTOR_MAX 512
+/* The same into buf[cap] (NUL-terminated, cut at cap); returns its length. Never allocates. */
+size_t ctl_fmt_vector(char *buf, size_t cap, const double v[PA10_AXES], bool deg);
 void ctl_out_status(strbuf_t *b, const ctl_status_t *s, bool json, bool deg);
 /* "axis alarm on S2: alarm 0x0f over-velocity, at cycle 123" (or "none"). */
 void ctl_out_fault(strbuf_t *b, const pa10_fault_info_t *f);
@@ -283,13 +302,25 @@ typedef struct ctl_trace {
     double last_flush;
 } ctl_trace_t;
 
+/* Longest trace line: a frame of up to 256 bytes in hex, its time and direction. */
+#define CTL_TRACE_LINE_MAX (2 * 256 + 48)
 /* Open FILE (append) and hook it to the arm. 0 or -errno. */
 int ctl_trace_open(ctl_trace_t *t, pa10_t *arm, const char *path);
 /* Flush if the last flush is older than 50 ms. */
 void ctl_trace_tick(ctl_trace_t *t);
 void ctl_trace_close(ctl_trace_t *t, pa10_t *arm);
+/*
+ * One frame as a trace line (newline included) in line[cap], cap at least
+ * 48: for a caller that writes it itself (the session, through its ring).
+ * Returns its length; never allocates, never blocks.
+ */
+size_t ctl_trace_format(const ctl_trace_t *t, char dir, uint64_t time_ns, const uint8_t *buf,
+                        size_t len, char *line, size_t cap);
 
 /* ---- commands ---------------------------------------------------------- */
+
+/* A recording's file as the session opens it (absolute, no blanks): 0, or -1 with a message. */
+int ctl_record_path(const char *path, char *out, size_t cap);
 
 int ctl_serve(const ctl_opts_t *o);                                  /* server.c */
 int ctl_client_cmd(const ctl_opts_t *o, const char *cmd, char **args, int nargs); /* client.c */

@@ -46,6 +46,9 @@
 
 /* ---- logging ------------------------------------------------------------- */
 
+/* While the writer thread runs, log lines go through its ring (the cycle never writes). */
+static sess_ring_t *log_ring;
+
 void sess_log(const char *fmt, ...)
 {
     char msg[1024];
@@ -59,9 +62,21 @@ void sess_log(const char *fmt, ...)
     localtime_r(&ts.tv_sec, &tm);
     char when[32];
     strftime(when, sizeof when, "%Y-%m-%d %H:%M:%S", &tm);
-    fprintf(stderr, "%s.%03ld pa10ctl[%ld]: %s\n", when, ts.tv_nsec / 1000000, (long)getpid(),
-            msg);
-    fflush(stderr);
+    char line[1200];
+    int n = snprintf(line, sizeof line, "%s.%03ld pa10ctl[%ld]: %s\n", when,
+                     ts.tv_nsec / 1000000, (long)getpid(), msg);
+    if (n < 0)
+        return;
+    size_t len = (size_t)n < sizeof line ? (size_t)n : sizeof line - 1;
+    if (len == sizeof line - 1)
+        line[len - 1] = '\n';
+    if (log_ring) {
+        sess_ring_push(log_ring, SESS_MSG_LOG, line, len); /* counted when the ring is full */
+        return;
+    }
+    if (ctl_write_all(STDERR_FILENO, line, len) != 0) {
+        /* nowhere to say it */
+    }
 }
 
 /* ---- start-up and shutdown --------------------------------------------- */
@@ -109,8 +124,8 @@ static int serve_setup(server_t *s)
         return startup_fail(s, rc, err);
     }
     s->arm_open = true;
-    if (ctl_realtime(s->o->priority, err, sizeof err) != 0)
-        sess_log("%s", err);
+    if (sess_rt_setup(s, err, sizeof err) != 0)
+        return startup_fail(s, PA10_EIO, err);
     pa10_get_options(&s->arm, &po);
     s->rate = po.rate;
     s->timeout = po.setpoint_timeout;
@@ -129,7 +144,9 @@ static int serve_setup(server_t *s)
             snprintf(err, sizeof err, "--trace %s: %s", s->o->trace, strerror(-rc));
             return startup_fail(s, PA10_EIO, err);
         }
+        s->ring.trace.f = s->trace.f; /* written by the writer thread from now on */
     }
+    sess_frames_hook(s); /* send gaps, and the trace through the ring */
     s->listen_fd = sess_listen(s, err, sizeof err);
     if (s->listen_fd < 0)
         return startup_fail(s, PA10_EIO, err);
@@ -147,10 +164,48 @@ static int serve_setup(server_t *s)
     return CTL_EXIT_OK;
 }
 
+/* The writer thread: started once the session is set up (its log goes through the ring). */
+static int output_start(server_t *s)
+{
+    int e = sess_ring_start(&s->ring);
+    if (e) {
+        char err[160];
+        snprintf(err, sizeof err, "cannot start the output thread: %s", strerror(e));
+        return startup_fail(s, PA10_EIO, err);
+    }
+    log_ring = &s->ring;
+    if (s->o->record) {
+        char path[4096], msg[600];
+        if (s->o->record[0] == '/' || !getcwd(path, sizeof path) ||
+            strlen(path) + strlen(s->o->record) + 2 > sizeof path)
+            snprintf(path, sizeof path, "%s", s->o->record);
+        else
+            snprintf(path + strlen(path), sizeof path - strlen(path), "/%s", s->o->record);
+        int rc = sess_rec_start(s, path, s->o->every_set ? s->o->every : 1, false, msg,
+                                sizeof msg);
+        if (rc)
+            return startup_fail(s, rc, msg);
+    }
+    return CTL_EXIT_OK;
+}
+
+/* The recording's last line, then the writer drains the ring and stops. */
+static void output_stop(server_t *s)
+{
+    sess_rec_stop(s);
+    log_ring = NULL;
+    sess_ring_stop(&s->ring);
+    if (s->rec.closing) {
+        sess_after_cycle(s, 0); /* the ring is empty now: the last line fits */
+        sess_ring_drain(&s->ring);
+    }
+}
+
 static void serve_teardown(server_t *s)
 {
     ctl_modbus_stop(s->gw); /* modbus gateway */
     s->gw = NULL;
+    output_stop(s);
     if (s->listen_fd >= 0) {
         if (!s->sock_lost)
             unlink(s->paths.sock); /* not another session's */
@@ -258,7 +313,7 @@ static void run_cycles(server_t *s)
         ctl_modbus_cycle(s->gw, &(ctl_mb_host_t){&s->arm, s->req_pending, s->req_op,
                                                  s->st.owner >= 0, sess_modbus_request, s});
         /* ---- after the cycle, outside its critical window ---- */
-        ctl_trace_tick(&s->trace);
+        sess_after_cycle(s, rc); /* send gaps, the recording's row (into the ring) */
         if (!s->sock_lost)
             socket_lost(s);
         sess_poll_io(s);
@@ -278,10 +333,13 @@ int ctl_serve(const ctl_opts_t *o)
     s->t0 = ctl_now();
     for (int i = 0; i < SESS_MAX_CONNS; i++)
         s->conn[i].fd = -1;
+    sess_ring_init(&s->ring, STDERR_FILENO);
     sess_stream_clear(s);
 
     ctl_catch_signals();
     int ex = serve_setup(s);
+    if (ex == CTL_EXIT_OK)
+        ex = output_start(s);
     if (ex != CTL_EXIT_OK) {
         serve_teardown(s);
         free(s);

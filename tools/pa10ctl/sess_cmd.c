@@ -10,6 +10,8 @@
 #include "pa10ctl.h"
 #include "session.h"
 
+#include <pa10/transport.h>
+
 /* ---- snapshots ---------------------------------------------------------- */
 
 static void snapshot(server_t *s, ctl_status_t *st)
@@ -37,6 +39,18 @@ static void snapshot(server_t *s, ctl_status_t *st)
     st->queued = s->st.count;
     st->applied = s->st.applied;
     st->late = s->st.late;
+    st->skipped = s->st.skipped;
+    st->mem_locked = s->mem_locked;
+    st->priority = s->priority;
+    st->rt_warning = s->rt_warning[0] ? s->rt_warning : NULL;
+    st->stalls = s->gaps.count;
+    st->longest_gap_ns = s->gaps.longest_ns;
+    st->log_dropped = s->ring.dropped[SESS_MSG_LOG];
+    st->trace_dropped = s->ring.dropped[SESS_MSG_TRACE];
+    st->record = s->rec.on ? s->rec.path : NULL;
+    st->record_every = s->rec.every;
+    st->record_rows = s->rec.rows;
+    st->record_dropped = s->rec.dropped;
 }
 
 /* ---- service requests ------------------------------------------------------ */
@@ -282,6 +296,59 @@ static void do_stream(const req_t *r)
     sess_stream_begin(r->s, r->ci, r->tok, r->ntok);
 }
 
+/* `record stop`, or `record [every=N] PATH` (absolute, no blanks). */
+static void do_record(const req_t *r)
+{
+    server_t *s = r->s;
+    if (strcmp(r->tok[1], "stop") == 0 && r->ntok == 2) {
+        if (!s->rec.on) {
+            sess_reply(s, r->ci, "err %d not recording", PA10_ESTATE);
+            return;
+        }
+        sess_rec_stop(s);
+        sess_reply(s, r->ci, "ok rows=%llu dropped=%llu", (unsigned long long)s->rec.rows,
+                   (unsigned long long)s->rec.dropped);
+        return;
+    }
+    unsigned long every = 1;
+    if (r->ntok == 3 && (strncmp(r->tok[1], "every=", 6) != 0 ||
+                         ctl_parse_ulong(r->tok[1] + 6, 1, 1000000000, &every) != 0)) {
+        sess_reply(s, r->ci, "err %d bad record option '%.40s'", PA10_EINVAL, r->tok[1]);
+        return;
+    }
+    char msg[600];
+    int rc = sess_rec_start(s, r->tok[r->ntok - 1], every, false, msg, sizeof msg);
+    if (rc)
+        sess_reply(s, r->ci, "err %d %s", rc, msg);
+    else
+        sess_reply(s, r->ci, "ok recording every %lu cycles", every);
+}
+
+/* `stall MS`: a test hook; on a virtual-time transport only, the session sleeps MS ms once. */
+static void do_stall(const req_t *r)
+{
+    server_t *s = r->s;
+    double ms;
+    const char *why;
+    void *st;
+    const pa10_transport_ops_t *ops = pa10_get_transport(&s->arm, &st);
+    pa10_link_props_t props;
+    memset(&props, 0, sizeof props);
+    if (ops && ops->props)
+        ops->props(st, &props);
+    if (!props.virtual_time) {
+        sess_reply(s, r->ci, "err %d stall: only on a virtual-time device (sim:?realtime=0)",
+                   PA10_ENOTSUP);
+        return;
+    }
+    if (ctl_parse_double(r->tok[1], &ms, &why) != 0 || !(ms > 0) || ms > 10000) {
+        sess_reply(s, r->ci, "err %d stall %.40s: want 0 < MS <= 10000", PA10_EINVAL, r->tok[1]);
+        return;
+    }
+    s->stall_ms = ms;
+    sess_reply(s, r->ci, "ok");
+}
+
 #define REQ_WORDS_MAX 12
 
 /* Every request: its name, its number of words (the name included), its handler. */
@@ -305,7 +372,9 @@ static const struct request {
     {"end", 1, 1, do_request, PA10_OP_END},
     {"move-to", 1 + PA10_AXES, 1 + PA10_AXES, do_move_to, PA10_OP_MOVE_TO},
     {"brake-release", 2, 2, do_brake_release, PA10_OP_NONE},
-    {"stream", 1, 4, do_stream, PA10_OP_NONE},
+    {"stream", 1, 6, do_stream, PA10_OP_NONE},
+    {"record", 2, 3, do_record, PA10_OP_NONE},
+    {"stall", 2, 2, do_stall, PA10_OP_NONE},
 };
 
 void sess_handle_line(server_t *s, int ci, char *line)

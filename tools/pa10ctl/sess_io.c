@@ -24,27 +24,21 @@ void sess_reply(server_t *s, int ci, const char *fmt, ...)
     if (ci < 0 || s->conn[ci].fd < 0)
         return;
     conn_t *c = &s->conn[ci];
+    /* built in a fixed buffer: no allocation (the connection's buffer is reserved) */
+    char line[SESS_REPLY_MAX];
     va_list ap;
     va_start(ap, fmt);
-    int n = vsnprintf(NULL, 0, fmt, ap);
+    int n = vsnprintf(line, sizeof line - 1, fmt, ap);
     va_end(ap);
     if (n < 0)
         return;
-    if (c->out.len + (size_t)n + 1 > SESS_OUT_MAX) {
+    size_t len = (size_t)n < sizeof line - 1 ? (size_t)n : sizeof line - 2; /* cut, never split */
+    if (c->out.len + len + 1 > SESS_OUT_MAX) {
         c->dropped++;
         return;
     }
-    char *line = malloc((size_t)n + 2);
-    if (!line) {
-        c->dropped++;
-        return;
-    }
-    va_start(ap, fmt);
-    vsnprintf(line, (size_t)n + 1, fmt, ap);
-    va_end(ap);
-    line[n] = '\n';
-    sb_add(&c->out, line, (size_t)n + 1);
-    free(line);
+    line[len] = '\n';
+    sb_add(&c->out, line, len + 1);
 }
 
 /* An error: "err CODE message" with the state or the detail that explains it. */
@@ -108,7 +102,8 @@ void sess_close_conn(server_t *s, int ci)
 
 static void accept_conns(server_t *s)
 {
-    for (;;) {
+    /* bounded work per cycle: more waiting clients are accepted in the next cycles */
+    for (int k = 0; k < SESS_ACCEPT_PER_CYCLE; k++) {
         int fd = accept4(s->listen_fd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC);
         if (fd < 0)
             return;
@@ -137,6 +132,7 @@ static void accept_conns(server_t *s)
         s->conn[ci].dropped = 0;
         s->conn[ci].closing = s->conn[ci].shut = false;
         sb_init(&s->conn[ci].out);
+        sb_reserve(&s->conn[ci].out, SESS_OUT_RESERVE); /* replies then never allocate */
     }
 }
 

@@ -2,12 +2,17 @@
  * pa10ctl session: the stream scheduler (session.h).
  *
  * Records are queued (at most SESS_QUEUE_CAP; the socket's own buffer is
- * the back-pressure beyond that) and exactly one is applied with
- * pa10_set_velocity() in the cycle its CYCLE number comes due, counted
- * from the start of playback. Playback starts once PREFILL_RECORDS or
- * PREFILL_S worth of records are queued, or the input ended. A record that
- * arrives after its cycle is applied at once and shifts the rest (counted
- * as late cycles). At the end, the session commands zero (the arm
+ * the back-pressure beyond that) and applied with pa10_set_velocity() when
+ * their CYCLE number comes due. Due is by time: the cycle's index is its
+ * time on the transport's clock since the stream's first cycle, in
+ * periods, so a cycle that overran (the platform or the session stalled)
+ * moves the index on by as many periods as passed: the records whose time
+ * passed meanwhile are skipped for the newest due one (counted as
+ * skipped), and no lasting lag builds up. In virtual time every cycle is
+ * one period, so nothing is ever skipped. Playback starts once
+ * PREFILL_RECORDS or PREFILL_S worth of records are queued, or the input
+ * ended. A record that arrives after its cycle (the client fell behind) is
+ * applied at once and shifts the rest (counted as late cycles). At the end, the session commands zero (the arm
  * decelerates within the limits and holds) and answers once it stopped.
  * If the streaming client disappears, the session just stops feeding: the
  * library's setpoint watchdog decelerates and holds.
@@ -30,7 +35,10 @@
 void sess_stream_clear(server_t *s)
 {
     stream_t *t = &s->st;
+    if (t->owner >= 0 && s->rec.on && s->rec.for_stream)
+        sess_rec_stop(s); /* `stream --record`: the recording ends with the stream */
     t->owner = -1;
+    t->t0_set = false;
     t->head = t->count = 0;
     t->playing = t->input_ended = t->stopping = t->applied_now = t->have_last = false;
 }
@@ -38,8 +46,10 @@ void sess_stream_clear(server_t *s)
 void sess_command_zero(server_t *s)
 {
     static const double zero[PA10_AXES];
-    if (pa10_get_state(&s->arm) == PA10_STATE_ACTIVE)
+    if (pa10_get_state(&s->arm) == PA10_STATE_ACTIVE) {
         pa10_set_velocity(&s->arm, zero);
+        sess_note_setpoint(s, zero);
+    }
 }
 
 void sess_stream_fail(server_t *s, int rc, const char *msg)
@@ -59,9 +69,17 @@ void sess_stream_begin(server_t *s, int ci, char **tok, int ntok)
         sess_reply(s, ci, "err %d another stream is playing", PA10_EBUSY);
         return;
     }
-    unsigned long every = 0;
+    unsigned long every = 0, rec_every = 1;
     bool deg = false, live = false;
+    const char *rec = NULL;
     for (int i = 1; i < ntok; i++) {
+        if (strncmp(tok[i], "record=", 7) == 0 && tok[i][7]) {
+            rec = tok[i] + 7;
+            continue;
+        }
+        if (strncmp(tok[i], "record_every=", 13) == 0 &&
+            ctl_parse_ulong(tok[i] + 13, 1, 1000000000, &rec_every) == 0)
+            continue;
         if (strcmp(tok[i], "live=1") == 0 || strcmp(tok[i], "live=0") == 0) {
             live = tok[i][5] == '1';
             continue;
@@ -90,12 +108,20 @@ void sess_stream_begin(server_t *s, int ci, char **tok, int ntok)
                    PA10_ESTATE, pa10_state_name(state));
         return;
     }
+    if (rec) {
+        char msg[600];
+        int rc = sess_rec_start(s, rec, rec_every, true, msg, sizeof msg);
+        if (rc) {
+            sess_reply(s, ci, "err %d %s", rc, msg);
+            return;
+        }
+    }
     sess_stream_clear(s);
     t->owner = ci;
     t->every = every;
     t->deg = deg;
     t->live = live;
-    t->n = t->shift = t->applied = t->late = t->stop_cycles = t->skipped = 0;
+    t->n = t->shift = t->applied = t->late = t->stop_cycles = t->skipped = t->played = 0;
     t->end_c = t->last_c = 0;
     if (pa10_get_flg(&s->arm))
         sess_reply(s, ci, "w the interrupt flag is on: records are dropped until `pa10ctl flag 0`");
@@ -192,6 +218,7 @@ static void live_before(server_t *s)
         int rc = pa10_set_velocity(&s->arm, r->v);
         if (rc)
             sess_log("set_velocity: %s", pa10_strerror(rc));
+        sess_note_setpoint(s, r->v);
         t->count = 0;
         t->applied++;
         t->applied_now = true;
@@ -200,6 +227,53 @@ static void live_before(server_t *s)
         t->stopping = true;
         t->stop_cycles = 0;
     }
+}
+
+/*
+ * Buffered: the index of the coming cycle, by time. The last cycle's time
+ * on the transport's clock, in periods since the stream's first cycle,
+ * plus one; at least one more than the last index (time only moves on).
+ */
+static uint64_t next_index(server_t *s)
+{
+    stream_t *t = &s->st;
+    if (!t->t0_set)
+        return t->n; /* the first cycle: index 0, its time is taken after it */
+    pa10_feedback_t fb;
+    pa10_get_feedback(&s->arm, &fb);
+    double periods = (double)(fb.time_ns - t->t0_ns) * s->rate * 1e-9;
+    uint64_t idx = (uint64_t)llround(periods) + 1;
+    return idx > t->n ? idx : t->n + 1;
+}
+
+/* Apply the head record if it is due (the newest due one after an overrun). */
+static void buffered_apply(server_t *s, uint64_t due, bool jumped)
+{
+    stream_t *t = &s->st;
+    if (jumped) {
+        /* time moved on by more than a period: records whose time passed are skipped */
+        while (t->count >= 2 && t->q[(t->head + 1) % SESS_QUEUE_CAP].c <= due) {
+            t->head = (t->head + 1) % SESS_QUEUE_CAP;
+            t->count--;
+            t->skipped++;
+        }
+    }
+    srec_t *r = &t->q[t->head];
+    if (r->c > due)
+        return;
+    if (r->c < due) {
+        /* it came after its time (the client fell behind): the rest shifts */
+        t->late += due - r->c;
+        t->shift += due - r->c;
+    }
+    int rc = pa10_set_velocity(&s->arm, r->v);
+    if (rc)
+        sess_log("set_velocity: %s", pa10_strerror(rc));
+    sess_note_setpoint(s, r->v);
+    t->head = (t->head + 1) % SESS_QUEUE_CAP;
+    t->count--;
+    t->applied++;
+    t->applied_now = true;
 }
 
 /* Before the cycle: apply the record that is due. */
@@ -249,22 +323,12 @@ void sess_stream_before(server_t *s)
     }
     if (t->stopping)
         return;
+    uint64_t idx = next_index(s);
+    bool jumped = idx > t->n + 1;
+    t->n = idx;
     uint64_t due = t->n - t->shift;
     if (t->count) {
-        srec_t *r = &t->q[t->head];
-        if (r->c <= due) {
-            if (r->c < due) {
-                t->late += due - r->c;
-                t->shift += due - r->c;
-            }
-            int rc = pa10_set_velocity(&s->arm, r->v);
-            if (rc)
-                sess_log("set_velocity: %s", pa10_strerror(rc));
-            t->head = (t->head + 1) % SESS_QUEUE_CAP;
-            t->count--;
-            t->applied++;
-            t->applied_now = true;
-        }
+        buffered_apply(s, due, jumped);
     } else if (t->input_ended && due >= t->end_c) {
         sess_command_zero(s);
         t->stopping = true;
@@ -279,20 +343,25 @@ void sess_stream_after(server_t *s)
     if (t->owner < 0 || !t->playing)
         return;
     if (!t->stopping) {
-        bool emit = t->every ? (t->n % t->every == 0) : t->applied_now;
+        if (!t->t0_set && !t->live) {
+            pa10_feedback_t fb;
+            pa10_get_feedback(&s->arm, &fb);
+            t->t0_ns = fb.time_ns; /* the stream's first cycle: time zero */
+            t->t0_set = true;
+        }
+        bool emit = t->every ? (t->played % t->every == 0) : t->applied_now;
         if (emit) {
+            /* built in a fixed buffer: no allocation per record */
             double th[PA10_AXES];
+            char v[CTL_VECTOR_MAX];
             pa10_get_angles(&s->arm, th);
-            strbuf_t b;
-            sb_init(&b);
-            ctl_out_vector(&b, th, t->deg);
-            if (s->conn[t->owner].out.len + b.len + 4 > SESS_OUT_MAX)
+            size_t n = ctl_fmt_vector(v, sizeof v, th, t->deg);
+            if (s->conn[t->owner].out.len + n + 4 > SESS_OUT_MAX)
                 s->conn[t->owner].dropped++;
             else
-                sess_reply(s, t->owner, "d %s", b.p);
-            sb_free(&b);
+                sess_reply(s, t->owner, "d %s", v);
         }
-        t->n++;
+        t->played++;
         return;
     }
     t->stop_cycles++;

@@ -25,12 +25,16 @@
 
 #include "modbus.h" /* modbus gateway */
 #include "pa10ctl.h"
+#include "sess_ring.h"
 
 #define SESS_MAX_CONNS 16
 #define SESS_CONN_IN 8192               /* longest line a client may send, newline included */
 #define SESS_OUT_MAX ((size_t)4 << 20)  /* most output queued for one client */
 #define SESS_QUEUE_CAP 1024             /* stream records queued in the session */
 #define SESS_LINGER_S 2.0               /* a closing client's time to close its end */
+#define SESS_REPLY_MAX 4096             /* longest reply line (longer ones are cut) */
+#define SESS_OUT_RESERVE ((size_t)64 << 10) /* a connection's output buffer, reserved at accept */
+#define SESS_ACCEPT_PER_CYCLE 4         /* connections accepted per cycle at most */
 
 /* One client connection. */
 typedef struct conn {
@@ -57,10 +61,36 @@ typedef struct stream {
     bool playing, input_ended, stopping, applied_now, deg, have_last;
     bool live; /* live=1: no prefill, each record at the next cycle, the newest wins */
     uint64_t end_c, last_c, n, shift, applied, late, stop_cycles;
-    uint64_t skipped; /* live: records superseded by a newer one before their cycle */
+    uint64_t skipped; /* records superseded by a newer one before their cycle (live), or
+                       * whose time had passed for a newer due one (an overrun, buffered) */
+    uint64_t t0_ns;   /* buffered: the transport's time of the stream's first cycle */
+    bool t0_set;
+    uint64_t played;  /* cycles played (for every=N) */
     unsigned long every;
     srec_t q[SESS_QUEUE_CAP];
 } stream_t;
+
+/* The recording (`pa10ctl record`, --record): CSV rows through the ring (docs/recording.md). */
+typedef struct sess_rec {
+    bool on;              /* rows are being written */
+    bool closing;         /* the last line waits for room in the ring */
+    bool for_stream;      /* started by `stream --record`: ends with the stream */
+    unsigned long every;  /* a row every N cycles */
+    uint64_t n;           /* cycles since it started */
+    uint64_t rows, dropped; /* rows queued, rows the full ring refused */
+    pa10_limit_counters_t clamps; /* totals at the previous row */
+    pa10_link_stats_t link;
+    char path[4096];
+} sess_rec_t;
+
+/* Gaps between consecutive sends, on the transport's clock. */
+typedef struct sess_gaps {
+    uint64_t threshold_ns; /* 1.5 periods */
+    uint64_t last_ns;      /* time of the last send */
+    bool armed;            /* last_ns belongs to this or the previous cycle */
+    bool sent;             /* a frame was sent in this cycle */
+    uint64_t count, longest_ns;
+} sess_gaps_t;
 
 /* The whole session. */
 typedef struct server {
@@ -85,8 +115,20 @@ typedef struct server {
     char trace_path[4096];
     conn_t conn[SESS_MAX_CONNS];
     stream_t st;
+    /* real time (sess_rt.c) */
+    bool mem_locked;
+    int priority;           /* SCHED_FIFO priority in force, 0: normal */
+    char rt_warning[300];   /* why memory or priority was refused ("" if neither) */
+    sess_gaps_t gaps;
+    double stall_ms;        /* test hook (`stall MS`, virtual time only): after the next cycle */
+    /* the setpoint the session last wrote, for the recording */
+    double sp[PA10_AXES];
+    uint64_t sp_cycle;
+    bool sp_valid;
+    sess_rec_t rec;
     ctl_modbus_t *gw; /* modbus gateway (modbus.c), or NULL */
     bool req_modbus;  /* modbus gateway: the request is the gateway's (its `end` keeps the session) */
+    sess_ring_t ring; /* log, trace and recording output, written by the writer thread */
 } server_t;
 
 /* ---- server.c ------------------------------------------------------------ */
@@ -122,6 +164,26 @@ void sess_check_request(server_t *s);
 /* modbus gateway: start its request (ctl_mb_host_t.request; ctx is the server_t). */
 int sess_modbus_request(void *ctx, pa10_op_t op);
 
+/* ---- sess_rt.c ----------------------------------------------------------- */
+
+/*
+ * Lock and pre-fault memory (mlockall, a touched stack), then SCHED_FIFO
+ * at o->priority. A refusal is a loud warning in the log (kept for
+ * `status`); with o->strict_rt it is an error: returns -1 with err set.
+ */
+int sess_rt_setup(server_t *s, char *err, size_t cap);
+/* Hook the arm's frame callback: gap counting, and the trace through the ring. */
+void sess_frames_hook(server_t *s);
+/* After every cycle: close the cycle for gap counting, the test stall, the recording's row. */
+void sess_after_cycle(server_t *s, int rc);
+/* Start recording into path (absolute) every `every` cycles. 0 or a pa10_err with msg set. */
+int sess_rec_start(server_t *s, const char *path, unsigned long every, bool for_stream,
+                   char *msg, size_t cap);
+/* Stop recording: the last line ("# end rows=N dropped=M") goes through the ring. */
+void sess_rec_stop(server_t *s);
+/* Remember the setpoint the session wrote (the recording's sp_ columns). */
+void sess_note_setpoint(server_t *s, const double v[PA10_AXES]);
+
 /* ---- sess_stream.c ------------------------------------------------------- */
 
 /* No stream. */
@@ -130,7 +192,7 @@ void sess_stream_clear(server_t *s);
 void sess_command_zero(server_t *s);
 /* Stop the stream safely (zero, decelerate, hold), tell its client why, close it. */
 void sess_stream_fail(server_t *s, int rc, const char *msg);
-/* `stream [every=N] [deg=0|1] [live=0|1]` from client ci. */
+/* `stream [every=N] [deg=0|1] [live=0|1] [record=PATH] [record_every=N]` from client ci. */
 void sess_stream_begin(server_t *s, int ci, char **tok, int ntok);
 /* Move complete lines of the streaming client into the record queue while there is room. */
 void sess_stream_pull(server_t *s);

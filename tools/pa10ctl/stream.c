@@ -18,6 +18,7 @@
  * session command zero (the arm decelerates and holds), exit 1.
  */
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <poll.h>
 #include <stdio.h>
@@ -182,9 +183,16 @@ static int session_line(streamer_t *s, const char *line)
 /* Accept the stream: the session's rate and timeout, and the hold per record. */
 static int handshake(streamer_t *s)
 {
-    char req[64];
-    snprintf(req, sizeof req, "stream every=%lu deg=%d%s\n", s->o->every, s->o->deg ? 1 : 0,
-             s->o->live ? " live=1" : "");
+    char req[PATH_MAX + 128], rec[PATH_MAX + 64] = "";
+    if (s->o->record) {
+        char path[PATH_MAX];
+        if (ctl_record_path(s->o->record, path, sizeof path) != 0)
+            return CTL_EXIT_USAGE;
+        snprintf(rec, sizeof rec, " record=%s record_every=%lu", path,
+                 s->o->every_set ? s->o->every : 1ul);
+    }
+    snprintf(req, sizeof req, "stream every=%lu deg=%d%s%s\n", s->o->every, s->o->deg ? 1 : 0,
+             s->o->live ? " live=1" : "", rec);
     sb_puts(&s->out, req);
     if (ctl_write_all(s->conn.fd, s->out.p, s->out.len) != 0) {
         ctl_err("stream: the session closed the connection");

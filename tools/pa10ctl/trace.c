@@ -31,24 +31,33 @@ static int64_t clock_ns(clockid_t id)
     return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
 }
 
+size_t ctl_trace_format(const ctl_trace_t *t, char dir, uint64_t time_ns, const uint8_t *buf,
+                        size_t len, char *line, size_t cap)
+{
+    int64_t ns = t->virtual_time ? (int64_t)time_ns : (int64_t)time_ns + t->offset_ns;
+    if (ns < 0)
+        ns = 0;
+    static const char hex[] = "0123456789ABCDEF";
+    if (cap < 48)
+        return 0;
+    int n = snprintf(line, cap, "(%lld.%06lld) %c ", (long long)(ns / 1000000000),
+                     (long long)(ns % 1000000000 / 1000), dir);
+    size_t k = n > 0 && (size_t)n < cap ? (size_t)n : 0;
+    for (size_t i = 0; i < len && k + 3 < cap; i++) {
+        line[k++] = hex[buf[i] >> 4];
+        line[k++] = hex[buf[i] & 15];
+    }
+    line[k++] = '\n';
+    return k;
+}
+
 static void on_frame(void *ctx, char dir, uint64_t time_ns, const uint8_t *buf, size_t len)
 {
     ctl_trace_t *t = ctx;
     if (!t->f)
         return;
-    int64_t ns = t->virtual_time ? (int64_t)time_ns : (int64_t)time_ns + t->offset_ns;
-    if (ns < 0)
-        ns = 0;
-    static const char hex[] = "0123456789ABCDEF";
-    char line[2 * 256 + 48];
-    int n = snprintf(line, sizeof line, "(%lld.%06lld) %c ", (long long)(ns / 1000000000),
-                     (long long)(ns % 1000000000 / 1000), dir);
-    size_t k = n > 0 ? (size_t)n : 0;
-    for (size_t i = 0; i < len && k + 3 < sizeof line; i++) {
-        line[k++] = hex[buf[i] >> 4];
-        line[k++] = hex[buf[i] & 15];
-    }
-    line[k++] = '\n';
+    char line[CTL_TRACE_LINE_MAX];
+    size_t k = ctl_trace_format(t, dir, time_ns, buf, len, line, sizeof line);
     fwrite(line, 1, k, t->f);
 }
 

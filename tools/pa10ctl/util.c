@@ -31,7 +31,7 @@ void sb_free(strbuf_t *b)
     sb_init(b);
 }
 
-static void sb_reserve(strbuf_t *b, size_t extra)
+void sb_reserve(strbuf_t *b, size_t extra)
 {
     if (b->len + extra + 1 <= b->cap)
         return;
