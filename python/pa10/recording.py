@@ -99,7 +99,8 @@ class Recording:
 
     time, cycle, state, setpoint, command, angle, speed, torque, status,
     limit (clamp-kind bits), cpu_status, link (event bits), fault; and from
-    the header: rate, soft_limit, servo_limit ((7,), None if absent).
+    the header: rate, soft_limit, servo_limit ((7,), None if absent);
+    dropped: rows the writer lost (pa10ctl's last line; 0 if absent).
     """
 
     def __len__(self):
@@ -127,6 +128,18 @@ def _header(f, rec):
             setattr(rec, key, v)
 
 
+def _end_line(line, end):
+    """The counts of a "# end rows=N dropped=M" line, or `end` for another comment."""
+    words = line[1:].split()
+    if len(words) != 3 or words[0] != "end":
+        return end
+    kv = dict(w.split("=", 1) for w in words[1:] if "=" in w)
+    try:
+        return int(kv["rows"]), int(kv["dropped"])
+    except (KeyError, ValueError):
+        raise ValueError("bad end line %r" % line.strip())
+
+
 def read_recording(path):
     """Read a recording CSV (docs/recording.md) into a pa10.Recording."""
     rec = Recording()
@@ -135,7 +148,15 @@ def read_recording(path):
         cols = _header(f, rec)
         if cols != columns():
             raise ValueError("unexpected columns: %s" % ",".join(cols))
-        rows = [line.rstrip("\n").split(",") for line in f if line.strip()]
+        rows, end = [], None
+        for line in f:
+            if line.startswith("#"):
+                end = _end_line(line, end)  # pa10ctl's last line: "# end rows=N dropped=M"
+            elif line.strip():
+                rows.append(line.rstrip("\n").split(","))
+    rec.dropped = end[1] if end else 0
+    if end and end[0] != len(rows):
+        raise ValueError("%s: %d rows, but its last line says %d" % (path, len(rows), end[0]))
     for k, r in enumerate(rows):
         if len(r) != len(cols):
             raise ValueError("%s: row %d has %d fields, not %d" % (path, k + 1, len(r), len(cols)))

@@ -306,6 +306,8 @@ static void do_record(const req_t *r)
             return;
         }
         sess_rec_stop(s);
+        sess_reply(s, r->ci, "d %s: %llu rows, %llu dropped", s->rec.path,
+                   (unsigned long long)s->rec.rows, (unsigned long long)s->rec.dropped);
         sess_reply(s, r->ci, "ok rows=%llu dropped=%llu", (unsigned long long)s->rec.rows,
                    (unsigned long long)s->rec.dropped);
         return;

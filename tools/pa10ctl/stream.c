@@ -155,7 +155,10 @@ static int session_line(streamer_t *s, const char *line)
         int k = sscanf(line, "ok applied=%llu late=%llu dropped=%lu skipped=%llu", &applied, &late,
                        &dropped, &skipped);
         if (k == 4 && skipped)
-            ctl_warn("live: %llu of %llu records superseded by newer ones before their cycle",
+            ctl_warn(s->o->live ? "live: %llu of %llu records superseded by newer ones before "
+                                  "their cycle"
+                                : "%llu of %llu records skipped: their time had passed when the "
+                                  "session got to them (a stall; `pa10ctl status` shows stalls)",
                      skipped, skipped + applied);
         if (k >= 3) {
             if (late)

@@ -1,0 +1,220 @@
+#!/usr/bin/env bash
+# Integration test of the session's real-time side (issue 13) and of
+# `pa10ctl record` (issue 15): the count of gaps between sends, checked
+# exactly in virtual time with a stall injected on the simulated clock;
+# locked memory and priority in `status`, the warning and --strict-rt;
+# buffered playback by time (no record skipped in virtual time); the
+# recording of the CLI scenario (header, columns, one row per cycle, the
+# last line's counts) read with python3's csv module; --every, stream
+# --record and serve --record. The real binary $O/pa10ctl against the
+# built-in simulator, sockets in a private XDG_RUNTIME_DIR. It waits for
+# conditions, never for a fixed time, and asserts no timing. Every session
+# it starts is ended in the EXIT trap.
+#
+#   O=build bash tests/it_pa10ctl_record.sh
+set -u
+
+O=${O:-build}
+P="$O/pa10ctl"
+[ -x "$P" ] || { echo "it_pa10ctl_record: $P not built" >&2; exit 1; }
+P=$(cd "$(dirname "$P")" && pwd)/$(basename "$P")
+. "$(dirname "$0")/lib.sh"
+
+T=$(mktemp -d "${TMPDIR:-/tmp}/it_pa10ctl_record.XXXXXX")
+export XDG_RUNTIME_DIR="$T/run"
+mkdir -m 700 "$XDG_RUNTIME_DIR"
+unset PA10_DEVICE
+export XDG_CONFIG_HOME="$T/config"
+export PA10_CONFIG_SYSTEM="$T/no-system.conf"
+
+# Virtual time: the session runs as fast as it can, one period per cycle on
+# the simulated clock (a busy loop: its sessions are kept short).
+DV='sim:?realtime=0'
+# Real time with a longer cabinet watchdog than the simulator's 6 ms: a
+# loaded machine must not trip it.
+DR='sim:?watchdog=100ms'
+DS='sim:?watchdog=100ms&lag=2ms'
+passed=0
+failed=0
+ok()   { passed=$((passed + 1)); echo "ok   - $1"; }
+fail() { failed=$((failed + 1)); echo "FAIL - $1"; }
+check() { local name=$1; shift; if "$@"; then ok "$name"; else fail "$name"; fi; }
+wait_for() {
+    local limit=$1; shift
+    local end=$((SECONDS + limit + 1))
+    while [ $SECONDS -lt $end ]; do
+        "$@" && return 0
+        sleep 0.02
+    done
+    return 1
+}
+cleanup() {
+    local d
+    for d in "$DV" "$DR" "$DS"; do "$P" -d "$d" end >/dev/null 2>&1; done
+    it_reap "$T"
+    rm -rf "$T"
+}
+trap cleanup EXIT
+trap 'exit 130' INT TERM
+json() { python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); print(eval(sys.argv[2]))' "$@"; }
+
+# ---- the stall counter, exactly, in virtual time ----------------------------
+"$P" -d "$DV" --log "$T/v.log" reset >/dev/null 2>&1
+"$P" -d "$DV" status --json >"$T/s0.json"
+check "virtual time: no gap over 1.5 periods, the longest is one period (1 ms)" \
+    test "$(json "$T/s0.json" '(d["realtime"]["stalls"], d["realtime"]["longest_gap_ns"])')" = "(0, 1000000)"
+"$P" -d "$DV" stall 4 && "$P" -d "$DV" stall 2.5 && "$P" -d "$DV" stall 1.2
+"$P" -d "$DV" status --json >"$T/s1.json"
+check "stalls of 4 and 2.5 ms are counted, 1.2 ms (under 1.5 periods) is not; longest 4 ms" \
+    test "$(json "$T/s1.json" '(d["realtime"]["stalls"], d["realtime"]["longest_gap_ns"])')" = "(2, 4000000)"
+check "status shows the stalls and the longest gap" \
+    grep -q '^stalls    2 gaps between sends over 1.5 periods, longest gap 4.000 ms$' \
+    <("$P" -d "$DV" status)
+check "the session's log names each test stall" \
+    test "$(grep -c 'test stall: .* on the transport.s clock' "$T/v.log")" -eq 3
+
+# ---- buffered playback by time: in virtual time nothing is skipped -----------
+"$P" -d "$DV" init >/dev/null 2>&1 && "$P" -d "$DV" on >/dev/null 2>&1
+awk 'BEGIN { for (i = 0; i < 3000; i++) printf "0 0 0 0 0 0 %g\n", 0.2 * sin(i / 300) }' \
+    >"$T/sine.txt"
+"$P" -d "$DV" stream "$T/sine.txt" >"$T/v.out" 2>"$T/v.err"
+check "virtual time: the stream printed one record per record (3000)" \
+    test "$(wc -l <"$T/v.out")" -eq 3000
+check "virtual time: no record skipped (no warning)" test ! -s "$T/v.err"
+"$P" -d "$DV" end >/dev/null 2>&1
+
+# ---- stall is a test hook of virtual time only ----------------------------
+"$P" -d "$DR" --log "$T/r.log" reset >/dev/null 2>&1
+check "stall is refused on a real-time device" \
+    grep -q 'only on a virtual-time device' <("$P" -d "$DR" stall 4 2>&1)
+
+# ---- the recording of the CLI scenario ---------------------------------------
+"$P" -d "$DR" end >/dev/null 2>&1
+cd "$T" || exit 1
+check "record FILE starts a session and records (a relative name, from here)" \
+    "$P" -d "$DR" --log "$T/r.log" record run.csv
+check "a second record is refused while one runs" \
+    grep -q 'already recording' <("$P" -d "$DR" record other.csv 2>&1)
+"$P" -d "$DR" status >"$T/st.txt"
+check "status shows the recording" grep -q "^record    $T/run.csv: every 1 cycles" "$T/st.txt"
+awk 'BEGIN { for (i = 0; i < 400; i++) print "0 0 0 0 0 0 0.1" }' >"$T/ramp.txt"
+scenario_ok=1
+for c in reset init on; do "$P" -d "$DR" "$c" >/dev/null 2>&1 || scenario_ok=0; done
+"$P" -d "$DR" stream "$T/ramp.txt" >"$T/ramp.out" 2>"$T/ramp.err" || scenario_ok=0
+"$P" -d "$DR" off >/dev/null 2>&1 || scenario_ok=0
+check "the scenario ran (reset, init, on, stream, off)" test "$scenario_ok" -eq 1
+"$P" -d "$DR" record stop >"$T/stop.out" 2>&1
+check "record stop prints the file and its counts" \
+    grep -q "^$T/run.csv: [0-9]* rows, 0 dropped$" "$T/stop.out"
+check "record stop again: not recording" \
+    grep -q 'not recording' <("$P" -d "$DR" record stop 2>&1)
+check "the last line arrives (written by the output thread)" \
+    wait_for 10 grep -q '^# end rows=' "$T/run.csv"
+cat >"$T/check.py" <<'EOF'
+import csv, math, sys
+path, every, need = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])  # 1: active, 2: hold too
+lines = open(path, encoding="ascii").read().splitlines()
+assert lines[0] == "# pa10-recording 1", lines[0]
+head = {}
+k = 1
+while lines[k].startswith("#"):
+    key, _, val = lines[k][2:].partition(" ")
+    head[key] = val
+    k += 1
+assert float(head["rate_hz"]) == 1000.0
+assert len(head["soft_limit"].split()) == 7 and len(head["servo_limit"].split()) == 7
+axes = ["S1", "S2", "S3", "E1", "E2", "W1", "W2"]
+cols = ["time", "cycle", "state"]
+for g in ("sp", "cmd", "th", "dth", "tau", "st", "lim"):
+    cols += ["%s_%s" % (g, a) for a in axes]
+cols += ["cpu", "link", "fault"]
+rows = list(csv.reader(l for l in lines[k:] if not l.startswith("#")))
+assert rows[0] == cols, rows[0]
+rows = rows[1:]
+end = lines[-1].split()
+assert end[:2] == ["#", "end"], lines[-1]
+counts = dict(w.split("=") for w in end[2:])
+assert int(counts["rows"]) == len(rows) and int(counts["dropped"]) == 0, (counts, len(rows))
+assert all(len(r) == len(cols) for r in rows)
+cyc = [int(r[1]) for r in rows]
+steps = {b - a for a, b in zip(cyc, cyc[1:])}
+assert steps == {every}, steps        # one row per cycle (every Nth): none lost
+t = [float(r[0]) for r in rows]
+assert all(b > a for a, b in zip(t, t[1:]))
+states = {r[2] for r in rows}
+assert states <= {"open", "hold", "active", "monitor", "brake-release", "fault", "ended"}, states
+w2 = cols.index("sp_W2")
+for r in rows:
+    float(r[w2])                       # a number or nan
+    [int(r[cols.index("st_%s" % a)]) for a in axes]
+if need >= 2:
+    assert "hold" in states, states
+if need >= 1:
+    assert "active" in states, states
+    act = [r for r in rows if r[2] == "active" and not math.isnan(float(r[w2]))]
+    assert act and any(abs(float(r[w2]) - 0.1) < 1e-9 for r in act)
+    assert any(float(r[cols.index("cmd_W2")]) > 0.05 for r in act)
+print(len(rows))
+EOF
+rows=$(python3 "$T/check.py" "$T/run.csv" 1 $((2 * scenario_ok)) 2>"$T/check.err")
+check "the recording: header, columns, one row per cycle, the last line's counts (python3 csv)" \
+    test -n "$rows"
+[ -s "$T/check.err" ] && cat "$T/check.err"
+check "the recording spans the scenario (more rows than the stream's 400 records)" \
+    test "${rows:-0}" -gt 400
+
+# ---- --every N, stream --record --------------------------------------------
+rec_rows() { "$P" -d "$DR" status --json | python3 -c 'import json,sys; sys.exit(json.load(sys.stdin)["record"]["rows"] < 20)'; }
+"$P" -d "$DR" --every 10 record "$T/every.csv"
+wait_for 20 rec_rows
+"$P" -d "$DR" record stop >/dev/null
+check "record --every 10: a row every 10th cycle" \
+    sh -c 'until grep -q "^# end" "$1"; do sleep 0.02; done; python3 "$2" "$1" 10 0 >/dev/null' \
+    sh "$T/every.csv" "$T/check.py"
+"$P" -d "$DR" on >/dev/null 2>&1
+"$P" -d "$DR" --record "$T/stream.csv" stream "$T/ramp.txt" >/dev/null 2>&1
+check "stream --record: the recording ends with the stream" \
+    wait_for 10 grep -q '^# end rows=' "$T/stream.csv"
+check "stream --record: a row per cycle, the stream in it" \
+    sh -c 'python3 "$1" "$2" 1 1 >/dev/null' sh "$T/check.py" "$T/stream.csv"
+check "--record is for serve and stream" test "$("$P" --record x.csv status >/dev/null 2>&1; echo $?)" -eq 2
+"$P" -d "$DR" end >/dev/null 2>&1
+
+# ---- serve --record ----------------------------------------------------------
+"$P" -d "$DS" --record serve.csv serve 2>"$T/serve.log" &
+spid=$!
+wait_for 20 "$P" -d "$DS" status >/dev/null 2>&1
+"$P" -d "$DS" reset >/dev/null 2>&1
+"$P" -d "$DS" end >/dev/null 2>&1
+wait "$spid"
+check "serve --record: the file is complete when the session ends" \
+    sh -c 'python3 "$1" "$2" 1 0 >/dev/null' sh "$T/check.py" "$T/serve.csv"
+
+# ---- locked memory and priority refused: a warning, or an error with --strict-rt --
+if [ "$(id -u)" -eq 0 ] && command -v setpriv >/dev/null && command -v prlimit >/dev/null; then
+    noprivs() { prlimit --memlock=0 --rtprio=0 setpriv --inh-caps=-all \
+        --bounding-set=-ipc_lock,-sys_nice "$@"; }
+    noprivs "$P" -d "$DR" --log "$T/w.log" reset >/dev/null 2>&1
+    "$P" -d "$DR" status >"$T/w.txt"
+    "$P" -d "$DR" status --json >"$T/w.json"
+    check "refused: status says memory NOT LOCKED and normal scheduling" \
+        grep -q '^realtime  memory NOT LOCKED, normal scheduling$' "$T/w.txt"
+    check "refused: status shows the warning" grep -q '^          WARNING: memory not locked' "$T/w.txt"
+    check "refused: status --json has it" \
+        test "$(json "$T/w.json" '(d["realtime"]["memory_locked"], d["realtime"]["priority"], "mlockall" in d["realtime"]["warning"])')" = "(False, 0, True)"
+    check "refused: a loud warning in the log" grep -q 'WARNING: memory not locked' "$T/w.log"
+    "$P" -d "$DR" end >/dev/null 2>&1
+    noprivs "$P" -d "$DR" --strict-rt reset >/dev/null 2>"$T/strict.err"
+    check "--strict-rt: the session does not start" \
+        sh -c '! "$1" -d "$2" status >/dev/null 2>&1' sh "$P" "$DR"
+    check "--strict-rt: the error names the refusal" grep -q -- '--strict-rt: memory not locked' "$T/strict.err"
+else
+    echo "skip - refused memory locking and priority: needs root, setpriv and prlimit"
+fi
+"$P" -d "$DR" status --json >"$T/g.json" 2>/dev/null || "$P" -d "$DR" --log "$T/g.log" reset >/dev/null 2>&1
+"$P" -d "$DR" status --json >"$T/g.json"
+check "granted (or not): status --json says which, and a warning exactly when refused" \
+    json "$T/g.json" '(d["realtime"]["memory_locked"] and d["realtime"]["priority"] == 20) == (d["realtime"]["warning"] is None) or exit(1)' >/dev/null
+
+echo "pa10ctl record: $passed passed, $failed failed"
+[ "$failed" -eq 0 ]
