@@ -262,7 +262,10 @@ before=$("$P" --config "$EXAMPLE" -d "$D1" angles)
 "$P" --config "$EXAMPLE" -d "$D1" stream "$T/sine.txt" >"$T/sine.out" 2>"$T/sine.err"; rc=$?
 [ $rc -eq 0 ] || { seq_ok=0; cat "$T/sine.err"; }
 after=$("$P" --config "$EXAMPLE" -d "$D1" angles)
-check "the stream printed one record per record" [ "$(wc -l <"$T/sine.out")" -eq 2000 ]
+# printed + skipped == records: real time skips a record whose time passed in a stall
+skipped=$(sed -n 's/.* \([0-9][0-9]*\) of [0-9][0-9]* records skipped.*/\1/p' "$T/sine.err")
+check "the stream printed one record per record (or skipped it in a stall)" \
+    [ $(($(wc -l <"$T/sine.out") + ${skipped:-0})) -eq 2000 ]
 w2=$(awk -v a="$(echo "$after" | col 7)" -v b="$(echo "$before" | col 7)" 'BEGIN{print a-b}')
 s1a=$(echo "$after" | col 1); s1b=$(echo "$before" | col 1)
 check "W2 moved 0.33..0.42 rad (moved $w2)" between "$w2" 0.33 0.42

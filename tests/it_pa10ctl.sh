@@ -35,6 +35,15 @@ failed=0
 ok()   { passed=$((passed + 1)); echo "ok   - $1"; }
 fail() { failed=$((failed + 1)); echo "FAIL - $1"; }
 check() { local name=$1; shift; if "$@"; then ok "$name"; else fail "$name"; fi; }
+# played OUT ERR N: N records, each printed (OUT) or skipped (the count in ERR's warning).
+# A real-time session skips a record whose time passed in a stall of the platform (the
+# stream is due by time), so on a loaded machine "printed + skipped == records" is the
+# robust form of "one record per record"; in virtual time none is skipped (it_pa10ctl_record).
+played() {
+    local skipped
+    skipped=$(sed -n 's/.* \([0-9][0-9]*\) of [0-9][0-9]* records skipped.*/\1/p' "$2" | head -n1)
+    [ $(($(wc -l <"$1") + ${skipped:-0})) -eq "$3" ]
+}
 
 # A process is running if it exists and is not a zombie (an exited session
 # whose parent, init here, has not reaped it yet counts as gone).
@@ -136,7 +145,8 @@ pa -d "$D1" stream "$T/sine.txt" >"$T/sine.out" 2>"$T/sine.err"; rc=$?
 check "stream of 2 s at 1 kHz exits 0" [ $rc -eq 0 ]
 [ $rc -eq 0 ] || cat "$T/sine.err"
 after=$(pa -d "$D1" angles)
-check "stream printed one angle record per record" [ "$(wc -l <"$T/sine.out")" -eq 2000 ]
+check "stream printed one angle record per record (or skipped it in a stall)" \
+    played "$T/sine.out" "$T/sine.err" 2000
 check "angle records have 7 numbers" awk 'NF!=7{exit 1}' "$T/sine.out"
 w2=$(awk -v a="$(echo "$after" | col 7)" -v b="$(echo "$before" | col 7)" 'BEGIN{print a-b}')
 s1a=$(echo "$after" | col 1); s1b=$(echo "$before" | col 1)
@@ -211,17 +221,25 @@ check "--pace slower than the setpoint timeout exits 2" rc_is 2 pa -d "$D1" stre
 check "--pace and --timed together exit 2" rc_is 2 pa -d "$D1" stream --pace 50 --timed "$T/two.txt"
 check "--pace 100 plays and exits 0" rc_is 0 pa -d "$D1" stream --pace 100 "$T/two.txt"
 printf '0.000 0 0 0 0 0 0 0.1\n0.050 0 0 0 0 0 0 0.1\n0.100 0 0 0 0 0 0 0\n' >"$T/timed.txt"
-pa -d "$D1" stream --timed "$T/timed.txt" >"$T/timed.out"; rc=$?
-check "--timed plays and prints one record per record" \
-    bash -c "[ $rc -eq 0 ] && [ \$(wc -l <'$T/timed.out') -eq 3 ]"
+pa -d "$D1" stream --timed "$T/timed.txt" >"$T/timed.out" 2>"$T/timed.err"; rc=$?
+timed_ok() { [ "$rc" -eq 0 ] && played "$T/timed.out" "$T/timed.err" 3; }
+check "--timed plays and prints one record per record (or skipped it in a stall)" timed_ok
 printf '0.000 0 0 0 0 0 0 0.1\n0.500 0 0 0 0 0 0 0.1\n' >"$T/gap.txt"
 pa -d "$D1" stream --timed "$T/gap.txt" >/dev/null 2>"$T/gap.err"; rc=$?
 check "--timed file with a gap longer than the timeout exits 1 naming line 2" \
     bash -c "[ $rc -eq 1 ] && grep -q 'gap.txt:2: ' '$T/gap.err'"
 printf '0.010 0 0 0 0 0 0 0\n0.005 0 0 0 0 0 0 0\n' >"$T/back.txt"
 check "--timed file with decreasing time exits 1" rc_is 1 pa -d "$D1" stream --timed "$T/back.txt"
-pa -d "$D1" stream --every 10 "$T/sine.txt" >"$T/every.out" 2>/dev/null
-check "--every 10 prints every 10th cycle (200 records)" [ "$(wc -l <"$T/every.out")" -eq 200 ]
+pa -d "$D1" stream --every 10 "$T/sine.txt" >"$T/every.out" 2>"$T/every.err"
+# one line in every 10 cycles of the stream's time: 200, less one for each 10-cycle span a
+# stall jumped over entirely (each takes 10 skipped records)
+every_ok() {
+    local n skipped
+    n=$(wc -l <"$T/every.out")
+    skipped=$(sed -n 's/.* \([0-9][0-9]*\) of [0-9][0-9]* records skipped.*/\1/p' "$T/every.err")
+    [ "$n" -le 200 ] && [ $((n * 10 + ${skipped:-0})) -ge 2000 ]
+}
+check "--every 10 prints every 10th cycle (200 records, fewer only by stalls)" every_ok
 check "--deg stream prints degrees" bash -c \
     "printf '0 0 0 0 0 0 0\n' | '$P' -d '$D1' --deg stream - | awk '{exit !(NF==7)}'"
 

@@ -12,8 +12,9 @@
  * one period, so nothing is ever skipped. Playback starts once
  * PREFILL_RECORDS or PREFILL_S worth of records are queued, or the input
  * ended. A record that arrives after its cycle (the client fell behind) is
- * applied at once and shifts the rest (counted as late cycles). At the end, the session commands zero (the arm
- * decelerates within the limits and holds) and answers once it stopped.
+ * applied at once and shifts the rest (counted as late cycles). At the
+ * end, the session commands zero (the arm decelerates within the limits
+ * and holds) and answers once it stopped.
  * If the streaming client disappears, the session just stops feeding: the
  * library's setpoint watchdog decelerates and holds.
  */
@@ -38,7 +39,7 @@ void sess_stream_clear(server_t *s)
     if (t->owner >= 0 && s->rec.on && s->rec.for_stream)
         sess_rec_stop(s); /* `stream --record`: the recording ends with the stream */
     t->owner = -1;
-    t->t0_set = false;
+    t->t0_set = t->printed_any = false;
     t->head = t->count = 0;
     t->playing = t->input_ended = t->stopping = t->applied_now = t->have_last = false;
 }
@@ -231,8 +232,8 @@ static void live_before(server_t *s)
 
 /*
  * Buffered: the index of the coming cycle, by time. The last cycle's time
- * on the transport's clock, in periods since the stream's first cycle,
- * plus one; at least one more than the last index (time only moves on).
+ * on the transport's clock, in whole periods since the stream's first
+ * cycle, plus one; at least one more than the last index (time only moves on).
  */
 static uint64_t next_index(server_t *s)
 {
@@ -241,8 +242,10 @@ static uint64_t next_index(server_t *s)
         return t->n; /* the first cycle: index 0, its time is taken after it */
     pa10_feedback_t fb;
     pa10_get_feedback(&s->arm, &fb);
+    /* floor: a cycle starts on its deadline or late, never early, so a late
+     * wake-up within a period keeps its index; a stall of k periods adds k */
     double periods = (double)(fb.time_ns - t->t0_ns) * s->rate * 1e-9;
-    uint64_t idx = (uint64_t)llround(periods) + 1;
+    uint64_t idx = (uint64_t)floor(periods) + 1;
     return idx > t->n ? idx : t->n + 1;
 }
 
@@ -349,7 +352,15 @@ void sess_stream_after(server_t *s)
             t->t0_ns = fb.time_ns; /* the stream's first cycle: time zero */
             t->t0_set = true;
         }
-        bool emit = t->every ? (t->played % t->every == 0) : t->applied_now;
+        /* every=N: once in every N cycles of the stream's time (buffered: its index less
+         * the cycles it was late; live: the cycles played) */
+        uint64_t at = t->live ? t->played : t->n - t->late;
+        bool emit = t->applied_now;
+        if (t->every) {
+            emit = !t->printed_any || at / t->every != t->printed_bucket;
+            t->printed_bucket = at / t->every;
+            t->printed_any = true;
+        }
         if (emit) {
             /* built in a fixed buffer: no allocation per record */
             double th[PA10_AXES];

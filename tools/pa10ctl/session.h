@@ -65,7 +65,9 @@ typedef struct stream {
                        * whose time had passed for a newer due one (an overrun, buffered) */
     uint64_t t0_ns;   /* buffered: the transport's time of the stream's first cycle */
     bool t0_set;
-    uint64_t played;  /* cycles played (for every=N) */
+    uint64_t played;  /* cycles played */
+    uint64_t printed_bucket; /* every=N: the last N-cycle bucket an angle record went out in */
+    bool printed_any;
     unsigned long every;
     srec_t q[SESS_QUEUE_CAP];
 } stream_t;
