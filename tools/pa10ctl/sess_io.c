@@ -285,8 +285,15 @@ void sess_flush_all(server_t *s)
             if (poll(&p, 1, 50) > 0)
                 write_conn(s, i);
         }
-        if (c->fd >= 0)
+        if (c->fd >= 0) {
+            /* what the client sent meanwhile is read first: a close with unread
+             * input would reset the connection instead of ending it */
+            char sink[4096];
+            shutdown(c->fd, SHUT_WR);
+            while (recv(c->fd, sink, sizeof sink, MSG_DONTWAIT) > 0) {
+            }
             sess_close_conn(s, i);
+        }
     }
 }
 

@@ -1,0 +1,111 @@
+"""A recording written by `pa10ctl record` (the session's output thread) read with pa10.read_recording."""
+import os
+import subprocess
+import threading
+
+import numpy as np
+import pytest
+
+import pa10
+
+DEVICE = "sim:?watchdog=100ms"  # a loaded machine may stall a real-time session
+
+
+def running(pid):
+    try:
+        with open("/proc/%d/stat" % pid) as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.fixture
+def ctl(pa10ctl, tmp_path, monkeypatch):
+    """Run pa10ctl on DEVICE in a private runtime directory; the session is
+    ended, then stopped by its PID if it is still there, whatever the test did."""
+    run = tmp_path / "run"
+    run.mkdir(mode=0o700)
+    monkeypatch.setenv("XDG_RUNTIME_DIR", str(run))
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
+    monkeypatch.setenv("PA10_CONFIG_SYSTEM", str(tmp_path / "none.conf"))
+    monkeypatch.delenv("PA10_DEVICE", raising=False)
+
+    def cmd(*args, stdin=None):
+        return subprocess.run([pa10ctl, "-d", DEVICE, "--log", str(tmp_path / "s.log")] +
+                              list(args), input=stdin, capture_output=True, text=True,
+                              timeout=60)
+    try:
+        yield cmd
+    finally:
+        pids = []
+        for f in (run / "pa10").glob("*.lock") if (run / "pa10").is_dir() else []:
+            try:
+                pids.append(int(f.read_text().split()[0]))
+            except (OSError, ValueError, IndexError):
+                pass
+        subprocess.run([pa10ctl, "-d", DEVICE, "end"], capture_output=True, timeout=60)
+        for pid in pids:
+            if running(pid):
+                os.kill(pid, 15)
+                for _ in range(300):
+                    if not running(pid):
+                        break
+                    threading.Event().wait(0.01)
+                if running(pid):
+                    os.kill(pid, 9)
+
+
+def wait_end_line(path):
+    for _ in range(1000):
+        if path.exists() and "# end rows=" in path.read_text():
+            return
+        threading.Event().wait(0.01)
+    pytest.fail("%s: no last line" % path)
+
+
+def test_pa10ctl_record_scenario(ctl, tmp_path):
+    path = tmp_path / "scenario.csv"
+    assert ctl("record", str(path)).returncode == 0
+    for c in ("reset", "init", "on"):
+        r = ctl(c)
+        assert r.returncode == 0, r.stderr
+    r = ctl("stream", "-", stdin="0 0 0 0 0 0 0.1\n" * 300)
+    assert r.returncode == 0, r.stderr
+    assert ctl("off").returncode == 0
+    stop = ctl("record", "stop")
+    assert stop.returncode == 0 and " 0 dropped" in stop.stdout
+    wait_end_line(path)
+
+    rec = pa10.read_recording(str(path))
+    n = len(rec)
+    assert n > 300 and rec.dropped == 0
+    assert "%s: %d rows, 0 dropped" % (path, n) in stop.stdout
+    assert (np.diff(rec.cycle) == 1).all()  # one row per cycle
+    assert rec.rate == 1000.0 and rec.soft_limit.shape == (7,)
+    assert rec.angle.shape == (n, 7) and rec.status.dtype == np.uint16
+    assert {"hold", "active"} <= set(rec.state)
+    active = rec.state == "active"
+    assert np.nanmax(rec.setpoint[active, 6]) == pytest.approx(0.1)
+    assert np.isnan(rec.setpoint[rec.state == "hold"]).all()
+    assert rec.command[active, 6].max() > 0.05
+    assert rec.angle[-1, 6] > 0.01  # W2 moved during the stream
+    assert (rec.fault == "none").all()
+
+
+def test_pa10ctl_record_every(ctl, tmp_path):
+    path = tmp_path / "every.csv"
+    assert ctl("reset").returncode == 0
+    assert ctl("--every", "5", "record", str(path)).returncode == 0
+    assert ctl("init").returncode == 0
+    assert ctl("record", "stop").returncode == 0
+    wait_end_line(path)
+    rec = pa10.read_recording(str(path))
+    assert len(rec) > 10 and (np.diff(rec.cycle) == 5).all()
+
+
+def test_end_line_must_match_the_rows(tmp_path):
+    cols = ",".join(pa10.recording.columns())
+    p = tmp_path / "bad.csv"
+    p.write_text("# pa10-recording 1\n" + cols + "\n# end rows=3 dropped=0\n")
+    with pytest.raises(ValueError):
+        pa10.read_recording(str(p))
