@@ -19,7 +19,7 @@
 #define HDR 4u
 #define MASK (SESS_RING_SIZE - 1)
 #define WRITER_STACK ((size_t)256 << 10)
-#define WRITER_IDLE_NS 2000000L /* the writer looks again after 2 ms when idle */
+#define WRITER_IDLE_NS 20000000L /* the writer looks again after 20 ms when idle (1 MiB holds seconds) */
 
 static size_t round4(size_t n)
 {
