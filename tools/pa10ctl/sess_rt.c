@@ -45,10 +45,22 @@ int sess_rt_setup(server_t *s, char *err, size_t cap)
 {
     char m[200];
     s->rt_warning[0] = '\0';
-    s->mem_locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
-    if (!s->mem_locked) {
+    /* Under a finite RLIMIT_MEMLOCK, MCL_FUTURE would make every later mapping
+     * beyond it fail (a thread's stack, the Modbus gateway's): then only what
+     * is mapped now is locked, and that is a warning too. */
+    struct rlimit rl;
+    bool future = geteuid() == 0 ||
+                  (getrlimit(RLIMIT_MEMLOCK, &rl) == 0 && rl.rlim_cur == RLIM_INFINITY);
+    int r = mlockall(MCL_CURRENT | (future ? MCL_FUTURE : 0));
+    int e = errno;
+    s->mem_locked = r == 0 && future;
+    if (r != 0) {
         snprintf(m, sizeof m, "memory not locked (mlockall: %s): a page fault can stall the cycle "
-                 "(raise `ulimit -l` or grant CAP_IPC_LOCK)", strerror(errno));
+                 "(raise `ulimit -l` or grant CAP_IPC_LOCK)", strerror(e));
+        warn_rt(s, m);
+    } else if (!future) {
+        snprintf(m, sizeof m, "only the memory mapped at start is locked (RLIMIT_MEMLOCK is "
+                 "finite; `ulimit -l unlimited` locks it all): a page fault can stall the cycle");
         warn_rt(s, m);
     }
     prefault_stack();
