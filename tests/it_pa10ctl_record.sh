@@ -191,7 +191,10 @@ check "serve --record: the file is complete when the session ends" \
     sh -c 'python3 "$1" "$2" 1 0 >/dev/null' sh "$T/check.py" "$T/serve.csv"
 
 # ---- locked memory and priority refused: a warning, or an error with --strict-rt --
-if [ "$(id -u)" -eq 0 ] && command -v setpriv >/dev/null && command -v prlimit >/dev/null; then
+# (AddressSanitizer makes mlockall a no-op that succeeds: no refusal to see there)
+if ldd "$P" 2>/dev/null | grep -q libasan; then
+    echo "skip - refused memory locking: $P is an AddressSanitizer build (its mlockall does nothing)"
+elif [ "$(id -u)" -eq 0 ] && command -v setpriv >/dev/null && command -v prlimit >/dev/null; then
     noprivs() { prlimit --memlock=0 --rtprio=0 setpriv --inh-caps=-all \
         --bounding-set=-ipc_lock,-sys_nice "$@"; }
     noprivs "$P" -d "$DR" --log "$T/w.log" reset >/dev/null 2>&1
@@ -215,6 +218,10 @@ fi
 "$P" -d "$DR" status --json >"$T/g.json"
 check "granted (or not): status --json says which, and a warning exactly when refused" \
     json "$T/g.json" '(d["realtime"]["memory_locked"] and d["realtime"]["priority"] == 20) == (d["realtime"]["warning"] is None) or exit(1)' >/dev/null
+
+for d in "$DV" "$DR" "$DS"; do "$P" -d "$d" end >/dev/null 2>&1; done
+check "no sanitizer report in the session logs" \
+    sh -c '! grep -l "ERROR: AddressSanitizer\|runtime error:\|LeakSanitizer" "$@"' sh "$T"/*.log
 
 echo "pa10ctl record: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]
