@@ -108,6 +108,14 @@ check "record stop prints the file and its counts" \
     grep -q "^$T/run.csv: [0-9]* rows, 0 dropped$" "$T/stop.out"
 check "record stop again: not recording" \
     grep -q 'not recording' <("$P" -d "$DR" record stop 2>&1)
+missing_dir() {
+    local out rc
+    out=$("$P" -d "$DR" record "$T/no/such/dir.csv" 2>&1); rc=$?
+    [ $rc -eq 1 ] && [[ $out == *"record $T/no/such/dir.csv: No such file or directory"* ]]
+}
+check "record into a missing directory fails (exit 1) naming the file" missing_dir
+check "record of a name with blanks is a usage error (exit 2)" \
+    test "$("$P" -d "$DR" record "a b.csv" >/dev/null 2>&1; echo $?)" -eq 2
 check "the last line arrives (written by the output thread)" \
     wait_for 10 grep -q '^# end rows=' "$T/run.csv"
 cat >"$T/check.py" <<'EOF'
