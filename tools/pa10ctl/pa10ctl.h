@@ -10,7 +10,9 @@
  *   paths.c    runtime directory, per-device socket and lock file
  *   server.c   the background session (`serve`): set-up, the cycle loop,
  *              shutdown; with sess_cmd.c (the request table), sess_stream.c
- *              (the stream scheduler) and sess_io.c (the socket), session.h
+ *              (the stream scheduler), sess_io.c (the socket), sess_rt.c
+ *              (real time, recording) and sess_ring.c (the output thread),
+ *              session.h
  *   client.c   talking to a session, starting one
  *   stream.c   `stream`: velocity records to the session, angles back
  *   output.c   status, angles and joint table as text and JSON

@@ -2,10 +2,12 @@
  * pa10ctl session (`pa10ctl serve`): owns the link to one device and runs
  * its cycle at the configured rate, forever, until `end` or a signal.
  *
- * One thread, one loop: every iteration is one pa10_cycle() (which waits
- * for the cycle's absolute deadline), then the pending service request is
- * checked with pa10_request_status(), the stream is fed, and the UNIX
- * socket is polled without blocking. About once a second the loop checks
+ * One cycle thread, one loop: every iteration is one pa10_cycle() (which
+ * waits for the cycle's absolute deadline), then the pending service
+ * request is checked with pa10_request_status(), the stream is fed, and
+ * the UNIX socket is polled without blocking. The cycle thread writes no
+ * file: its log, trace and recording go through a lock-free ring to an
+ * output thread (sess_ring.c). About once a second the loop checks
  * that the socket path is still the one it bound: a session whose socket
  * was removed or replaced can no longer be reached, so it ends the arm as
  * `end` would and exits. Nothing a client does can stop the
@@ -16,7 +18,9 @@
  *   ping | status [json] [deg] | angles [deg] | limits [json] [deg] | config
  *   reset | init | off | end | on | move-here | move-to A1..A7 (rad)
  *   flag 0|1|2 | brake-release CONFIRM
- *   stream every=N deg=0|1        then  r CYCLE V1..V7 ... and  fin CYCLE | abort
+ *   stream every=N deg=0|1 [live=1] [record=PATH record_every=N]
+ *                                 then  r CYCLE V1..V7 ... and  fin CYCLE | abort
+ *   record [every=N] PATH | record stop | stall MS (virtual time only)
  * A connection whose stream failed is closed once the error is sent: the
  * rest of what it sent is never read as requests.
  * Session to client:

@@ -6,6 +6,10 @@
  *                  bookkeeping of the one multi-cycle service request
  *   sess_stream.c  the stream scheduler (records queued, one applied per due cycle)
  *   sess_io.c      the UNIX socket: listen, accept, read, write, replies
+ *   sess_rt.c      locked memory and priority, the send-gap count, the
+ *                  recording's rows, the test stall
+ *   sess_ring.c    the output ring and its writer thread (sess_ring.h): log,
+ *                  trace and recording go to their files from there only
  *
  * The loop (server.c, ctl_serve) runs, per iteration:
  *   sess_stream_before()   apply the record due in this cycle
@@ -14,7 +18,8 @@
  *   sess_check_request()   progress of the pending service request
  *   ctl_modbus_cycle()     the Modbus gateway's mailbox, try-locked (modbus.h)
  *   --- after the cycle, outside its critical window ---
- *   trace flush, the socket-path watch, sess_poll_io() (accept, read, write)
+ *   sess_after_cycle()     the send-gap count, the recording's row (pushed)
+ *   the socket-path watch, sess_poll_io() (accept, read, write: non-blocking)
  */
 #ifndef PA10CTL_SESSION_H
 #define PA10CTL_SESSION_H
