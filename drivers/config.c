@@ -80,6 +80,7 @@ static const pa10_config_key_t arm_keys[] = {
     KEY("setpoint_timeout", PA10_CONFIG_DURATION, 0.002, 60, "s", O(setpoint_timeout)),
     REAL("reply_deadline", 0.05, 1, "fraction", O(reply_deadline)),
     KEY("missed_replies", PA10_CONFIG_UINT, 1, 100, "replies", O(missed_replies)),
+    KEY("link_timeout", PA10_CONFIG_DURATION, 0.001, 1, "s", O(limits.link_timeout)),
     KEY("brake_dwell", PA10_CONFIG_DURATION, 0, 10, "s", O(brake_dwell)),
     KEY("servo_on_dwell", PA10_CONFIG_DURATION, 0, 10, "s", O(servo_on_dwell)),
     KEY("servo_off_dwell", PA10_CONFIG_DURATION, 0, 10, "s", O(servo_off_dwell)),

@@ -16,8 +16,8 @@
 # from PyPI into a virtual environment: scripts/venv.sh.
 set -eu
 
-BUILD="build-essential pkg-config libinih-dev"
-TEST="libcmocka-dev valgrind python3 python3-venv locales man-db groff-base"
+BUILD="build-essential pkg-config libinih-dev libmodbus-dev"
+TEST="libcmocka-dev valgrind python3 python3-venv locales man-db groff-base mbpoll"
 BENCH="valgrind rt-tests python3"
 CI="clang gcc-arm-none-eabi libnewlib-arm-none-eabi stress-ng"
 

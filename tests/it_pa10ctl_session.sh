@@ -238,5 +238,5 @@ pa -d "$D2" end >/dev/null
 check "no sanitizer report in the session logs or the clients' messages" \
     bash -c "! grep -l 'runtime error\|AddressSanitizer\|LeakSanitizer' '$T'/*.log '$T'/*.err 2>/dev/null"
 
-echo "pa10ctl session: $passed passed, $failed failed"
+echo "pa10ctl-session: $passed passed, $failed failed"
 [ $failed -eq 0 ]

@@ -413,7 +413,8 @@ static void test_key_list_matches_doc(void **state)
     (void)state;
     static const char *const doc[] = {
         "arm.device", "arm.rate", "arm.variant", "arm.standby", "arm.init_speed",
-        "arm.setpoint_timeout", "arm.reply_deadline", "arm.missed_replies", "arm.brake_dwell",
+        "arm.setpoint_timeout", "arm.reply_deadline", "arm.missed_replies", "arm.link_timeout",
+        "arm.brake_dwell",
         "arm.servo_on_dwell", "arm.servo_off_dwell", "arm.hold_gain", "arm.hold_speed",
         "arm.speed_scale", "arm.servo_off_word", "arm.trailer_word", "arm.axis_base",
         "sim.params", "sim.watchdog", "sim.lag", "sim.brake_engage_delay",
@@ -423,19 +424,19 @@ static void test_key_list_matches_doc(void **state)
         "pa10-sim.state_file", "pa10-sim.fault", "pa10-sim.priority", "pa10-sim.duration",
         "pa10-sim.quiet"};
     const unsigned ndoc = (unsigned)(sizeof doc / sizeof doc[0]);
-    /* 17 [arm] + 4 per axis x 7 + 7 [sim] + 3 [session] + 2 [udp] + 3 [serial]
-     * + 7 [pa10-sim] = 67 */
-    assert_int_equal(ndoc + 4 * PA10_AXES, 67);
+    /* 18 [arm] + 4 per axis x 7 + 7 [sim] + 3 [session] + 2 [udp] + 3 [serial]
+     * + 7 [pa10-sim] = 68 */
+    assert_int_equal(ndoc + 4 * PA10_AXES, 68);
     /* the library's own: all but [session] and [pa10-sim], which the programs register */
-    assert_int_equal(pa10_config_key_count(), 67 - 3 - 7);
+    assert_int_equal(pa10_config_key_count(), 68 - 3 - 7);
     pa10_config_t c;
     assert_int_equal(config_init(&c), 0);
-    assert_int_equal(pa10_config_keys(&c), 67);
+    assert_int_equal(pa10_config_keys(&c), 68);
     assert_true(pa10_config_keys(&c) <= PA10_CONFIG_KEYS);
     /* listed in the doc's order: [session] before [udp], [pa10-sim] last */
     for (unsigned i = 0; i < ndoc; i++) {
         char n[64], v[300], o[300];
-        unsigned at = i < 17 ? i : i + 4 * PA10_AXES;
+        unsigned at = i < 18 ? i : i + 4 * PA10_AXES;
         assert_int_equal(pa10_config_describe(&c, at, n, sizeof n, v, sizeof v, o, sizeof o), 0);
         assert_string_equal(n, doc[i]);
         assert_int_equal(pa10_config_index(&c, doc[i]), (int)at);
@@ -455,7 +456,7 @@ static void test_key_list_matches_doc(void **state)
             assert_string_equal(o, "default");
         }
     }
-    assert_int_equal(pa10_config_describe(&c, 67, name, sizeof name, v, sizeof v, o, sizeof o),
+    assert_int_equal(pa10_config_describe(&c, 68, name, sizeof name, v, sizeof v, o, sizeof o),
                      PA10_EINVAL);
     assert_int_equal(pa10_config_describe(NULL, 0, name, sizeof name, v, sizeof v, o, sizeof o),
                      PA10_EINVAL);

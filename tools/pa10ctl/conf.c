@@ -20,6 +20,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "modbus.h"
 #include "pa10ctl.h"
 #include "../pa10-sim/settings.h"
 
@@ -36,9 +37,11 @@ typedef struct session_settings {
     char runtime_dir[PA10_CONFIG_PATH_MAX]; /* "" until set */
     char trace[PA10_CONFIG_PATH_MAX];
     int priority; /* SCHED_FIFO priority of a session, 0 = normal */
+    bool strict_rt;
 } session_settings_t;
 
 static session_settings_t session;
+static ctl_modbus_settings_t modbus;
 static pa10sim_settings_t sim_settings; /* shown by `config`: what pa10-sim reads */
 
 /* Defaults, then the sections pa10ctl reads: [session], and [pa10-sim] to show it. */
@@ -49,16 +52,28 @@ static int register_sections(pa10_config_t *c)
         {"runtime_dir", PA10_CONFIG_TEXT, 0, 0, "path", F(runtime_dir), NULL, NULL, NULL},
         {"trace", PA10_CONFIG_TEXT, 0, 0, "path", F(trace), NULL, NULL, NULL},
         {"priority", PA10_CONFIG_INT, 0, 99, "", F(priority), NULL, NULL, NULL},
+        {"strict_rt", PA10_CONFIG_BOOL, 0, 1, "", F(strict_rt), NULL, NULL, NULL},
     };
 #undef F
-    static const pa10_config_section_t sec = {"session", "udp", keys, 3, &session,
+#define M(f) offsetof(ctl_modbus_settings_t, f)
+    static const pa10_config_key_t mkeys[] = { /* docs/modbus.md */
+        {"listen", PA10_CONFIG_TEXT, 0, 0, "URI", M(listen), NULL, NULL, NULL},
+        {"motion", PA10_CONFIG_BOOL, 0, 1, "", M(motion), NULL, NULL, NULL},
+        {"unit", PA10_CONFIG_INT, 1, 247, "", M(unit), NULL, NULL, NULL},
+    };
+#undef M
+    static const pa10_config_section_t sec = {"session", "udp", keys, 4, &session,
                                               sizeof session};
+    static const pa10_config_section_t msec = {"modbus", NULL, mkeys, 3, &modbus,
+                                               sizeof modbus};
     static pa10_config_section_t simsec;
     memset(&session, 0, sizeof session);
     session.priority = 20;
+    memset(&modbus, 0, sizeof modbus);
+    modbus.unit = 1;
     simsec = pa10sim_section(&sim_settings);
     if (pa10_config_init(c) != 0 || pa10_config_register(c, &sec) != 0 ||
-        pa10_config_register(c, &simsec) != 0)
+        pa10_config_register(c, &simsec) != 0 || pa10_config_register(c, &msec) != 0)
         return -1;
     return 0;
 }
@@ -161,6 +176,8 @@ int ctl_config_resolve(ctl_opts_t *o, unsigned flags)
     o->trace = is_set(c, "session.trace") ? session.trace : NULL;
     o->priority = session.priority;
     o->priority_set = is_set(c, "session.priority");
+    o->strict_rt = o->strict_rt || session.strict_rt;
+    o->modbus = &modbus;
     o->runtime_dir = NULL;
     char at[ORIGIN_MAX], at2[ORIGIN_MAX];
     int i = ctl_config_index(c, "session.runtime_dir");

@@ -18,6 +18,7 @@
  * session command zero (the arm decelerates and holds), exit 1.
  */
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <poll.h>
 #include <stdio.h>
@@ -154,7 +155,10 @@ static int session_line(streamer_t *s, const char *line)
         int k = sscanf(line, "ok applied=%llu late=%llu dropped=%lu skipped=%llu", &applied, &late,
                        &dropped, &skipped);
         if (k == 4 && skipped)
-            ctl_warn("live: %llu of %llu records superseded by newer ones before their cycle",
+            ctl_warn(s->o->live ? "live: %llu of %llu records superseded by newer ones before "
+                                  "their cycle"
+                                : "%llu of %llu records skipped: their time had passed when the "
+                                  "session got to them (a stall; `pa10ctl status` shows stalls)",
                      skipped, skipped + applied);
         if (k >= 3) {
             if (late)
@@ -182,9 +186,16 @@ static int session_line(streamer_t *s, const char *line)
 /* Accept the stream: the session's rate and timeout, and the hold per record. */
 static int handshake(streamer_t *s)
 {
-    char req[64];
-    snprintf(req, sizeof req, "stream every=%lu deg=%d%s\n", s->o->every, s->o->deg ? 1 : 0,
-             s->o->live ? " live=1" : "");
+    char req[PATH_MAX + 128], rec[PATH_MAX + 64] = "";
+    if (s->o->record) {
+        char path[PATH_MAX];
+        if (ctl_record_path(s->o->record, path, sizeof path) != 0)
+            return CTL_EXIT_USAGE;
+        snprintf(rec, sizeof rec, " record=%s record_every=%lu", path,
+                 s->o->every_set ? s->o->every : 1ul);
+    }
+    snprintf(req, sizeof req, "stream every=%lu deg=%d%s%s\n", s->o->every, s->o->deg ? 1 : 0,
+             s->o->live ? " live=1" : "", rec);
     sb_puts(&s->out, req);
     if (ctl_write_all(s->conn.fd, s->out.p, s->out.len) != 0) {
         ctl_err("stream: the session closed the connection");
