@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include <pa10/fault.h>
+#include <pa10/lockstep.h>
 #include <pa10/serial.h>
 #include <pa10/sim_link.h>
 #include <pa10/udp.h>
@@ -23,6 +24,7 @@ static const struct driver {
 } drivers[] = {
     {"sim", pa10_sim_link_open},
     {"fault", pa10_fault_open},
+    {"lockstep", pa10_lockstep_open},
     {"udp", pa10_udp_open},
     {"serial", pa10_serial_open},
 };
