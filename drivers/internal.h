@@ -68,6 +68,14 @@ struct timespec pa10_ns_to_timespec(uint64_t ns);
 int pa10_transport_open_uri(pa10_t *arm, void *storage, size_t size, const char *uri,
                             const pa10_transport_ops_t **ops);
 
+/**
+ * Split HOST:PORT or [IPV6]:PORT in [p, end) into NUL-terminated `host` and
+ * `port` (decimal, 0..65535, also in *portnum). Returns 0, or PA10_EURI with
+ * a static reason in *why (drivers/hostport.c).
+ */
+int pa10_split_hostport(const char *p, const char *end, char *host, size_t hcap, char *port,
+                        size_t pcap, unsigned long *portnum, const char **why);
+
 /** True when serial: can run at this line rate on this platform. */
 bool pa10_serial_baud_supported(unsigned long baud);
 

@@ -182,44 +182,11 @@ static int split_authority(pa10_t *arm, const char *rest, char *host, size_t hca
     const char *p = rest + 2;
     const char *q = strchr(p, '?');
     const char *end = q ? q : p + strlen(p);
-    const char *hb, *he, *colon;
-    if (*p == '[') {
-        hb = p + 1;
-        he = memchr(hb, ']', (size_t)(end - hb));
-        if (!he || he + 1 >= end || he[1] != ':') {
-            pa10_uri_error(arm, "want udp://[IPV6]:PORT", NULL, "udp");
-            return PA10_EURI;
-        }
-        colon = he + 1;
-    } else {
-        colon = NULL;
-        for (const char *c = p; c < end; c++)
-            if (*c == ':')
-                colon = c;
-        hb = p;
-        he = colon;
-        if (!colon || memchr(hb, ':', (size_t)(he - hb))) {
-            pa10_uri_error(arm, "want udp://HOST:PORT (an IPv6 address goes in [brackets])",
-                           NULL, "udp");
-            return PA10_EURI;
-        }
-    }
-    size_t hl = (size_t)(he - hb), pl = (size_t)(end - colon - 1);
-    if (hl == 0 || hl >= hcap || pl == 0 || pl >= pcap) {
-        pa10_uri_error(arm, "missing or too long host or port", NULL, "udp");
-        return PA10_EURI;
-    }
-    memcpy(host, hb, hl);
-    host[hl] = '\0';
-    memcpy(port, colon + 1, pl);
-    port[pl] = '\0';
+    const char *why = NULL;
     unsigned long v = 0;
-    for (size_t i = 0; i < pl; i++) {
-        if (port[i] < '0' || port[i] > '9' || v > 65535) {
-            v = 70000;
-            break;
-        }
-        v = v * 10 + (unsigned long)(port[i] - '0');
+    if (pa10_split_hostport(p, end, host, hcap, port, pcap, &v, &why)) {
+        pa10_uri_error(arm, why, NULL, "udp");
+        return PA10_EURI;
     }
     if (v < 1 || v > 65535) {
         snprintf(arm->detail, sizeof arm->detail, "bad port '%.20s' for udp: (want 1..65535)",
