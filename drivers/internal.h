@@ -76,6 +76,12 @@ int pa10_transport_open_uri(pa10_t *arm, void *storage, size_t size, const char 
 int pa10_split_hostport(const char *p, const char *end, char *host, size_t hcap, char *port,
                         size_t pcap, unsigned long *portnum, const char **why);
 
+/**
+ * Parse "A,A,A,A,A,A,A" (`len` bytes, degrees, S1..W2) into radians; `out`
+ * is written only on success. Returns 0 or PA10_EURI (drivers/angles.c).
+ */
+int pa10_parse_angles(const char *s, size_t len, double out[PA10_AXES]);
+
 /** True when serial: can run at this line rate on this platform. */
 bool pa10_serial_baud_supported(unsigned long baud);
 

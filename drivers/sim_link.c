@@ -119,30 +119,6 @@ static const pa10_transport_ops_t sim_ops = {
     .reopen = sim_reopen,
 };
 
-static int parse_angles(const pa10_uri_opt_t *o, double out[PA10_AXES])
-{
-    char buf[256];
-    if (o->vlen == 0 || o->vlen >= sizeof buf)
-        return PA10_EURI;
-    memcpy(buf, o->val, o->vlen);
-    buf[o->vlen] = '\0';
-    const char *p = buf;
-    for (int i = 0; i < PA10_AXES; i++) {
-        char *e;
-        double v = strtod(p, &e);
-        if (e == p || !isfinite(v))
-            return PA10_EURI;
-        out[i] = v * (3.14159265358979323846 / 180.0);
-        p = e;
-        if (i < PA10_AXES - 1) {
-            if (*p != ',')
-                return PA10_EURI;
-            p++;
-        }
-    }
-    return *p ? PA10_EURI : PA10_OK;
-}
-
 /* The options of a sim: URI, as parsed. */
 typedef struct sim_opts {
     sim_link_t *s;
@@ -184,7 +160,7 @@ static int sim_option(void *ctx, const pa10_uri_opt_t *o)
         e = pa10_uri_duration(o, 0.0, 1.0, &so->lag);
         so->has_lag = true;
     } else if (pa10_uri_key_is(o, "angles")) {
-        e = parse_angles(o, so->start.angle);
+        e = pa10_parse_angles(o->val, o->vlen, so->start.angle);
     } else if (pa10_uri_key_is(o, "extended")) {
         e = pa10_uri_bool(o, &so->ext);
         so->has_ext = true;
