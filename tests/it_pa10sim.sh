@@ -5,11 +5,25 @@
 # Every daemon is started with --ready-file and the script polls for that
 # file (never a fixed sleep), talks to it with a host program built from
 # tests/it_pa10sim_host.c against $O/libpa10.a, stops it by its PID with
-# SIGTERM and reads the state file it writes on exit. Real-time runs use
-# --watchdog 50ms (a loaded machine must not trip the model); one test
-# shows the default 6 ms watchdog trips when the host stops cycling. The
-# daemons ask for SCHED_FIFO (--priority; only a warning without the right)
-# so that a busy machine does not delay their replies.
+# SIGTERM and reads the state file it writes on exit.
+#
+# Every test that counts lost, late, malformed or out-of-sequence replies,
+# or checks the position reached after streaming, runs with both sides on
+# simulated time: the daemon with --lockstep (one host period per command
+# received) and the host through lockstep:URI (a simulated clock whose reply
+# deadlines are simulated too). What is late or lost is then decided by the
+# injector alone, never by the load of the machine: the only wall-clock
+# wait left is the host's grace for a reply, LS_GRACE, 0.5 s here: tens of
+# times the worst scheduling delay of a loaded 2-core machine (a few tens of
+# ms with every core busy), and small enough that the replies each test
+# drops on purpose (each costs one grace) keep the script near a minute.
+#
+# The tests that must run in real time (a cut link, the watchdog, the
+# daemon's own behaviour) assert states and bounds that hold on any load.
+# Real-time runs use --watchdog 50ms (a loaded machine must not trip the
+# model); one test shows the default 6 ms watchdog trips when the host
+# stops cycling. The daemons ask for SCHED_FIFO (--priority; only a warning
+# without the right) so that a busy machine does not delay their replies.
 set -u
 cd "$(dirname "$0")/.." || exit 1
 
@@ -25,6 +39,7 @@ TMP=$(mktemp -d "${TMPDIR:-/tmp}/it_pa10sim.XXXXXX")
 # No configuration file of this machine or user may change what is tested.
 export XDG_CONFIG_HOME=$TMP/config
 export PA10_CONFIG_SYSTEM=$TMP/no-system.conf
+LS_GRACE=500ms
 cleanup() {
     for p in "${pids[@]}"; do
         kill -TERM "$p" 2>/dev/null
@@ -143,14 +158,14 @@ for kind in udp pty; do
     name=scenario_$kind
     listen=udp://127.0.0.1:0
     [ $kind = pty ] && listen=pty
-    start_sim $name --listen $listen --watchdog 50ms || continue
+    start_sim $name --listen $listen --watchdog 50ms --lockstep=1ms || continue
     case $kind in
     udp) check_str "$name: ready file names a udp URI" "${SIM_URI%%:*}" udp ;;
     pty) check_str "$name: ready file names a serial pty" "${SIM_URI%%/pts/*}" serial:/dev ;;
     esac
     grep -qx "ready $SIM_URI" "$TMP/$name.out" && ok "$name: 'ready URI' on stdout" ||
         bad "$name: no 'ready $SIM_URI' line on stdout"
-    host $name scenario "$SIM_URI" 1000 10
+    host $name scenario "lockstep:$SIM_URI#grace=$LS_GRACE" 1000 10
     check "$name: reset, init, on, stream, off, end all succeed at 1 kHz" "HOST_RC == 0" \
         "$TMP/$name.host" "$TMP/$name.host.err"
     check_str "$name: host ends ENDED" "${h_state:-}" ended
@@ -165,6 +180,8 @@ for kind in udp pty; do
         bad "$name: model S1 $d_s1, host S1 ${h_s1:-?}"; fi
     check "$name: every command the host sent reached the model" \
         "${d_commands:-0} == ${h_exchanges:-1}"
+    check "$name: in lock step nothing is late or lost" \
+        "${h_lost:-1} + ${h_late:-1} + ${h_out_of_seq:-1} + ${h_malformed:-1} == 0"
     if [ $kind = pty ]; then
         check "$name: no frame the host sent failed its CRC" \
             "${d_crc_errors:-1} + ${d_framing_errors:-1} == 0"
@@ -187,15 +204,17 @@ if start_sim $name --listen pty --watchdog 50ms; then
 fi
 
 # ---- faults injected on the device side: the host counts them ------------------
-# The host runs at 100 Hz (forced) with 20 missing replies allowed, so an
-# 8 ms reply deadline leaves no room for timing noise in the counts.
+# Lock step at 100 Hz (forced): the daemon's time advances 10 ms per command,
+# the host's reply deadline is 8 ms of simulated time; 20 missing replies in
+# a row are allowed.
 
 # fault NAME LISTEN OPTS: run the `faults` host scenario against a daemon
 # injecting OPTS; leaves h_* and d_* loaded.
 fault() {
     local name=$1 listen=$2 opts=$3
-    start_sim "$name" --listen "$listen" --watchdog 50ms --fault "$opts" || return 1
-    host "$name" faults "$SIM_URI" 100 20
+    start_sim "$name" --listen "$listen" --watchdog 50ms --fault "$opts" --lockstep=10ms ||
+        return 1
+    host "$name" faults "lockstep:$SIM_URI#grace=$LS_GRACE" 100 20
     stop_sim "$name"
     check "$name: the host ran and printed its statistics" \
         "HOST_RC == 0 && ${h_cycles:-0} > 0" "$TMP/$name.host.err"
@@ -241,9 +260,17 @@ if fault udp_delay_long udp://127.0.0.1:0 'delay=25ms&delayp=0.05&seed=7'; then
 fi
 if fault udp_delay_short udp://127.0.0.1:0 'delay=3ms&seed=8'; then
     check "udp_delay_short: every reply delayed 3 ms, within the 8 ms deadline: none lost" \
-        "${h_lost:-1} == 0 && ${d_fault_delayed:-0} == ${h_exchanges:-1}"
-    check "udp_delay_short: the round trip shows it (${h_worst_rtt_us:-?} us >= 3000)" \
-        "${h_worst_rtt_us:-0} >= 3000"
+        "${h_lost:-1} == 0 && ${h_late:-1} == 0 && ${d_fault_delayed:-0} == ${h_exchanges:-1}"
+fi
+# In real time the delay shows in the round trip: a lower bound, which load
+# can only make longer. (Counts are not asserted here: they are the lock-step
+# runs' business.)
+name=udp_delay_rtt
+if start_sim $name --listen udp://127.0.0.1:0 --watchdog 50ms --fault 'delay=3ms&seed=8'; then
+    host $name faults "$SIM_URI" 100 20
+    stop_sim $name
+    check "$name: the round trip shows the 3 ms delay (${h_worst_rtt_us:-?} us >= 3000)" \
+        "${h_worst_rtt_us:-0} >= 3000" "$TMP/$name.host"
 fi
 if fault udp_truncate udp://127.0.0.1:0 'truncate=0.1&seed=9'; then
     check "udp_truncate: replies were cut short" "${d_fault_truncated:-0} > 0"
@@ -437,8 +464,8 @@ rm -f "$XDG_CONFIG_HOME/pa10/pa10.conf"
 printf '[pa10-sim]\nlisten = udp://127.0.0.1:0\nfault = drop=0.1&seed=3\n[sim]\nwatchdog = 0.05\n' \
     >"$TMP/fault.conf"
 name=config_fault
-if start_sim $name --config "$TMP/fault.conf"; then
-    host $name faults "$SIM_URI" 100 20
+if start_sim $name --config "$TMP/fault.conf" --lockstep=10ms; then
+    host $name faults "lockstep:$SIM_URI#grace=$LS_GRACE" 100 20
     stop_sim $name
     check "$name: [pa10-sim] fault from the file: replies dropped, each lost on the host" \
         "${d_fault_dropped:-0} > 0 && ${h_lost:-0} == ${d_fault_dropped:-1}" \
@@ -470,7 +497,8 @@ check "config: a bad value on the command line is still a usage error (2)" "$? =
 
 if [ -x "$CTL" ]; then
     name=pa10ctl_udp
-    if start_sim $name --listen udp://127.0.0.1:0 --watchdog 50ms; then
+    # Each one-shot pa10ctl command opens the link from a new port: --any-peer.
+    if start_sim $name --listen udp://127.0.0.1:0 --watchdog 50ms --any-peer; then
         export XDG_RUNTIME_DIR=$TMP/xdg
         mkdir -p -m 700 "$XDG_RUNTIME_DIR"
         # 500 Hz: one record per cycle, so 500 records are one second. A real-time

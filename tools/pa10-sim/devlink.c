@@ -65,17 +65,44 @@ static int dev_reopen(void *st)
     return PA10_OK;
 }
 
+/* Lock step: the fault injector's delays run on the daemon's simulated time,
+ * which only the commands received move (sleeping cannot advance it). */
+static uint64_t dev_clock_now(void *ctx)
+{
+    return *((const sim_devlink_t *)ctx)->clock_ns;
+}
+
+static int dev_clock_sleep(void *ctx, uint64_t t)
+{
+    (void)ctx;
+    (void)t;
+    return PA10_OK;
+}
+
+static int dev_clock(void *st, pa10_clock_t *clk)
+{
+    sim_devlink_t *d = st;
+    if (!d->clock_ns)
+        return PA10_ENOTSUP; /* real time: the host's monotonic clock */
+    clk->now = dev_clock_now;
+    clk->sleep_until = dev_clock_sleep;
+    clk->ctx = d;
+    return PA10_OK;
+}
+
 const pa10_transport_ops_t sim_devlink_ops = {
     .name = "pa10-sim-device",
     .send = dev_send,
     .recv = dev_recv,
     .close = dev_close,
     .reopen = dev_reopen,
+    .clock = dev_clock,
 };
 
-void sim_devlink_init(sim_devlink_t *d, pa10_sim_t *model, bool crc)
+void sim_devlink_init(sim_devlink_t *d, pa10_sim_t *model, bool crc, const uint64_t *clock_ns)
 {
     memset(d, 0, sizeof *d);
+    d->clock_ns = clock_ns;
     d->model = model;
     d->crc = crc;
     d->open = true;

@@ -1,0 +1,239 @@
+/*
+ * pa10-sim: the listening side, UDP or a pseudo-terminal.
+ *
+ * UDP: one payload per datagram. A session is bound to its first peer
+ * (address and port): datagrams from any other source are refused (neither
+ * handed to the model nor answered) and counted, so no other local process
+ * can drive the cabinet in the middle of a session. The binding ends when
+ * the peer's last command was E (end) and it then stayed silent for
+ * E_SILENCE_NS (a host's reset after end reopens from a new port), or when
+ * it has been silent for --peer-idle (a host that vanished without E);
+ * --any-peer answers every sender (each datagram to its sender).
+ */
+#include <errno.h>
+#include <fcntl.h>
+#include <netdb.h>
+#include <netinet/in.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include "../../drivers/internal.h"
+#include "pa10sim.h"
+
+/* After the bound peer's E, this much silence frees the session for a new peer. */
+#define E_SILENCE_NS 2000000u
+
+/* A listen URI that cannot be served: a usage error from the command line, else 1. */
+static int bad_listen(const daemon_t *d, const char *spec, const char *what)
+{
+    if (d->cfg.listen_code == 2)
+        return fail_usage("--listen: '%s' %s", spec, what);
+    fprintf(stderr, PROG ": pa10-sim.listen: '%s' %s\n", spec, what);
+    return 1;
+}
+
+static int bind_first(const struct addrinfo *res, const char *spec)
+{
+    int fd = -1, err = 0;
+    for (const struct addrinfo *ai = res; ai; ai = ai->ai_next) {
+        fd = socket(ai->ai_family, ai->ai_socktype | SOCK_NONBLOCK | SOCK_CLOEXEC,
+                    ai->ai_protocol);
+        if (fd < 0) {
+            err = errno;
+            continue;
+        }
+        if (bind(fd, ai->ai_addr, ai->ai_addrlen) == 0)
+            return fd;
+        err = errno;
+        close(fd);
+        fd = -1;
+    }
+    fprintf(stderr, PROG ": cannot bind %s: %s\n", spec, strerror(err));
+    return -1;
+}
+
+int open_udp(daemon_t *d, const char *spec)
+{
+    char host[128], port[16];
+    const char *p = spec + strlen("udp://"), *why = NULL;
+    unsigned long pn;
+    if (pa10_split_hostport(p, p + strlen(p), host, sizeof host, port, sizeof port, &pn, &why))
+        return bad_listen(d, spec, why);
+    struct addrinfo hints, *res;
+    memset(&hints, 0, sizeof hints);
+    hints.ai_family = AF_UNSPEC;
+    hints.ai_socktype = SOCK_DGRAM;
+    hints.ai_flags = AI_PASSIVE | AI_NUMERICSERV;
+    int g = getaddrinfo(host, port, &hints, &res);
+    if (g) {
+        fprintf(stderr, PROG ": --listen: cannot resolve '%s': %s\n", host, gai_strerror(g));
+        return 1;
+    }
+    int fd = bind_first(res, spec);
+    freeaddrinfo(res);
+    if (fd < 0)
+        return 1;
+    struct sockaddr_storage ss;
+    socklen_t sl = sizeof ss;
+    getsockname(fd, (struct sockaddr *)&ss, &sl);
+    const bool v6 = ss.ss_family == AF_INET6;
+    unsigned bound = ntohs(v6 ? ((struct sockaddr_in6 *)&ss)->sin6_port
+                              : ((struct sockaddr_in *)&ss)->sin_port);
+    snprintf(d->uri, sizeof d->uri, v6 ? "udp://[%s]:%u" : "udp://%s:%u", host, bound);
+    d->sock = fd;
+    return 0;
+}
+
+int open_pty(daemon_t *d)
+{
+    int m = posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+    if (m < 0 || grantpt(m) || unlockpt(m) || ptsname_r(m, d->slave, sizeof d->slave)) {
+        fprintf(stderr, PROG ": cannot create a pseudo-terminal: %s\n", strerror(errno));
+        if (m >= 0)
+            close(m);
+        return 1;
+    }
+    d->master = m;
+    /* Hold the slave open, so the master never sees a hang-up between host
+     * sessions, and put it in raw mode (8N1, no processing). */
+    int s = open(d->slave, O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+    if (s < 0) {
+        fprintf(stderr, PROG ": cannot open %s: %s\n", d->slave, strerror(errno));
+        return 1;
+    }
+    struct termios t;
+    if (tcgetattr(s, &t) == 0) {
+        cfmakeraw(&t);
+        t.c_cflag |= CLOCAL | CREAD;
+        t.c_cc[VMIN] = 0;
+        t.c_cc[VTIME] = 0;
+        tcsetattr(s, TCSANOW, &t);
+    }
+    if (tcgetattr(m, &t) == 0) {
+        cfmakeraw(&t);
+        tcsetattr(m, TCSANOW, &t);
+    }
+    d->slave_hold = s;
+    pa10_frame_decoder_init(&d->dec);
+    snprintf(d->uri, sizeof d->uri, "serial:%s", d->slave);
+    return 0;
+}
+
+/* Put one reply (or reply ‖ CRC on a serial line) on the wire. */
+void emit(daemon_t *d, const uint8_t *buf, size_t n)
+{
+    if (d->sock >= 0) {
+        if (!d->peerlen)
+            return;
+        ssize_t w = sendto(d->sock, buf, n, 0, (struct sockaddr *)&d->peer, d->peerlen);
+        if (w == (ssize_t)n)
+            d->tx_units++;
+        else
+            d->tx_errors++;
+        return;
+    }
+    uint8_t fr[PA10_FRAME_WIRE_MAX + 4];
+    fr[0] = PA10_FRAME_DELIM;
+    int c = pa10_cobs_encode(buf, n, fr + 1, sizeof fr - 2);
+    if (c < 0) {
+        d->tx_errors++;
+        return;
+    }
+    fr[1 + c] = PA10_FRAME_DELIM;
+    size_t len = (size_t)c + 2, off = 0;
+    while (off < len) {
+        ssize_t w = write(d->master, fr + off, len - off);
+        if (w > 0) {
+            off += (size_t)w;
+        } else if (w < 0 && errno == EINTR) {
+            continue;
+        } else {
+            d->tx_errors++; /* nobody reads the line: the frame is lost */
+            return;
+        }
+    }
+    d->tx_units++;
+}
+
+static bool same_peer(const struct sockaddr_storage *a, const struct sockaddr_storage *b)
+{
+    if (a->ss_family != b->ss_family)
+        return false;
+    if (a->ss_family == AF_INET) {
+        const struct sockaddr_in *x = (const void *)a, *y = (const void *)b;
+        return x->sin_port == y->sin_port && x->sin_addr.s_addr == y->sin_addr.s_addr;
+    }
+    if (a->ss_family == AF_INET6) {
+        const struct sockaddr_in6 *x = (const void *)a, *y = (const void *)b;
+        return x->sin6_port == y->sin6_port &&
+               !memcmp(&x->sin6_addr, &y->sin6_addr, sizeof x->sin6_addr);
+    }
+    return false;
+}
+
+/* May `from` talk to the cabinet now? Binds the session to it if it is free. */
+static bool accept_peer(daemon_t *d, const struct sockaddr_storage *from, socklen_t fl)
+{
+    uint64_t now = pa10_mono_ns();
+    if (d->peerlen && same_peer(&d->peer, from)) {
+        d->peer_last = now;
+        return true;
+    }
+    if (d->peerlen && !d->cfg.any_peer) {
+        uint64_t quiet = now - d->peer_last;
+        bool over = quiet >= d->cfg.peer_idle_ns || (d->peer_ended && quiet >= E_SILENCE_NS);
+        if (!over) {
+            d->refused++;
+            return false;
+        }
+    }
+    d->peer = *from;
+    d->peerlen = fl;
+    d->peer_last = now;
+    d->peer_ended = false;
+    d->peers++;
+    return true;
+}
+
+void serve_udp(daemon_t *d)
+{
+    for (;;) {
+        uint8_t buf[PA10_LEN_MAX + 1];
+        struct sockaddr_storage from;
+        socklen_t fl = sizeof from;
+        memset(&from, 0, sizeof from);
+        ssize_t n = recvfrom(d->sock, buf, sizeof buf, MSG_TRUNC, (struct sockaddr *)&from, &fl);
+        if (n < 0)
+            return; /* EAGAIN: all read */
+        if (!accept_peer(d, &from, fl))
+            continue;
+        if (n == 0 || (size_t)n > PA10_LEN_MAX) {
+            d->oversize++;
+            continue;
+        }
+        d->peer_ended = n >= 2 && buf[1] == 'E';
+        handle_command(d, buf, (size_t)n);
+    }
+}
+
+void serve_pty(daemon_t *d)
+{
+    uint8_t buf[512];
+    for (;;) {
+        ssize_t n = read(d->master, buf, sizeof buf);
+        if (n <= 0)
+            return;
+        for (ssize_t i = 0; i < n; i++) {
+            const uint8_t *p;
+            size_t len;
+            if (pa10_frame_decode_byte(&d->dec, buf[i], &p, &len) == 1) {
+                uint8_t cmd[PA10_FRAME_PAYLOAD_MAX];
+                memcpy(cmd, p, len);
+                handle_command(d, cmd, len);
+            }
+        }
+    }
+}

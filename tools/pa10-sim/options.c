@@ -1,0 +1,362 @@
+/*
+ * pa10-sim: the command line and the configuration.
+ *
+ * Settings come from the configuration files libpa10 reads (<pa10/config.h>,
+ * docs/configuration.md): the system's and the user's, then each --config
+ * FILE; the daemon's own keys are in [pa10-sim], the model's in [sim] (and
+ * arm.variant); a command-line option is a command-line setting of its key,
+ * over every file, checked by the configuration's own parser. The start
+ * state (--angles, --alarm, the switches, --pin), lock step and the peer
+ * rules are command line only. Numbers are parsed by the library's URI
+ * option parsers, range-checked before any conversion.
+ */
+#include <getopt.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../../drivers/internal.h"
+#include "pa10sim.h"
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: " PROG " [OPTIONS]\n"
+            "Serve the simulated PA10 cabinet over UDP or a serial pseudo-terminal.\n\n"
+            "      --config FILE       read FILE after the system's and the user's\n"
+            "                          configuration (repeatable); options override files\n"
+            "  -l, --listen URI        udp://HOST:PORT (default udp://127.0.0.1:7010; port 0 =\n"
+            "                          any free port) or pty (a new pseudo-terminal)\n"
+            "  -r, --ready-file PATH   once serving, write the URI a host opens (atomically)\n"
+            "  -s, --state-file PATH   write the model's state and counters on SIGUSR1 and at exit\n"
+            "  -f, --fault OPTS        inject faults into replies: the options of fault:URI#OPTS,\n"
+            "                          e.g. 'drop=0.1&seed=3'\n"
+            "      --params SET        default or worst (the worst plausible parameters)\n"
+            "      --variant V         7c (default) or 6c\n"
+            "      --watchdog DUR      the cabinet's watchdog (default 6ms)\n"
+            "      --lag DUR           speed-lag time constant of every axis\n"
+            "      --extended          84-byte replies with the inputs (default 74)\n"
+            "      --axis-base N       numbering of the A command: 1 (default) or 0\n"
+            "      --angles A,..,A     start angles in degrees, S1..W2 (7 numbers)\n"
+            "      --alarm AXIS:CODE   start with an alarm code on an axis (1..7)\n"
+            "      --brakes-released   start in brake-release mode\n"
+            "      --estop, --deadman, --teach, --limit-switch\n"
+            "                          switch inputs: emergency stop pressed, dead-man held,\n"
+            "                          teaching switch closed, limit switch tripped\n"
+            "      --pin AXIS          the joint cannot move (1..7)\n"
+            "      --lockstep[=PERIOD] simulated time: one PERIOD (default 1ms) per command\n"
+            "                          received, never the wall clock (for lockstep: hosts)\n"
+            "      --reply-deadline F  lock step: the host's reply deadline in periods (0.8)\n"
+            "      --any-peer          UDP: answer every sender (default: the session's peer)\n"
+            "      --peer-idle DUR     UDP: a peer silent this long ends its session (1s)\n"
+            "      --duration DUR      exit after DUR (default: run until SIGTERM/SIGINT)\n"
+            "      --priority N        run with SCHED_FIFO priority N (1..99; default: normal)\n"
+            "  -q, --quiet             no status lines\n"
+            "  -h, --help, -V, --version\n\n"
+            "Durations take ns, us, ms or s (bare numbers are seconds). Output: one line\n"
+            "'ready URI' when serving; 'status key=value ...' on SIGUSR1.\n"
+            "Configuration keys: [pa10-sim] listen, ready_file, state_file, fault, priority,\n"
+            "duration, quiet; [sim] params, watchdog, lag, extended_reply, axis_base (and\n"
+            "the brake delays); [arm] variant. See pa10-sim(1).\n");
+}
+
+int fail_usage(const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    fprintf(stderr, PROG ": ");
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fprintf(stderr, "\nTry '" PROG " --help'.\n");
+    return 2;
+}
+
+/* A command-line argument as a URI option, for the library's parsers. */
+static pa10_uri_opt_t arg_opt(const char *s)
+{
+    pa10_uri_opt_t o = {"", 0, s, strlen(s)};
+    return o;
+}
+
+static int arg_uint(const char *s, unsigned long lo, unsigned long hi, unsigned long *out)
+{
+    pa10_uri_opt_t o = arg_opt(s);
+    return pa10_uri_uint(&o, lo, hi, out);
+}
+
+/* A duration in [lo, hi] seconds, as nanoseconds (converted only once in range). */
+static int arg_ns(const char *s, double lo, double hi, uint64_t *out)
+{
+    pa10_uri_opt_t o = arg_opt(s);
+    double v;
+    if (pa10_uri_duration(&o, lo, hi, &v))
+        return -1;
+    *out = (uint64_t)(v * 1e9 + 0.5);
+    return 0;
+}
+
+enum {
+    OPT_PARAMS = 256,
+    OPT_VARIANT,
+    OPT_WATCHDOG,
+    OPT_LAG,
+    OPT_EXTENDED,
+    OPT_AXIS_BASE,
+    OPT_ANGLES,
+    OPT_ALARM,
+    OPT_BRAKES,
+    OPT_ESTOP,
+    OPT_DEADMAN,
+    OPT_TEACH,
+    OPT_LIMIT,
+    OPT_PIN,
+    OPT_DURATION,
+    OPT_PRIORITY,
+    OPT_CONFIG,
+    OPT_LOCKSTEP,
+    OPT_REPLY_DEADLINE,
+    OPT_ANY_PEER,
+    OPT_PEER_IDLE,
+};
+
+/* Options that are command-line settings of a configuration key. */
+enum kind { K_TEXT, K_FLAG, K_DURATION };
+static const struct setting_opt {
+    int id;
+    const char *opt, *key;
+    enum kind kind;
+} setting_opts[] = {
+    {'l', "--listen", "pa10-sim.listen", K_TEXT},
+    {'r', "--ready-file", "pa10-sim.ready_file", K_TEXT},
+    {'s', "--state-file", "pa10-sim.state_file", K_TEXT},
+    {'f', "--fault", "pa10-sim.fault", K_TEXT},
+    {'q', "--quiet", "pa10-sim.quiet", K_FLAG},
+    {OPT_PRIORITY, "--priority", "pa10-sim.priority", K_TEXT},
+    {OPT_DURATION, "--duration", "pa10-sim.duration", K_DURATION},
+    {OPT_PARAMS, "--params", "sim.params", K_TEXT},
+    {OPT_VARIANT, "--variant", "arm.variant", K_TEXT},
+    {OPT_WATCHDOG, "--watchdog", "sim.watchdog", K_DURATION},
+    {OPT_LAG, "--lag", "sim.lag", K_DURATION},
+    {OPT_EXTENDED, "--extended", "sim.extended_reply", K_FLAG},
+    {OPT_AXIS_BASE, "--axis-base", "sim.axis_base", K_TEXT},
+};
+
+/* A command-line setting of a configuration key; its value is checked by
+ * the configuration when resolved. Durations are given to it in seconds. */
+static int add_setting(config_t *c, const struct setting_opt *s, const char *arg)
+{
+    if (c->nset >= SETTINGS_MAX)
+        return fail_usage("too many options");
+    c->set[c->nset].opt = s->opt;
+    c->set[c->nset].key = s->key;
+    c->set[c->nset].text = NULL;
+    if (s->kind == K_TEXT) {
+        c->set[c->nset].text = arg;
+    } else if (s->kind == K_FLAG) {
+        strcpy(c->set[c->nset].value, "1");
+    } else {
+        pa10_uri_opt_t o = arg_opt(arg);
+        double v;
+        if (pa10_uri_duration(&o, 0.0, 1e9, &v))
+            return fail_usage("%s: '%s' is not a duration (ns, us, ms or s)", s->opt, arg);
+        snprintf(c->set[c->nset].value, sizeof c->set[c->nset].value, "%.17g", v);
+    }
+    c->nset++;
+    return 0;
+}
+
+/* The start state: command line only. */
+static int start_option(config_t *c, int ch, char *arg)
+{
+    unsigned long u, code;
+    switch (ch) {
+    case OPT_ANGLES:
+        if (pa10_parse_angles(arg, strlen(arg), c->start.angle))
+            return fail_usage("--angles: '%s' is not 7 comma-separated degrees", arg);
+        return 0;
+    case OPT_ALARM: {
+        char *colon = strchr(arg, ':');
+        if (!colon)
+            return fail_usage("--alarm: '%s' is not AXIS:CODE", arg);
+        *colon = '\0';
+        int bad = arg_uint(arg, 1, PA10_AXES, &u) || arg_uint(colon + 1, 1, 255, &code);
+        *colon = ':';
+        if (bad)
+            return fail_usage("--alarm: '%s' is not AXIS:CODE (1..7:1..255)", arg);
+        c->start.alarm[u - 1] = (uint8_t)code;
+        return 0;
+    }
+    case OPT_BRAKES:
+        c->start.brakes_released = true;
+        return 0;
+    case OPT_ESTOP:
+    case OPT_DEADMAN:
+    case OPT_TEACH:
+    case OPT_LIMIT: {
+        static const int sw[] = {PA10_SW_ESTOP, PA10_SW_DEADMAN, PA10_SW_TEACH, PA10_SW_LIMIT};
+        c->sw[sw[ch - OPT_ESTOP]] = true;
+        return 0;
+    }
+    case OPT_PIN:
+        if (arg_uint(arg, 1, PA10_AXES, &u))
+            return fail_usage("--pin: '%s' is not an axis 1..7", arg);
+        c->pinned[u - 1] = true;
+        return 0;
+    default:
+        return -1;
+    }
+}
+
+/* Lock step and the peer rules: command line only. */
+static int link_option(config_t *c, int ch, const char *arg)
+{
+    pa10_uri_opt_t o;
+    switch (ch) {
+    case OPT_LOCKSTEP:
+        c->lockstep_ns = 1000000u;
+        if (arg && arg_ns(arg, 10e-6, 1.0, &c->lockstep_ns))
+            return fail_usage("--lockstep: '%s' is not a period of 10us..1s", arg);
+        return 0;
+    case OPT_REPLY_DEADLINE:
+        o = arg_opt(arg);
+        if (pa10_uri_double(&o, 0.01, 1.0, &c->reply_deadline))
+            return fail_usage("--reply-deadline: '%s' is not a fraction 0.01..1", arg);
+        return 0;
+    case OPT_ANY_PEER:
+        c->any_peer = true;
+        return 0;
+    case OPT_PEER_IDLE:
+        if (arg_ns(arg, 1e-3, 3600.0, &c->peer_idle_ns))
+            return fail_usage("--peer-idle: '%s' is not a duration of 1ms..3600s", arg);
+        return 0;
+    default:
+        return -1;
+    }
+}
+
+static const struct option longs[] = {
+    {"listen", required_argument, NULL, 'l'},
+    {"ready-file", required_argument, NULL, 'r'},
+    {"state-file", required_argument, NULL, 's'},
+    {"fault", required_argument, NULL, 'f'},
+    {"params", required_argument, NULL, OPT_PARAMS},
+    {"variant", required_argument, NULL, OPT_VARIANT},
+    {"watchdog", required_argument, NULL, OPT_WATCHDOG},
+    {"lag", required_argument, NULL, OPT_LAG},
+    {"extended", no_argument, NULL, OPT_EXTENDED},
+    {"axis-base", required_argument, NULL, OPT_AXIS_BASE},
+    {"angles", required_argument, NULL, OPT_ANGLES},
+    {"alarm", required_argument, NULL, OPT_ALARM},
+    {"brakes-released", no_argument, NULL, OPT_BRAKES},
+    {"estop", no_argument, NULL, OPT_ESTOP},
+    {"deadman", no_argument, NULL, OPT_DEADMAN},
+    {"teach", no_argument, NULL, OPT_TEACH},
+    {"limit-switch", no_argument, NULL, OPT_LIMIT},
+    {"pin", required_argument, NULL, OPT_PIN},
+    {"lockstep", optional_argument, NULL, OPT_LOCKSTEP},
+    {"reply-deadline", required_argument, NULL, OPT_REPLY_DEADLINE},
+    {"any-peer", no_argument, NULL, OPT_ANY_PEER},
+    {"peer-idle", required_argument, NULL, OPT_PEER_IDLE},
+    {"duration", required_argument, NULL, OPT_DURATION},
+    {"priority", required_argument, NULL, OPT_PRIORITY},
+    {"quiet", no_argument, NULL, 'q'},
+    {"config", required_argument, NULL, OPT_CONFIG},
+    {"help", no_argument, NULL, 'h'},
+    {"version", no_argument, NULL, 'V'},
+    {NULL, 0, NULL, 0},
+};
+
+/* One option: 0, or the exit code. */
+static int apply_option(config_t *c, int ch, char *arg)
+{
+    for (size_t i = 0; i < sizeof setting_opts / sizeof setting_opts[0]; i++)
+        if (setting_opts[i].id == ch)
+            return add_setting(c, &setting_opts[i], arg);
+    int e = start_option(c, ch, arg);
+    if (e < 0)
+        e = link_option(c, ch, arg);
+    if (e >= 0)
+        return e;
+    switch (ch) {
+    case OPT_CONFIG:
+        if (c->nfiles >= PA10_CONFIG_FILES_MAX - 2)
+            return fail_usage("more than %d --config files", PA10_CONFIG_FILES_MAX - 2);
+        c->files[c->nfiles++] = arg;
+        return 0;
+    case 'h':
+        usage(stdout);
+        exit(0);
+    case 'V':
+        printf(PROG " (libpa10) %s\n", pa10_version_string());
+        exit(0);
+    default:
+        fprintf(stderr, "Try '" PROG " --help'.\n");
+        return 2;
+    }
+}
+
+static int index_of(const pa10_config_t *cf, const char *name)
+{
+    for (unsigned i = 0; i < pa10_config_key_count(); i++) {
+        char n[64], v[8], o[8];
+        if (pa10_config_describe(cf, i, n, sizeof n, v, sizeof v, o, sizeof o) == 0 &&
+            !strcmp(n, name))
+            return (int)i;
+    }
+    return -1;
+}
+
+static bool from_command_line(const pa10_config_t *cf, const char *name)
+{
+    int i = index_of(cf, name);
+    return i >= 0 && cf->set[i] && cf->origin[i].source == PA10_CONFIG_COMMAND_LINE;
+}
+
+/* The configuration: files, then the options; then the daemon's settings from it. */
+static int resolve(config_t *c)
+{
+    char err[1024];
+    pa10_config_t *cf = &c->cf;
+    pa10_config_init(cf);
+    int rc = pa10_config_load_default(cf, err, sizeof err);
+    for (unsigned k = 0; !rc && k < c->nfiles; k++)
+        rc = pa10_config_load(cf, c->files[k], err, sizeof err);
+    if (rc) {
+        fprintf(stderr, PROG ": %s\n", err);
+        return 1;
+    }
+    for (unsigned k = 0; k < c->nset; k++) {
+        const char *v = c->set[k].text ? c->set[k].text : c->set[k].value;
+        if (pa10_config_set(cf, c->set[k].key, v, PA10_CONFIG_COMMAND_LINE, err, sizeof err))
+            return fail_usage("%s: %s", c->set[k].opt, err);
+    }
+    const pa10_config_values_t *v = &cf->v;
+    c->listen = v->pa10sim_listen;
+    c->listen_code = from_command_line(cf, "pa10-sim.listen") ? 2 : 1;
+    c->ready_file = v->pa10sim_ready_file[0] ? v->pa10sim_ready_file : NULL;
+    c->state_file = v->pa10sim_state_file[0] ? v->pa10sim_state_file : NULL;
+    c->fault = v->pa10sim_fault[0] ? v->pa10sim_fault : NULL;
+    c->fault_code = from_command_line(cf, "pa10-sim.fault") ? 2 : 1;
+    c->priority = (unsigned long)v->pa10sim_priority; /* 0..99: checked by the configuration */
+    c->duration = v->pa10sim_duration;                /* 0..1e6 s: checked likewise */
+    c->quiet = v->pa10sim_quiet != 0.0;
+    pa10_config_sim_params(cf, &c->params);
+    return 0;
+}
+
+int parse_args(int argc, char **argv, config_t *c)
+{
+    memset(c, 0, sizeof *c);
+    c->reply_deadline = 0.8;
+    c->peer_idle_ns = 1000000000u;
+    int ch;
+    while ((ch = getopt_long(argc, argv, "l:r:s:f:qhV", longs, NULL)) != -1) {
+        int e = apply_option(c, ch, optarg);
+        if (e)
+            return e;
+    }
+    if (optind < argc)
+        return fail_usage("unexpected argument '%s'", argv[optind]);
+    return resolve(c);
+}
