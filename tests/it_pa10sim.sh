@@ -182,6 +182,9 @@ for kind in udp pty; do
         "${d_commands:-0} == ${h_exchanges:-1}"
     check "$name: in lock step nothing is late or lost" \
         "${h_lost:-1} + ${h_late:-1} + ${h_out_of_seq:-1} + ${h_malformed:-1} == 0"
+    if near "${d_time:-0}" "$(awk -v n="${d_rx:-0}" 'BEGIN { print n * 0.001 }')" 0.000001; then
+        ok "$name: the model's time is one period per command received (${d_time:-?} s)"
+    else bad "$name: model time ${d_time:-?} s for ${d_rx:-?} commands of 1 ms"; fi
     if [ $kind = pty ]; then
         check "$name: no frame the host sent failed its CRC" \
             "${d_crc_errors:-1} + ${d_framing_errors:-1} == 0"
@@ -321,12 +324,15 @@ for kind in udp pty; do
     name=cut_$kind
     listen=udp://127.0.0.1:0
     [ $kind = pty ] && listen=pty
-    start_sim $name --listen $listen --watchdog 50ms --fault 'cut=150' || continue
-    host $name cut "$SIM_URI" 100 2
+    # Real time. Margins: the host tolerates 10 missing replies (100 ms of
+    # stall at 100 Hz) and the model's watchdog is 500 ms, so only the cut,
+    # not a loaded machine, ends the session.
+    start_sim $name --listen $listen --watchdog 500ms --fault 'cut=150' || continue
+    host $name cut "$SIM_URI" 100 10
     check "$name: the host program returned (no hang, no crash)" "HOST_RC == 0" "$TMP/$name.host.err"
     check_str "$name: the host is in FAULT" "${h_state:-}" fault
     check_str "$name: ... because the link was lost" "${h_fault:-}" "link lost"
-    # The model's watchdog (50 ms) trips and its brakes engage: ask for its
+    # The model's watchdog (500 ms) trips and its brakes engage: ask for its
     # state (SIGUSR1) until they do, for at most 5 s.
     for ((i = 0; i < 100; i++)); do
         kill -USR1 "$SIM_PID"
@@ -373,6 +379,77 @@ if start_sim $name --listen udp://127.0.0.1:0 --watchdog 200ms; then
     check_str "watchdog_long: the host still holds" "${h_state:-}" hold
 fi
 
+# In lock step the model's watchdog runs on simulated time: a 50 ms pause of
+# the host's wall clock is no time at all for it (6 ms watchdog, 1 kHz).
+name=watchdog_lockstep
+if start_sim $name --listen udp://127.0.0.1:0 --lockstep=1ms; then
+    host $name watchdog "lockstep:$SIM_URI#grace=$LS_GRACE" 1000 10
+    stop_sim $name
+    check "$name: the 6 ms watchdog does not trip in a 50 ms wall-clock pause" \
+        "${d_watchdog_trips:-1} == 0" "$TMP/$name.state"
+    check_str "$name: the host still holds" "${h_state:-}" hold
+fi
+
+# ---- a second UDP peer: refused, counted; a new one after E and silence ------
+
+name=peer
+if start_sim $name --listen udp://127.0.0.1:0 --watchdog 50ms --lockstep=1ms; then
+    host $name peer "lockstep:$SIM_URI#grace=$LS_GRACE" 1000 10
+    stop_sim $name
+    check "$name: the host's calls succeed" "HOST_RC == 0" "$TMP/$name.host" "$TMP/$name.host.err"
+    check "$name: the second socket's commands get no reply" \
+        "${h_intruder_sent:-0} == 10 && ${h_intruder_replies:-1} == 0" "$TMP/$name.host"
+    check "$name: ... and are refused and counted (refused=${d_refused:-?})" \
+        "${d_refused:-0} == 10" "$TMP/$name.state"
+    check_str "$name: the session goes on through it" "${h_state_after_intruder:-}" active
+    check "$name: ... and nothing moved (S1 = ${h_s1_after_intruder:-?})" \
+        "$(awk -v a="${h_s1_after_intruder:-1}" 'BEGIN { print (a < 0 ? -a : a) < 1e-6 }') == 1"
+    check "$name: every command the model saw was the host's" "${d_commands:-0} == ${h_exchanges:-1}"
+    check_str "$name: after E and silence the host's new port is accepted" \
+        "${h_reset_after_end:-}" ok
+    check "$name: two peers in all" "${d_peers:-0} == 2"
+fi
+name=any_peer
+if start_sim $name --listen udp://127.0.0.1:0 --watchdog 50ms --lockstep=1ms --any-peer; then
+    host $name peer "lockstep:$SIM_URI#grace=$LS_GRACE" 1000 10
+    stop_sim $name
+    check "$name: --any-peer answers the second socket too" \
+        "${h_intruder_replies:-0} > 0 && ${d_refused:-1} == 0" "$TMP/$name.host"
+fi
+
+# ---- files: never through a planted symbolic link, created 0600 -------------
+
+echo precious >"$TMP/victim"
+name=symlink
+ln -s "$TMP/victim" "$TMP/$name.ready"
+ln -s "$TMP/victim" "$TMP/$name.state"
+# bash -c ... exec keeps the PID, so the link also sits at the old
+# predictable temporary name PATH.tmp.PID.
+bash -c 'ln -s "$1" "$2.tmp.$$"; ln -s "$1" "$3.tmp.$$"; shift 3; exec "$@"' _ \
+    "$TMP/victim" "$TMP/$name.ready" "$TMP/$name.state" \
+    "$SIM" --ready-file "$TMP/$name.ready" --state-file "$TMP/$name.state" --duration 120 \
+    --listen udp://127.0.0.1:0 >"$TMP/$name.out" 2>"$TMP/$name.err" &
+SIM_PID=$!
+pids+=("$SIM_PID")
+for ((i = 0; i < 1000; i++)); do
+    [ -f "$TMP/$name.ready" ] && [ ! -L "$TMP/$name.ready" ] && break
+    kill -0 "$SIM_PID" 2>/dev/null || break
+    sleep 0.01
+done
+kill -USR1 "$SIM_PID"
+for ((i = 0; i < 500; i++)); do
+    [ -f "$TMP/$name.state" ] && [ ! -L "$TMP/$name.state" ] && break
+    sleep 0.01
+done
+check_str "$name: the ready file replaced the link" "$(stat -c %F:%a "$TMP/$name.ready" 2>&1)" \
+    "regular file:600"
+check_str "$name: the state file replaced the link" "$(stat -c %F:%a "$TMP/$name.state" 2>&1)" \
+    "regular file:600"
+stop_sim $name
+check_str "$name: the victim file is untouched" "$(cat "$TMP/victim")" precious
+check "$name: the links at PATH.tmp.PID were not followed either" \
+    "$(find "$TMP" -maxdepth 1 -name "$name.*.tmp.*" -type l | wc -l) == 2"
+
 # ---- the daemon's own behaviour ------------------------------------------------
 
 name=signals
@@ -402,6 +479,13 @@ timeout 10 "$SIM" --watchdog 20s >/dev/null 2>&1
 check "usage: a watchdog beyond 10 s exits 2" "$? == 2"
 timeout 10 "$SIM" --listen udp://127.0.0.1 >/dev/null 2>&1
 check "usage: a listen URI without a port exits 2" "$? == 2"
+# Numbers are range-checked before any conversion to an integer.
+for bad in --lockstep=1e300 --lockstep=0 '--peer-idle 1e300' '--duration 1e300s' \
+    '--priority 1e300' '--reply-deadline nan' '--pin 1e300'; do
+    # shellcheck disable=SC2086
+    timeout 10 "$SIM" $bad --listen udp://127.0.0.1:0 >/dev/null 2>"$TMP/range.err"
+    check "usage: $bad exits 2" "$? == 2" "$TMP/range.err"
+done
 timeout 10 "$SIM" --help | grep -q -- '--ready-file' && ok "usage: --help lists the options" || bad "usage: --help"
 
 # ---- the configuration: [pa10-sim], [sim], the user's file, --config ------------

@@ -12,6 +12,11 @@
  *   cut       reset, on, stream until the arm is in FAULT (at most 3 s)
  *   watchdog  reset, hold for 20 cycles, then stop cycling for 50 ms,
  *             then cycle 5 more times
+ *   peer      (URI lockstep:udp://HOST:PORT#...) reset, on, then a second
+ *             socket sends valid commands (E, S, C moving S1) mid-session
+ *             and prints how many replies it got; the host holds 20
+ *             cycles, ends, stays silent 50 ms, and resets again (from a
+ *             new port)
  *   rawpty    (URI is the pty's path) frames written and read by hand
  */
 #include <errno.h>
@@ -25,8 +30,13 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+
 #include <pa10/framing.h>
 #include <pa10/pa10.h>
+#include <pa10/proto.h>
 
 static pa10_t arm;
 
@@ -80,6 +90,79 @@ static int open_arm(const char *uri, double rate, unsigned missed)
     o.force_rate = rate < PA10_RATE_MIN;
     o.missed_replies = missed;
     return call("open", pa10_open_opts(&arm, uri, &o));
+}
+
+/* ---- a second UDP peer in the middle of a session --------------------------- */
+
+static void nap_ms(long ms)
+{
+    struct timespec ts = {ms / 1000, (ms % 1000) * 1000000L};
+    while (nanosleep(&ts, &ts) && errno == EINTR)
+        ;
+}
+
+/* Send E, S and C commands from a socket of its own to the daemon at
+ * udp://127.0.0.1:PORT inside `uri`; returns the replies it got, -1 on error. */
+static int intruder(const char *uri)
+{
+    const char *p = strstr(uri, "udp://127.0.0.1:");
+    if (!p)
+        return -1;
+    struct sockaddr_in a;
+    memset(&a, 0, sizeof a);
+    a.sin_family = AF_INET;
+    a.sin_port = htons((uint16_t)atoi(p + strlen("udp://127.0.0.1:")));
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    if (fd < 0 || connect(fd, (struct sockaddr *)&a, sizeof a) != 0)
+        return -1;
+    pa10_cmd_c_t c;
+    memset(&c, 0, sizeof c);
+    c.axis[0].word = PA10_CW_SERVO;
+    c.axis[0].speed = pa10_speed_to_counts(0.5);
+    int sent = 0;
+    for (uint8_t seq = 100; seq < 110; seq++) {
+        uint8_t buf[PA10_LEN_MAX];
+        int n;
+        if (seq % 3 == 0) {
+            n = pa10_encode_short(buf, sizeof buf, seq, seq % 2 ? 'E' : 'S');
+        } else {
+            c.seq = seq;
+            n = pa10_encode_c(buf, sizeof buf, &c);
+        }
+        if (n > 0 && send(fd, buf, (size_t)n, 0) == n)
+            sent++;
+    }
+    printf("intruder_sent=%d\n", sent);
+    int replies = 0;
+    struct pollfd pf = {.fd = fd, .events = POLLIN};
+    while (poll(&pf, 1, 200) == 1) { /* an answer would come at once */
+        uint8_t buf[PA10_LEN_MAX + 1];
+        if (recv(fd, buf, sizeof buf, 0) < 0)
+            break;
+        replies++;
+    }
+    close(fd);
+    return replies;
+}
+
+static int peer(const char *uri)
+{
+    int rc = call("reset", pa10_reset(&arm));
+    rc |= call("on", pa10_on(&arm));
+    printf("intruder_replies=%d\n", intruder(uri));
+    for (int i = 0; i < 20 && !rc; i++)
+        rc |= pa10_cycle(&arm);
+    printf("state_after_intruder=%s\n", pa10_state_name(pa10_get_state(&arm)));
+    double th[PA10_AXES];
+    pa10_get_angles(&arm, th);
+    printf("s1_after_intruder=%.6f\n", th[0]);
+    rc |= call("end", pa10_end(&arm));
+    nap_ms(50); /* silence after E: the session is free for a new peer */
+    rc |= call("reset_after_end", pa10_reset(&arm));
+    rc |= call("end_again", pa10_end(&arm));
+    print_stats();
+    return rc;
 }
 
 /* ---- raw frames on the pty, by hand ---------------------------------------- */
@@ -229,6 +312,8 @@ int main(int argc, char **argv)
             pa10_cycle(&arm);
         }
         print_stats();
+    } else if (!strcmp(mode, "peer")) {
+        rc = peer(uri);
     } else if (!strcmp(mode, "watchdog")) {
         rc |= call("reset", pa10_reset(&arm));
         for (int i = 0; i < 20 && !rc; i++)
