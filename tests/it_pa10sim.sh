@@ -390,6 +390,22 @@ if start_sim $name --listen udp://127.0.0.1:0 --lockstep=1ms; then
     check_str "$name: the host still holds" "${h_state:-}" hold
 fi
 
+# And it trips, deterministically, when commands stop reaching the model: the
+# injector swallows everything after the 300th, the host (10 missing replies
+# allowed, a short grace: no count is asserted) keeps sending, and the
+# default 6 ms watchdog trips in simulated time.
+name=watchdog_cut_lockstep
+if start_sim $name --listen udp://127.0.0.1:0 --lockstep=1ms --fault 'cut=300'; then
+    host $name cut "lockstep:$SIM_URI#grace=200ms" 1000 10
+    stop_sim $name
+    check_str "$name: the host is in FAULT: link lost" "${h_fault:-}" "link lost"
+    check "$name: the cut came, then the 6 ms watchdog tripped once" \
+        "${d_fault_cut:-0} == 1 && ${d_watchdog_trips:-0} == 1" "$TMP/$name.state"
+    check "$name: ... with no command for the host's last 10 periods (${d_since_command:-?} s)" \
+        "$(awk -v s="${d_since_command:-0}" 'BEGIN { print (s > 0.006 && s <= 0.011) }') == 1" \
+        "$TMP/$name.state"
+fi
+
 # ---- a second UDP peer: refused, counted; a new one after E and silence ------
 
 name=peer
@@ -581,19 +597,22 @@ check "config: a bad value on the command line is still a usage error (2)" "$? =
 
 if [ -x "$CTL" ]; then
     name=pa10ctl_udp
-    # Each one-shot pa10ctl command opens the link from a new port: --any-peer.
-    if start_sim $name --listen udp://127.0.0.1:0 --watchdog 50ms --any-peer; then
+    # One background session (one socket, one peer) serves every command.
+    # Lock step at 500 Hz (2 ms per command), so the position reached after
+    # the stream is the integral of the records, whatever the load.
+    if start_sim $name --listen udp://127.0.0.1:0 --watchdog 50ms --lockstep=2ms; then
         export XDG_RUNTIME_DIR=$TMP/xdg
         mkdir -p -m 700 "$XDG_RUNTIME_DIR"
-        # 500 Hz: one record per cycle, so 500 records are one second. A real-time
-        # link on a loaded machine may miss a few replies in a row: tolerate up to
-        # 5 (10 ms), well inside the model's 50 ms watchdog.
+        # 500 Hz: one record per cycle, so 500 records are one second.
         ctl() {
-            timeout 60 "$CTL" -d "$SIM_URI" --rate 500 --set arm.missed_replies=5 \
-                --log "$TMP/$name.log" "$@"
+            timeout 60 "$CTL" -d "lockstep:$SIM_URI#grace=$LS_GRACE" --rate 500 \
+                --set arm.missed_replies=5 --log "$TMP/$name.log" "$@"
         }
         rc=0
         ctl reset >"$TMP/$name.ctl" 2>&1 || rc=1
+        # The background session this starts is ended by the EXIT trap too.
+        spid=$(ctl status --json 2>/dev/null | sed -n 's/.*"session": {"pid": \([0-9]*\).*/\1/p')
+        [ -n "$spid" ] && pids+=("$spid")
         ctl init >>"$TMP/$name.ctl" 2>&1 || rc=1
         ctl on >>"$TMP/$name.ctl" 2>&1 || rc=1
         awk 'BEGIN { for (i = 0; i < 500; i++) print "0.2 0 0 0 0 0 0" }' |
@@ -601,11 +620,31 @@ if [ -x "$CTL" ]; then
         ctl off >>"$TMP/$name.ctl" 2>&1 || rc=1
         ctl end >>"$TMP/$name.ctl" 2>&1 || rc=1
         check "$name: reset, init, on, stream, off, end succeed" "rc == 0" "$TMP/$name.ctl" "$TMP/$name.log"
+        check_str "$name: the session's new log is created 0600" \
+            "$(stat -c %a "$TMP/$name.log" 2>&1)" 600
+        # --log and --trace never follow a symbolic link: the session refuses.
+        for opt in --log --trace; do
+            rm -f "$TMP/link$opt"
+            ln -s "$TMP/victim" "$TMP/link$opt"
+            timeout 60 "$CTL" -d "lockstep:$SIM_URI#grace=$LS_GRACE" --rate 500 \
+                "$opt" "$TMP/link$opt" reset >"$TMP/$name$opt.out" 2>&1
+            rc=$?
+            spid=$(timeout 10 "$CTL" status --json 2>/dev/null |
+                sed -n 's/.*"session": {"pid": \([0-9]*\).*/\1/p')
+            [ -n "$spid" ] && pids+=("$spid") && timeout 10 "$CTL" end >/dev/null 2>&1
+            check "$name: $opt through a symbolic link is refused (exit $rc)" "rc != 0" \
+                "$TMP/$name$opt.out"
+            check_str "$name: ... and the file it points to is untouched" "$(cat "$TMP/victim")" \
+                precious
+        done
         last=$(tail -n 1 "$TMP/$name.angles" | tr ',' ' ' | awk '{print $1}')
         if near "${last:-0}" 0.2 0.03; then ok "$name: S1 = $last rad after 1 s (500 records) of 0.2 rad/s"; else
             bad "$name: S1 = ${last:-?}, want about 0.2"; fi
         stop_sim $name
         check "$name: the model's watchdog never tripped" "${d_watchdog_trips:-1} == 0"
+        # 500 records of 0.2 rad/s, 2 ms each: 0.2 rad, up to the lag's rounding.
+        if near "${d_angle%%,*}" 0.2 0.002; then ok "$name: the model's S1 is the records' integral"; else
+            bad "$name: the model's S1 is ${d_angle%%,*}, want 0.2 +- 0.002"; fi
         unset XDG_RUNTIME_DIR
     fi
 fi

@@ -7,12 +7,14 @@
  * arguments, so that `move-to 0 -0.5 ...` takes -0.5 as a number).
  * Exit codes: 0 success, 1 runtime failure, 2 usage error, 128+signal.
  */
+#include <fcntl.h>
 #include <getopt.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "pa10ctl.h"
 
@@ -412,8 +414,13 @@ int main(int argc, char **argv)
     case K_CHECK:
         return ctl_check(&o, args[0]);
     case K_SERVE:
-        if (o.log && !freopen(o.log, "a", stderr))
-            return CTL_EXIT_FAIL;
+        if (o.log) { /* never through a symbolic link, created 0600 */
+            int fd = open(o.log, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC | O_NOFOLLOW, 0600);
+            if (fd < 0 || dup2(fd, STDERR_FILENO) < 0)
+                return CTL_EXIT_FAIL;
+            if (fd != STDERR_FILENO)
+                close(fd);
+        }
         return ctl_serve(&o);
     case K_MONITOR:
         return ctl_monitor(&o);

@@ -13,9 +13,11 @@
  * The file is appended to and flushed at least every 50 ms and on exit.
  */
 #include <errno.h>
+#include <fcntl.h>
 #include <stdio.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <pa10/transport.h>
 
@@ -52,9 +54,11 @@ static void on_frame(void *ctx, char dir, uint64_t time_ns, const uint8_t *buf, 
 int ctl_trace_open(ctl_trace_t *t, pa10_t *arm, const char *path)
 {
     memset(t, 0, sizeof *t);
-    t->f = fopen(path, "ae");
+    /* never through a symbolic link; a new trace is the user's alone */
+    int fd = open(path, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC | O_NOFOLLOW, 0600);
+    t->f = fd >= 0 ? fdopen(fd, "a") : NULL;
     if (!t->f)
-        return -errno;
+        return fd >= 0 ? (close(fd), -ENOMEM) : -errno;
     setvbuf(t->f, NULL, _IOFBF, 1 << 16);
     void *st;
     const pa10_transport_ops_t *ops = pa10_get_transport(arm, &st);
