@@ -401,7 +401,7 @@ if start_sim $name --listen udp://127.0.0.1:0 --lockstep=1ms --fault 'cut=300'; 
     check_str "$name: the host is in FAULT: link lost" "${h_fault:-}" "link lost"
     check "$name: the cut came, then the 6 ms watchdog tripped once" \
         "${d_fault_cut:-0} == 1 && ${d_watchdog_trips:-0} == 1" "$TMP/$name.state"
-    check "$name: ... with no command for the host's last 10 periods (${d_since_command:-?} s)" \
+    check "$name: ... and no command reached the model for longer than 6 ms (${d_since_command:-?} s)" \
         "$(awk -v s="${d_since_command:-0}" 'BEGIN { print (s > 0.006 && s <= 0.011) }') == 1" \
         "$TMP/$name.state"
 fi
