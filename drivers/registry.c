@@ -43,7 +43,7 @@ int pa10_transport_open_uri(pa10_t *arm, void *storage, size_t size, const char 
         if (strlen(drivers[i].scheme) == n && !memcmp(drivers[i].scheme, uri, n))
             return drivers[i].open(arm, storage, size, colon + 1, ops);
     snprintf(arm->detail, sizeof arm->detail, "unknown transport scheme '%.*s:' (known: %s)",
-             (int)(n > 40 ? 40 : n), uri, "sim: fault: udp: serial:");
+             (int)(n > 40 ? 40 : n), uri, "sim: fault: lockstep: udp: serial:");
     return PA10_EURI;
 }
 
