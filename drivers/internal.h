@@ -82,6 +82,24 @@ int pa10_split_hostport(const char *p, const char *end, char *host, size_t hcap,
  */
 int pa10_parse_angles(const char *s, size_t len, double out[PA10_AXES]);
 
+/** Bytes a caller may append to a pending reply (pa10-sim: the serial CRC). */
+#define PA10_SIM_PORT_EXTRA 2
+
+/** The model's side of a link: the reply to the last command, waiting (drivers/sim_port.c). */
+typedef struct pa10_sim_port {
+    pa10_sim_t *model;
+    size_t extra;
+    int pending; /* bytes of reply waiting, 0 = none */
+    uint8_t reply[PA10_LEN_MAX + PA10_SIM_PORT_EXTRA];
+} pa10_sim_port_t;
+
+/** Attach a port to `model`; `extra` bytes (at most PA10_SIM_PORT_EXTRA) may follow a reply. */
+void pa10_sim_port_init(pa10_sim_port_t *p, pa10_sim_t *model, size_t extra);
+/** Hand one command to the model; returns the reply's length, 0 if it answers nothing. */
+int pa10_sim_port_send(pa10_sim_port_t *p, const uint8_t *buf, size_t len);
+/** Take the waiting reply: its length, PA10_ETIMEDOUT if none, PA10_ENOSPC if `cap` is short. */
+int pa10_sim_port_recv(pa10_sim_port_t *p, uint8_t *buf, size_t cap);
+
 /** True when serial: can run at this line rate on this platform. */
 bool pa10_serial_baud_supported(unsigned long baud);
 

@@ -14,8 +14,7 @@ typedef struct sim_link {
     uint64_t vtime;   /* virtual clock, ns */
     uint64_t rt_base; /* realtime: host time of model time 0 */
     pa10_clock_t host;
-    int pending;      /* length of the reply waiting to be received, 0 = none */
-    uint8_t reply[PA10_LEN_MAX];
+    pa10_sim_port_t port; /* the reply waiting to be received */
 } sim_link_t;
 
 /* Bring the model's time up to the link's clock. */
@@ -51,8 +50,7 @@ static int sim_send(void *st, const uint8_t *buf, size_t len)
     if (!s->open)
         return PA10_ECLOSED;
     catch_up(s);
-    int r = pa10_sim_handle(&s->model, buf, len, s->reply, sizeof s->reply);
-    s->pending = r > 0 ? r : 0; /* a payload the cabinet rejects gets no reply */
+    pa10_sim_port_send(&s->port, buf, len); /* a payload the cabinet rejects gets no reply */
     return PA10_OK;
 }
 
@@ -62,28 +60,21 @@ static int sim_recv(void *st, uint8_t *buf, size_t cap, uint64_t deadline)
     (void)deadline; /* the model replies at once, or never */
     if (!s->open)
         return PA10_ECLOSED;
-    if (!s->pending)
-        return PA10_ETIMEDOUT;
-    int n = s->pending;
-    s->pending = 0;
-    if ((size_t)n > cap)
-        return PA10_ENOSPC;
-    memcpy(buf, s->reply, (size_t)n);
-    return n;
+    return pa10_sim_port_recv(&s->port, buf, cap);
 }
 
 static void sim_close(void *st)
 {
     sim_link_t *s = st;
     s->open = false; /* the simulated arm stays as it is, for a later reopen */
-    s->pending = 0;
+    s->port.pending = 0;
 }
 
 static int sim_reopen(void *st)
 {
     sim_link_t *s = st;
     s->open = true;
-    s->pending = 0;
+    s->port.pending = 0;
     return PA10_OK;
 }
 
@@ -180,6 +171,7 @@ int pa10_sim_link_open(pa10_t *arm, void *storage, size_t size, const char *rest
         return PA10_ENOSPC;
     sim_link_t *s = storage;
     memset(s, 0, sizeof *s);
+    pa10_sim_port_init(&s->port, &s->model, 0);
     pa10_host_clock(&s->host);
     s->realtime = arm->opt.realtime;
 

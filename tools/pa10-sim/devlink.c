@@ -1,8 +1,9 @@
 /*
  * pa10-sim: the device side of a link, as a libpa10 transport.
  *
- * send() hands a command payload to the cabinet model (pa10_sim_handle at
- * the model's current time); recv() gives back the model's reply, with the
+ * send() hands a command payload to the cabinet model at the model's
+ * current time, through the library's model port (drivers/sim_port.c, as the
+ * sim: transport does); recv() gives back the model's reply, with the
  * serial link's CRC-16 appended when the link is a serial line. Being an
  * ordinary ops table, it can be wrapped by the library's fault injector
  * (pa10_fault_wrap), so injected faults hit what goes on the wire: on a
@@ -19,18 +20,14 @@ static int dev_send(void *st, const uint8_t *buf, size_t len)
     sim_devlink_t *d = st;
     if (!d->open)
         return PA10_ECLOSED;
-    int r = pa10_sim_handle(d->model, buf, len, d->reply, PA10_LEN_MAX);
-    if (r <= 0) {
-        d->pending = 0; /* the cabinet answers nothing it cannot decode */
-        return PA10_OK;
+    pa10_sim_port_t *p = &d->port;
+    int r = pa10_sim_port_send(p, buf, len);
+    if (r > 0 && d->crc) {
+        uint16_t c = pa10_crc16(p->reply, (size_t)r);
+        p->reply[r] = (uint8_t)(c >> 8);
+        p->reply[r + 1] = (uint8_t)(c & 0xFFu);
+        p->pending = r + 2;
     }
-    if (d->crc) {
-        uint16_t c = pa10_crc16(d->reply, (size_t)r);
-        d->reply[r] = (uint8_t)(c >> 8);
-        d->reply[r + 1] = (uint8_t)(c & 0xFFu);
-        r += 2;
-    }
-    d->pending = r;
     return PA10_OK;
 }
 
@@ -40,28 +37,21 @@ static int dev_recv(void *st, uint8_t *buf, size_t cap, uint64_t deadline)
     (void)deadline; /* the model answers at once or never */
     if (!d->open)
         return PA10_ECLOSED;
-    if (!d->pending)
-        return PA10_ETIMEDOUT;
-    int n = d->pending;
-    d->pending = 0;
-    if ((size_t)n > cap)
-        return PA10_ENOSPC;
-    memcpy(buf, d->reply, (size_t)n);
-    return n;
+    return pa10_sim_port_recv(&d->port, buf, cap);
 }
 
 static void dev_close(void *st)
 {
     sim_devlink_t *d = st;
     d->open = false;
-    d->pending = 0;
+    d->port.pending = 0;
 }
 
 static int dev_reopen(void *st)
 {
     sim_devlink_t *d = st;
     d->open = true;
-    d->pending = 0;
+    d->port.pending = 0;
     return PA10_OK;
 }
 
@@ -103,7 +93,7 @@ void sim_devlink_init(sim_devlink_t *d, pa10_sim_t *model, bool crc, const uint6
 {
     memset(d, 0, sizeof *d);
     d->clock_ns = clock_ns;
-    d->model = model;
+    pa10_sim_port_init(&d->port, model, crc ? 2 : 0);
     d->crc = crc;
     d->open = true;
 }

@@ -12,18 +12,18 @@
 #include <pa10/pa10.h>
 #include <pa10/sim.h>
 
+#include "../../drivers/internal.h"
+
 #define PROG "pa10-sim"
 
 /* ---- the device link (devlink.c) ------------------------------------------------ */
 
 /* The device side of one link: the model behind an ops table. */
 typedef struct sim_devlink {
-    pa10_sim_t *model;
+    pa10_sim_port_t port; /* the model and its waiting reply */
     bool crc;  /* append the serial link's CRC-16 to every reply */
     bool open;
-    int pending; /* bytes of reply waiting, 0 = none */
     const uint64_t *clock_ns; /* lock-step time for the fault injector; NULL: the host's */
-    uint8_t reply[PA10_LEN_MAX + 2];
 } sim_devlink_t;
 
 extern const pa10_transport_ops_t sim_devlink_ops;
