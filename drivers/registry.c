@@ -12,6 +12,7 @@
 #include <pa10/arcnet.h>
 #include <pa10/can.h>
 #include <pa10/fault.h>
+#include <pa10/lockstep.h>
 #include <pa10/serial.h>
 #include <pa10/sim_link.h>
 #include <pa10/udp.h>
@@ -21,6 +22,7 @@
 static const pa10_driver_t *const drivers[] = {
     &pa10_sim_driver,
     &pa10_fault_driver,
+    &pa10_lockstep_driver,
     &pa10_udp_driver,
     &pa10_serial_driver,
     &pa10_arcnet_driver,

@@ -5,11 +5,25 @@
 # Every daemon is started with --ready-file and the script polls for that
 # file (never a fixed sleep), talks to it with a host program built from
 # tests/it_pa10sim_host.c against $O/libpa10.a, stops it by its PID with
-# SIGTERM and reads the state file it writes on exit. Real-time runs use
-# --watchdog 50ms (a loaded machine must not trip the model); one test
-# shows the default 6 ms watchdog trips when the host stops cycling. The
-# daemons ask for SCHED_FIFO (--priority; only a warning without the right)
-# so that a busy machine does not delay their replies.
+# SIGTERM and reads the state file it writes on exit.
+#
+# Every test that counts lost, late, malformed or out-of-sequence replies,
+# or checks the position reached after streaming, runs with both sides on
+# simulated time: the daemon with --lockstep (one host period per command
+# received) and the host through lockstep:URI (a simulated clock whose reply
+# deadlines are simulated too). What is late or lost is then decided by the
+# injector alone, never by the load of the machine: the only wall-clock
+# wait left is the host's grace for a reply, LS_GRACE, 0.5 s here: tens of
+# times the worst scheduling delay of a loaded 2-core machine (a few tens of
+# ms with every core busy), and small enough that the replies each test
+# drops on purpose (each costs one grace) keep the script near a minute.
+#
+# The tests that must run in real time (a cut link, the watchdog, the
+# daemon's own behaviour) assert states and bounds that hold on any load.
+# Real-time runs use --watchdog 50ms (a loaded machine must not trip the
+# model); one test shows the default 6 ms watchdog trips when the host
+# stops cycling. The daemons ask for SCHED_FIFO (--priority; only a warning
+# without the right) so that a busy machine does not delay their replies.
 set -u
 cd "$(dirname "$0")/.." || exit 1
 
@@ -25,6 +39,7 @@ TMP=$(mktemp -d "${TMPDIR:-/tmp}/it_pa10sim.XXXXXX")
 # No configuration file of this machine or user may change what is tested.
 export XDG_CONFIG_HOME=$TMP/config
 export PA10_CONFIG_SYSTEM=$TMP/no-system.conf
+LS_GRACE=500ms
 cleanup() {
     for p in "${pids[@]}"; do
         kill -TERM "$p" 2>/dev/null
@@ -143,14 +158,14 @@ for kind in udp pty; do
     name=scenario_$kind
     listen=udp://127.0.0.1:0
     [ $kind = pty ] && listen=pty
-    start_sim $name --listen $listen --watchdog 50ms || continue
+    start_sim $name --listen $listen --watchdog 50ms --lockstep=1ms || continue
     case $kind in
     udp) check_str "$name: ready file names a udp URI" "${SIM_URI%%:*}" udp ;;
     pty) check_str "$name: ready file names a serial pty" "${SIM_URI%%/pts/*}" serial:/dev ;;
     esac
     grep -qx "ready $SIM_URI" "$TMP/$name.out" && ok "$name: 'ready URI' on stdout" ||
         bad "$name: no 'ready $SIM_URI' line on stdout"
-    host $name scenario "$SIM_URI" 1000 10
+    host $name scenario "lockstep:$SIM_URI#grace=$LS_GRACE" 1000 10
     check "$name: reset, init, on, stream, off, end all succeed at 1 kHz" "HOST_RC == 0" \
         "$TMP/$name.host" "$TMP/$name.host.err"
     check_str "$name: host ends ENDED" "${h_state:-}" ended
@@ -165,6 +180,11 @@ for kind in udp pty; do
         bad "$name: model S1 $d_s1, host S1 ${h_s1:-?}"; fi
     check "$name: every command the host sent reached the model" \
         "${d_commands:-0} == ${h_exchanges:-1}"
+    check "$name: in lock step nothing is late or lost" \
+        "${h_lost:-1} + ${h_late:-1} + ${h_out_of_seq:-1} + ${h_malformed:-1} == 0"
+    if near "${d_time:-0}" "$(awk -v n="${d_rx:-0}" 'BEGIN { print n * 0.001 }')" 0.000001; then
+        ok "$name: the model's time is one period per command received (${d_time:-?} s)"
+    else bad "$name: model time ${d_time:-?} s for ${d_rx:-?} commands of 1 ms"; fi
     if [ $kind = pty ]; then
         check "$name: no frame the host sent failed its CRC" \
             "${d_crc_errors:-1} + ${d_framing_errors:-1} == 0"
@@ -187,15 +207,17 @@ if start_sim $name --listen pty --watchdog 50ms; then
 fi
 
 # ---- faults injected on the device side: the host counts them ------------------
-# The host runs at 100 Hz (forced) with 20 missing replies allowed, so an
-# 8 ms reply deadline leaves no room for timing noise in the counts.
+# Lock step at 100 Hz (forced): the daemon's time advances 10 ms per command,
+# the host's reply deadline is 8 ms of simulated time; 20 missing replies in
+# a row are allowed.
 
 # fault NAME LISTEN OPTS: run the `faults` host scenario against a daemon
 # injecting OPTS; leaves h_* and d_* loaded.
 fault() {
     local name=$1 listen=$2 opts=$3
-    start_sim "$name" --listen "$listen" --watchdog 50ms --fault "$opts" || return 1
-    host "$name" faults "$SIM_URI" 100 20
+    start_sim "$name" --listen "$listen" --watchdog 50ms --fault "$opts" --lockstep=10ms ||
+        return 1
+    host "$name" faults "lockstep:$SIM_URI#grace=$LS_GRACE" 100 20
     stop_sim "$name"
     check "$name: the host ran and printed its statistics" \
         "HOST_RC == 0 && ${h_cycles:-0} > 0" "$TMP/$name.host.err"
@@ -241,9 +263,17 @@ if fault udp_delay_long udp://127.0.0.1:0 'delay=25ms&delayp=0.05&seed=7'; then
 fi
 if fault udp_delay_short udp://127.0.0.1:0 'delay=3ms&seed=8'; then
     check "udp_delay_short: every reply delayed 3 ms, within the 8 ms deadline: none lost" \
-        "${h_lost:-1} == 0 && ${d_fault_delayed:-0} == ${h_exchanges:-1}"
-    check "udp_delay_short: the round trip shows it (${h_worst_rtt_us:-?} us >= 3000)" \
-        "${h_worst_rtt_us:-0} >= 3000"
+        "${h_lost:-1} == 0 && ${h_late:-1} == 0 && ${d_fault_delayed:-0} == ${h_exchanges:-1}"
+fi
+# In real time the delay shows in the round trip: a lower bound, which load
+# can only make longer. (Counts are not asserted here: they are the lock-step
+# runs' business.)
+name=udp_delay_rtt
+if start_sim $name --listen udp://127.0.0.1:0 --watchdog 50ms --fault 'delay=3ms&seed=8'; then
+    host $name faults "$SIM_URI" 100 20
+    stop_sim $name
+    check "$name: the round trip shows the 3 ms delay (${h_worst_rtt_us:-?} us >= 3000)" \
+        "${h_worst_rtt_us:-0} >= 3000" "$TMP/$name.host"
 fi
 if fault udp_truncate udp://127.0.0.1:0 'truncate=0.1&seed=9'; then
     check "udp_truncate: replies were cut short" "${d_fault_truncated:-0} > 0"
@@ -294,12 +324,15 @@ for kind in udp pty; do
     name=cut_$kind
     listen=udp://127.0.0.1:0
     [ $kind = pty ] && listen=pty
-    start_sim $name --listen $listen --watchdog 50ms --fault 'cut=150' || continue
-    host $name cut "$SIM_URI" 100 2
+    # Real time. Margins: the host tolerates 10 missing replies (100 ms of
+    # stall at 100 Hz) and the model's watchdog is 500 ms, so only the cut,
+    # not a loaded machine, ends the session.
+    start_sim $name --listen $listen --watchdog 500ms --fault 'cut=150' || continue
+    host $name cut "$SIM_URI" 100 10
     check "$name: the host program returned (no hang, no crash)" "HOST_RC == 0" "$TMP/$name.host.err"
     check_str "$name: the host is in FAULT" "${h_state:-}" fault
     check_str "$name: ... because the link was lost" "${h_fault:-}" "link lost"
-    # The model's watchdog (50 ms) trips and its brakes engage: ask for its
+    # The model's watchdog (500 ms) trips and its brakes engage: ask for its
     # state (SIGUSR1) until they do, for at most 5 s.
     for ((i = 0; i < 100; i++)); do
         kill -USR1 "$SIM_PID"
@@ -346,6 +379,93 @@ if start_sim $name --listen udp://127.0.0.1:0 --watchdog 200ms; then
     check_str "watchdog_long: the host still holds" "${h_state:-}" hold
 fi
 
+# In lock step the model's watchdog runs on simulated time: a 50 ms pause of
+# the host's wall clock is no time at all for it (6 ms watchdog, 1 kHz).
+name=watchdog_lockstep
+if start_sim $name --listen udp://127.0.0.1:0 --lockstep=1ms; then
+    host $name watchdog "lockstep:$SIM_URI#grace=$LS_GRACE" 1000 10
+    stop_sim $name
+    check "$name: the 6 ms watchdog does not trip in a 50 ms wall-clock pause" \
+        "${d_watchdog_trips:-1} == 0" "$TMP/$name.state"
+    check_str "$name: the host still holds" "${h_state:-}" hold
+fi
+
+# And it trips, deterministically, when commands stop reaching the model: the
+# injector swallows everything after the 300th, the host (10 missing replies
+# allowed, a short grace: no count is asserted) keeps sending, and the
+# default 6 ms watchdog trips in simulated time.
+name=watchdog_cut_lockstep
+if start_sim $name --listen udp://127.0.0.1:0 --lockstep=1ms --fault 'cut=300'; then
+    host $name cut "lockstep:$SIM_URI#grace=200ms" 1000 10
+    stop_sim $name
+    check_str "$name: the host is in FAULT: link lost" "${h_fault:-}" "link lost"
+    check "$name: the cut came, then the 6 ms watchdog tripped once" \
+        "${d_fault_cut:-0} == 1 && ${d_watchdog_trips:-0} == 1" "$TMP/$name.state"
+    check "$name: ... and no command reached the model for longer than 6 ms (${d_since_command:-?} s)" \
+        "$(awk -v s="${d_since_command:-0}" 'BEGIN { print (s > 0.006 && s <= 0.011) }') == 1" \
+        "$TMP/$name.state"
+fi
+
+# ---- a second UDP peer: refused, counted; a new one after E and silence ------
+
+name=peer
+if start_sim $name --listen udp://127.0.0.1:0 --watchdog 50ms --lockstep=1ms; then
+    host $name peer "lockstep:$SIM_URI#grace=$LS_GRACE" 1000 10
+    stop_sim $name
+    check "$name: the host's calls succeed" "HOST_RC == 0" "$TMP/$name.host" "$TMP/$name.host.err"
+    check "$name: the second socket's commands get no reply" \
+        "${h_intruder_sent:-0} == 10 && ${h_intruder_replies:-1} == 0" "$TMP/$name.host"
+    check "$name: ... and are refused and counted (refused=${d_refused:-?})" \
+        "${d_refused:-0} == 10" "$TMP/$name.state"
+    check_str "$name: the session goes on through it" "${h_state_after_intruder:-}" active
+    check "$name: ... and nothing moved (S1 = ${h_s1_after_intruder:-?})" \
+        "$(awk -v a="${h_s1_after_intruder:-1}" 'BEGIN { print (a < 0 ? -a : a) < 1e-6 }') == 1"
+    check "$name: every command the model saw was the host's" "${d_commands:-0} == ${h_exchanges:-1}"
+    check_str "$name: after E and silence the host's new port is accepted" \
+        "${h_reset_after_end:-}" ok
+    check "$name: two peers in all" "${d_peers:-0} == 2"
+fi
+name=any_peer
+if start_sim $name --listen udp://127.0.0.1:0 --watchdog 50ms --lockstep=1ms --any-peer; then
+    host $name peer "lockstep:$SIM_URI#grace=$LS_GRACE" 1000 10
+    stop_sim $name
+    check "$name: --any-peer answers the second socket too" \
+        "${h_intruder_replies:-0} > 0 && ${d_refused:-1} == 0" "$TMP/$name.host"
+fi
+
+# ---- files: never through a planted symbolic link, created 0600 -------------
+
+echo precious >"$TMP/victim"
+name=symlink
+ln -s "$TMP/victim" "$TMP/$name.ready"
+ln -s "$TMP/victim" "$TMP/$name.state"
+# bash -c ... exec keeps the PID, so the link also sits at the old
+# predictable temporary name PATH.tmp.PID.
+bash -c 'ln -s "$1" "$2.tmp.$$"; ln -s "$1" "$3.tmp.$$"; shift 3; exec "$@"' _ \
+    "$TMP/victim" "$TMP/$name.ready" "$TMP/$name.state" \
+    "$SIM" --ready-file "$TMP/$name.ready" --state-file "$TMP/$name.state" --duration 120 \
+    --listen udp://127.0.0.1:0 >"$TMP/$name.out" 2>"$TMP/$name.err" &
+SIM_PID=$!
+pids+=("$SIM_PID")
+for ((i = 0; i < 1000; i++)); do
+    [ -f "$TMP/$name.ready" ] && [ ! -L "$TMP/$name.ready" ] && break
+    kill -0 "$SIM_PID" 2>/dev/null || break
+    sleep 0.01
+done
+kill -USR1 "$SIM_PID"
+for ((i = 0; i < 500; i++)); do
+    [ -f "$TMP/$name.state" ] && [ ! -L "$TMP/$name.state" ] && break
+    sleep 0.01
+done
+check_str "$name: the ready file replaced the link" "$(stat -c %F:%a "$TMP/$name.ready" 2>&1)" \
+    "regular file:600"
+check_str "$name: the state file replaced the link" "$(stat -c %F:%a "$TMP/$name.state" 2>&1)" \
+    "regular file:600"
+stop_sim $name
+check_str "$name: the victim file is untouched" "$(cat "$TMP/victim")" precious
+check "$name: the links at PATH.tmp.PID were not followed either" \
+    "$(find "$TMP" -maxdepth 1 -name "$name.*.tmp.*" -type l | wc -l) == 2"
+
 # ---- the daemon's own behaviour ------------------------------------------------
 
 name=signals
@@ -375,6 +495,13 @@ timeout 10 "$SIM" --watchdog 20s >/dev/null 2>&1
 check "usage: a watchdog beyond 10 s exits 2" "$? == 2"
 timeout 10 "$SIM" --listen udp://127.0.0.1 >/dev/null 2>&1
 check "usage: a listen URI without a port exits 2" "$? == 2"
+# Numbers are range-checked before any conversion to an integer.
+for bad in --lockstep=1e300 --lockstep=0 '--peer-idle 1e300' '--duration 1e300s' \
+    '--priority 1e300' '--reply-deadline nan' '--pin 1e300'; do
+    # shellcheck disable=SC2086
+    timeout 10 "$SIM" $bad --listen udp://127.0.0.1:0 >/dev/null 2>"$TMP/range.err"
+    check "usage: $bad exits 2" "$? == 2" "$TMP/range.err"
+done
 timeout 10 "$SIM" --help | grep -q -- '--ready-file' && ok "usage: --help lists the options" || bad "usage: --help"
 
 # ---- the configuration: [pa10-sim], [sim], the user's file, --config ------------
@@ -437,8 +564,8 @@ rm -f "$XDG_CONFIG_HOME/pa10/pa10.conf"
 printf '[pa10-sim]\nlisten = udp://127.0.0.1:0\nfault = drop=0.1&seed=3\n[sim]\nwatchdog = 0.05\n' \
     >"$TMP/fault.conf"
 name=config_fault
-if start_sim $name --config "$TMP/fault.conf"; then
-    host $name faults "$SIM_URI" 100 20
+if start_sim $name --config "$TMP/fault.conf" --lockstep=10ms; then
+    host $name faults "lockstep:$SIM_URI#grace=$LS_GRACE" 100 20
     stop_sim $name
     check "$name: [pa10-sim] fault from the file: replies dropped, each lost on the host" \
         "${d_fault_dropped:-0} > 0 && ${h_lost:-0} == ${d_fault_dropped:-1}" \
@@ -470,18 +597,22 @@ check "config: a bad value on the command line is still a usage error (2)" "$? =
 
 if [ -x "$CTL" ]; then
     name=pa10ctl_udp
-    if start_sim $name --listen udp://127.0.0.1:0 --watchdog 50ms; then
+    # One background session (one socket, one peer) serves every command.
+    # Lock step at 500 Hz (2 ms per command), so the position reached after
+    # the stream is the integral of the records, whatever the load.
+    if start_sim $name --listen udp://127.0.0.1:0 --watchdog 50ms --lockstep=2ms; then
         export XDG_RUNTIME_DIR=$TMP/xdg
         mkdir -p -m 700 "$XDG_RUNTIME_DIR"
-        # 500 Hz: one record per cycle, so 500 records are one second. A real-time
-        # link on a loaded machine may miss a few replies in a row: tolerate up to
-        # 5 (10 ms), well inside the model's 50 ms watchdog.
+        # 500 Hz: one record per cycle, so 500 records are one second.
         ctl() {
-            timeout 60 "$CTL" -d "$SIM_URI" --rate 500 --set arm.missed_replies=5 \
-                --log "$TMP/$name.log" "$@"
+            timeout 60 "$CTL" -d "lockstep:$SIM_URI#grace=$LS_GRACE" --rate 500 \
+                --set arm.missed_replies=5 --log "$TMP/$name.log" "$@"
         }
         rc=0
         ctl reset >"$TMP/$name.ctl" 2>&1 || rc=1
+        # The background session this starts is ended by the EXIT trap too.
+        spid=$(ctl status --json 2>/dev/null | sed -n 's/.*"session": {"pid": \([0-9]*\).*/\1/p')
+        [ -n "$spid" ] && pids+=("$spid")
         ctl init >>"$TMP/$name.ctl" 2>&1 || rc=1
         ctl on >>"$TMP/$name.ctl" 2>&1 || rc=1
         awk 'BEGIN { for (i = 0; i < 500; i++) print "0.2 0 0 0 0 0 0" }' |
@@ -489,11 +620,31 @@ if [ -x "$CTL" ]; then
         ctl off >>"$TMP/$name.ctl" 2>&1 || rc=1
         ctl end >>"$TMP/$name.ctl" 2>&1 || rc=1
         check "$name: reset, init, on, stream, off, end succeed" "rc == 0" "$TMP/$name.ctl" "$TMP/$name.log"
+        check_str "$name: the session's new log is created 0600" \
+            "$(stat -c %a "$TMP/$name.log" 2>&1)" 600
+        # --log and --trace never follow a symbolic link: the session refuses.
+        for opt in --log --trace; do
+            rm -f "$TMP/link$opt"
+            ln -s "$TMP/victim" "$TMP/link$opt"
+            timeout 60 "$CTL" -d "lockstep:$SIM_URI#grace=$LS_GRACE" --rate 500 \
+                "$opt" "$TMP/link$opt" reset >"$TMP/$name$opt.out" 2>&1
+            rc=$?
+            spid=$(timeout 10 "$CTL" status --json 2>/dev/null |
+                sed -n 's/.*"session": {"pid": \([0-9]*\).*/\1/p')
+            [ -n "$spid" ] && pids+=("$spid") && timeout 10 "$CTL" end >/dev/null 2>&1
+            check "$name: $opt through a symbolic link is refused (exit $rc)" "rc != 0" \
+                "$TMP/$name$opt.out"
+            check_str "$name: ... and the file it points to is untouched" "$(cat "$TMP/victim")" \
+                precious
+        done
         last=$(tail -n 1 "$TMP/$name.angles" | tr ',' ' ' | awk '{print $1}')
         if near "${last:-0}" 0.2 0.03; then ok "$name: S1 = $last rad after 1 s (500 records) of 0.2 rad/s"; else
             bad "$name: S1 = ${last:-?}, want about 0.2"; fi
         stop_sim $name
         check "$name: the model's watchdog never tripped" "${d_watchdog_trips:-1} == 0"
+        # 500 records of 0.2 rad/s, 2 ms each: 0.2 rad, up to the lag's rounding.
+        if near "${d_angle%%,*}" 0.2 0.002; then ok "$name: the model's S1 is the records' integral"; else
+            bad "$name: the model's S1 is ${d_angle%%,*}, want 0.2 +- 0.002"; fi
         unset XDG_RUNTIME_DIR
     fi
 fi
