@@ -572,6 +572,42 @@ if start_sim $name --config "$TMP/fault.conf" --lockstep=10ms; then
         "$TMP/$name.host" "$TMP/$name.state"
 fi
 
+# [pa10-sim] lock step and the peer rule from a file; the command line wins.
+# In lock step the model's time is the commands received times the period.
+printf '[pa10-sim]\nlisten = udp://127.0.0.1:0\nlockstep = yes\nlockstep_period = 0.01\nany_peer = yes\n[sim]\nwatchdog = 0.05\n' \
+    >"$TMP/lockstep.conf"
+name=config_lockstep
+if start_sim $name --config "$TMP/lockstep.conf"; then
+    host $name peer "lockstep:$SIM_URI#grace=$LS_GRACE" 100 10
+    stop_sim $name
+    check "$name: lockstep = yes from the file (lockstep=${d_lockstep:-?})" "${d_lockstep:-0} == 1" \
+        "$TMP/$name.state"
+    near "${d_time:-0}" "$(awk -v n="${d_rx:-0}" 'BEGIN { print n * 0.01 }')" 1e-6 && (( ${d_rx:-0} > 0 )) &&
+        ok "$name: lockstep_period = 0.01 from the file: time ${d_time:-?} s after ${d_rx:-?} commands" ||
+        bad "$name: time ${d_time:-?} s after ${d_rx:-?} commands, want 10 ms each"
+    check "$name: any_peer = yes from the file: the second socket is answered" \
+        "${h_intruder_replies:-0} > 0 && ${d_refused:-1} == 0" "$TMP/$name.host" "$TMP/$name.state"
+fi
+name=config_lockstep_cmdline
+if start_sim $name --config "$TMP/lockstep.conf" --lockstep=2ms; then
+    host $name scenario "lockstep:$SIM_URI#grace=$LS_GRACE" 500 10
+    stop_sim $name
+    near "${d_time:-0}" "$(awk -v n="${d_rx:-0}" 'BEGIN { print n * 0.002 }')" 1e-6 && (( ${d_rx:-0} > 0 )) &&
+        ok "$name: --lockstep=2ms over the file's 10 ms: time ${d_time:-?} s after ${d_rx:-?} commands" ||
+        bad "$name: time ${d_time:-?} s after ${d_rx:-?} commands, want 2 ms each"
+fi
+printf '[pa10-sim]\nlisten = udp://127.0.0.1:0\nreply_deadline = 0.8\npeer_idle = 2\nlockstep_period = 0.000005\n' \
+    >"$TMP/bad4.conf"
+timeout 10 "$SIM" --config "$TMP/bad4.conf" >/dev/null 2>"$TMP/bad4.err"
+check "config: a lock-step period of 5 us in a file exits 1" "$? == 1"
+grep -q "bad4.conf:5: pa10-sim.lockstep_period" "$TMP/bad4.err" && ok "config: ... naming FILE:LINE" ||
+    bad "config: $(cat "$TMP/bad4.err")"
+printf '[pa10-sim]\nreply_deadline = 1.5\n' >"$TMP/bad5.conf"
+timeout 10 "$SIM" --config "$TMP/bad5.conf" >/dev/null 2>"$TMP/bad5.err"
+check "config: a reply deadline of 1.5 periods in a file exits 1" "$? == 1"
+timeout 10 "$SIM" --config "$TMP/lockstep.conf" --peer-idle 0 >/dev/null 2>&1
+check "config: --peer-idle 0 over a file is still a usage error (2)" "$? == 2"
+
 # Errors in a file: exit 1 with FILE:LINE; a bad value on the command line: exit 2.
 printf '[pa10-sim]\nlisten = pty\n\n[sim]\nwatchdog = 20\n' >"$TMP/bad1.conf"
 timeout 10 "$SIM" --config "$TMP/bad1.conf" >/dev/null 2>"$TMP/bad1.err"

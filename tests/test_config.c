@@ -149,7 +149,7 @@ typedef struct session_settings {
 static session_settings_t tsession;
 static pa10sim_settings_t tsim;
 
-/* pa10_config_init, then the sections pa10ctl registers (67 keys in all). */
+/* pa10_config_init, then the sections pa10ctl registers (72 keys in all). */
 static int config_init(pa10_config_t *c)
 {
 #define F(f) offsetof(session_settings_t, f)
@@ -421,16 +421,17 @@ static void test_key_list_matches_doc(void **state)
         "session.trace", "session.priority", "udp.timeout", "udp.max_rate", "serial.baud",
         "serial.timeout", "serial.low_latency", "pa10-sim.listen", "pa10-sim.ready_file",
         "pa10-sim.state_file", "pa10-sim.fault", "pa10-sim.priority", "pa10-sim.duration",
-        "pa10-sim.quiet"};
+        "pa10-sim.quiet", "pa10-sim.lockstep", "pa10-sim.lockstep_period",
+        "pa10-sim.reply_deadline", "pa10-sim.any_peer", "pa10-sim.peer_idle"};
     const unsigned ndoc = (unsigned)(sizeof doc / sizeof doc[0]);
     /* 17 [arm] + 4 per axis x 7 + 7 [sim] + 3 [session] + 2 [udp] + 3 [serial]
-     * + 7 [pa10-sim] = 67 */
-    assert_int_equal(ndoc + 4 * PA10_AXES, 67);
+     * + 12 [pa10-sim] = 72 */
+    assert_int_equal(ndoc + 4 * PA10_AXES, 72);
     /* the library's own: all but [session] and [pa10-sim], which the programs register */
-    assert_int_equal(pa10_config_key_count(), 67 - 3 - 7);
+    assert_int_equal(pa10_config_key_count(), 72 - 3 - 12);
     pa10_config_t c;
     assert_int_equal(config_init(&c), 0);
-    assert_int_equal(pa10_config_keys(&c), 67);
+    assert_int_equal(pa10_config_keys(&c), 72);
     assert_true(pa10_config_keys(&c) <= PA10_CONFIG_KEYS);
     /* listed in the doc's order: [session] before [udp], [pa10-sim] last */
     for (unsigned i = 0; i < ndoc; i++) {
@@ -455,7 +456,7 @@ static void test_key_list_matches_doc(void **state)
             assert_string_equal(o, "default");
         }
     }
-    assert_int_equal(pa10_config_describe(&c, 67, name, sizeof name, v, sizeof v, o, sizeof o),
+    assert_int_equal(pa10_config_describe(&c, 72, name, sizeof name, v, sizeof v, o, sizeof o),
                      PA10_EINVAL);
     assert_int_equal(pa10_config_describe(NULL, 0, name, sizeof name, v, sizeof v, o, sizeof o),
                      PA10_EINVAL);

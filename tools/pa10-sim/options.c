@@ -6,9 +6,9 @@
  * FILE; the daemon's own keys are in [pa10-sim], the model's in [sim] (and
  * arm.variant); a command-line option is a command-line setting of its key,
  * over every file, checked by the configuration's own parser. The start
- * state (--angles, --alarm, the switches, --pin), lock step and the peer
- * rules are command line only. Numbers are parsed by the library's URI
- * option parsers, range-checked before any conversion.
+ * state (--angles, --alarm, the switches, --pin) is command line only.
+ * Numbers are parsed by the library's URI option parsers, range-checked
+ * before any conversion.
  */
 #include <getopt.h>
 #include <stdarg.h>
@@ -58,7 +58,8 @@ static void usage(FILE *f)
             "Durations take ns, us, ms or s (bare numbers are seconds). Output: one line\n"
             "'ready URI' when serving; 'status key=value ...' on SIGUSR1.\n"
             "Configuration keys: [pa10-sim] listen, ready_file, state_file, fault, priority,\n"
-            "duration, quiet; [sim] params, watchdog, lag, extended_reply, axis_base (and\n"
+            "duration, quiet, lockstep, lockstep_period, reply_deadline, any_peer, peer_idle;\n"
+            "[sim] params, watchdog, lag, extended_reply, axis_base (and\n"
             "the brake delays); [arm] variant. See pa10-sim(1).\n");
 }
 
@@ -84,17 +85,6 @@ static int arg_uint(const char *s, unsigned long lo, unsigned long hi, unsigned 
 {
     pa10_uri_opt_t o = arg_opt(s);
     return pa10_uri_uint(&o, lo, hi, out);
-}
-
-/* A duration in [lo, hi] seconds, as nanoseconds (converted only once in range). */
-static int arg_ns(const char *s, double lo, double hi, uint64_t *out)
-{
-    pa10_uri_opt_t o = arg_opt(s);
-    double v;
-    if (pa10_uri_duration(&o, lo, hi, &v))
-        return -1;
-    *out = (uint64_t)(v * 1e9 + 0.5);
-    return 0;
 }
 
 enum {
@@ -141,7 +131,16 @@ static const struct setting_opt {
     {OPT_LAG, "--lag", "sim.lag", K_DURATION},
     {OPT_EXTENDED, "--extended", "sim.extended_reply", K_FLAG},
     {OPT_AXIS_BASE, "--axis-base", "sim.axis_base", K_TEXT},
+    {OPT_REPLY_DEADLINE, "--reply-deadline", "pa10-sim.reply_deadline", K_TEXT},
+    {OPT_ANY_PEER, "--any-peer", "pa10-sim.any_peer", K_FLAG},
+    {OPT_PEER_IDLE, "--peer-idle", "pa10-sim.peer_idle", K_DURATION},
 };
+
+/* --lockstep[=PERIOD]: pa10-sim.lockstep, and pa10-sim.lockstep_period when given. */
+static const struct setting_opt lockstep_on = {OPT_LOCKSTEP, "--lockstep", "pa10-sim.lockstep",
+                                               K_FLAG};
+static const struct setting_opt lockstep_period = {OPT_LOCKSTEP, "--lockstep",
+                                                   "pa10-sim.lockstep_period", K_DURATION};
 
 /* A command-line setting of a configuration key; its value is checked by
  * the configuration when resolved. Durations are given to it in seconds. */
@@ -209,33 +208,6 @@ static int start_option(config_t *c, int ch, char *arg)
     }
 }
 
-/* Lock step and the peer rules: command line only. */
-static int link_option(config_t *c, int ch, const char *arg)
-{
-    pa10_uri_opt_t o;
-    switch (ch) {
-    case OPT_LOCKSTEP:
-        c->lockstep_ns = 1000000u;
-        if (arg && arg_ns(arg, 10e-6, 1.0, &c->lockstep_ns))
-            return fail_usage("--lockstep: '%s' is not a period of 10us..1s", arg);
-        return 0;
-    case OPT_REPLY_DEADLINE:
-        o = arg_opt(arg);
-        if (pa10_uri_double(&o, 0.01, 1.0, &c->reply_deadline))
-            return fail_usage("--reply-deadline: '%s' is not a fraction 0.01..1", arg);
-        return 0;
-    case OPT_ANY_PEER:
-        c->any_peer = true;
-        return 0;
-    case OPT_PEER_IDLE:
-        if (arg_ns(arg, 1e-3, 3600.0, &c->peer_idle_ns))
-            return fail_usage("--peer-idle: '%s' is not a duration of 1ms..3600s", arg);
-        return 0;
-    default:
-        return -1;
-    }
-}
-
 static const struct option longs[] = {
     {"listen", required_argument, NULL, 'l'},
     {"ready-file", required_argument, NULL, 'r'},
@@ -274,9 +246,11 @@ static int apply_option(config_t *c, int ch, char *arg)
     for (size_t i = 0; i < sizeof setting_opts / sizeof setting_opts[0]; i++)
         if (setting_opts[i].id == ch)
             return add_setting(c, &setting_opts[i], arg);
+    if (ch == OPT_LOCKSTEP) {
+        int e = add_setting(c, &lockstep_on, NULL);
+        return e || !arg ? e : add_setting(c, &lockstep_period, arg);
+    }
     int e = start_option(c, ch, arg);
-    if (e < 0)
-        e = link_option(c, ch, arg);
     if (e >= 0)
         return e;
     switch (ch) {
@@ -346,6 +320,11 @@ static int resolve(config_t *c)
     c->priority = (unsigned long)v->priority; /* 0..99: checked by the configuration */
     c->duration = v->duration;                /* 0..1e6 s: checked likewise */
     c->quiet = v->quiet;
+    /* in range: checked by the configuration before any conversion */
+    c->lockstep_ns = v->lockstep ? (uint64_t)(v->lockstep_period * 1e9 + 0.5) : 0;
+    c->reply_deadline = v->reply_deadline;
+    c->any_peer = v->any_peer;
+    c->peer_idle_ns = (uint64_t)(v->peer_idle * 1e9 + 0.5);
     pa10_config_sim_params(cf, &c->params);
     return 0;
 }
@@ -353,8 +332,6 @@ static int resolve(config_t *c)
 int parse_args(int argc, char **argv, config_t *c)
 {
     memset(c, 0, sizeof *c);
-    c->reply_deadline = 0.8;
-    c->peer_idle_ns = 1000000000u;
     int ch;
     while ((ch = getopt_long(argc, argv, "l:r:s:f:qhV", longs, NULL)) != -1) {
         int e = apply_option(c, ch, optarg);

@@ -58,7 +58,7 @@ typedef struct config {
     double duration;
     unsigned long priority;
     bool quiet;
-    /* command line only */
+    /* lock step and the peer rule ([pa10-sim] lockstep*, reply_deadline, any_peer, peer_idle) */
     uint64_t lockstep_ns;   /* lock-step period, 0 = real time */
     double reply_deadline;  /* lock step: the host's reply deadline, in periods */
     bool any_peer;          /* UDP: answer every sender */

@@ -24,6 +24,11 @@ typedef struct pa10sim_settings {
     int priority;                          /**< SCHED_FIFO priority, 0 = normal */
     double duration;                       /**< s to run, 0 = until stopped */
     bool quiet;                            /**< no report on exit */
+    bool lockstep;                         /**< simulated time: one period per command */
+    double lockstep_period;                /**< s of model time per command received */
+    double reply_deadline;                 /**< lock step: the host's deadline, in periods */
+    bool any_peer;                         /**< UDP: answer every sender */
+    double peer_idle;                      /**< UDP: s of silence that end a peer's session */
 } pa10sim_settings_t;
 
 /* pa10-sim.listen: udp://HOST:PORT, pty or serial:pty. */
@@ -53,10 +58,21 @@ static inline pa10_config_section_t pa10sim_section(pa10sim_settings_t *s)
         {"priority", PA10_CONFIG_INT, 0, 99, "", PA10SIM_F(priority), NULL, NULL, NULL},
         {"duration", PA10_CONFIG_DURATION, 0, 1e6, "s", PA10SIM_F(duration), NULL, NULL, NULL},
         {"quiet", PA10_CONFIG_BOOL, 0, 1, "", PA10SIM_F(quiet), NULL, NULL, NULL},
+        {"lockstep", PA10_CONFIG_BOOL, 0, 1, "", PA10SIM_F(lockstep), NULL, NULL, NULL},
+        {"lockstep_period", PA10_CONFIG_DURATION, 10e-6, 1.0, "s", PA10SIM_F(lockstep_period),
+         NULL, NULL, NULL},
+        {"reply_deadline", PA10_CONFIG_REAL, 0.01, 1.0, "", PA10SIM_F(reply_deadline), NULL,
+         NULL, NULL},
+        {"any_peer", PA10_CONFIG_BOOL, 0, 1, "", PA10SIM_F(any_peer), NULL, NULL, NULL},
+        {"peer_idle", PA10_CONFIG_DURATION, 1e-3, 3600.0, "s", PA10SIM_F(peer_idle), NULL, NULL,
+         NULL},
     };
 #undef PA10SIM_F
     memset(s, 0, sizeof *s);
     snprintf(s->listen, sizeof s->listen, "udp://127.0.0.1:7010");
+    s->lockstep_period = 0.001;
+    s->reply_deadline = 0.8;
+    s->peer_idle = 1.0;
     pa10_config_section_t sec = {"pa10-sim", NULL, keys, sizeof keys / sizeof keys[0], s,
                                  sizeof *s};
     return sec;
