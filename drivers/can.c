@@ -32,7 +32,8 @@ typedef struct can_link {
     int err;
     char ifname[IFNAMSIZ];
     uint64_t timeout_ns, t_send;
-    uint8_t counter;  /* of the last command sent */
+    uint8_t counter;  /* of the last command sent (adapter: received) */
+    bool adapter;     /* role=adapter: receive on the host's ids, send on the adapter's */
     /* Reassembly of the reply in progress. */
     bool busy;        /* a head (or first FD frame) was taken */
     bool discard;     /* the exchange was rejected: drop its segments */
@@ -131,12 +132,23 @@ static int can_write(can_link_t *c, const void *frame, size_t n)
     }
 }
 
+/* The first identifier this end sends on, and the one it receives from. */
+static uint32_t own_base(const can_link_t *c)
+{
+    return c->adapter ? c->info.rx_base : c->info.tx_base;
+}
+
+static uint32_t peer_base(const can_link_t *c)
+{
+    return c->adapter ? c->info.tx_base : c->info.rx_base;
+}
+
 static int send_classic(can_link_t *c, const uint8_t *buf, size_t len)
 {
     struct can_frame f;
     memset(&f, 0, sizeof f);
     uint16_t crc = crc16(buf, len);
-    f.can_id = c->info.tx_base;
+    f.can_id = own_base(c);
     f.len = 4;
     f.data[0] = (uint8_t)len;
     f.data[1] = c->counter;
@@ -145,7 +157,7 @@ static int send_classic(can_link_t *c, const uint8_t *buf, size_t len)
     int rc = can_write(c, &f, sizeof f);
     for (size_t k = 1; rc == PA10_OK && (k - 1) * SEG_BYTES < len; k++) {
         memset(&f, 0, sizeof f);
-        f.can_id = c->info.tx_base + (uint32_t)k;
+        f.can_id = own_base(c) + (uint32_t)k;
         f.len = SEG_BYTES;
         size_t off = (k - 1) * SEG_BYTES, m = len - off < SEG_BYTES ? len - off : SEG_BYTES;
         memcpy(f.data, buf + off, m);
@@ -159,7 +171,7 @@ static int send_fd(can_link_t *c, const uint8_t *buf, size_t len)
     struct canfd_frame f;
     memset(&f, 0, sizeof f);
     size_t first = len < PA10_CAN_FD_FIRST ? len : PA10_CAN_FD_FIRST;
-    f.can_id = c->info.tx_base + PA10_CAN_FD_OFFSET;
+    f.can_id = own_base(c) + PA10_CAN_FD_OFFSET;
     f.flags = CANFD_BRS;
     f.len = (uint8_t)fd_len(first + 2);
     f.data[0] = (uint8_t)len;
@@ -168,7 +180,7 @@ static int send_fd(can_link_t *c, const uint8_t *buf, size_t len)
     int rc = can_write(c, &f, sizeof f);
     if (rc == PA10_OK && len > PA10_CAN_FD_FIRST) {
         memset(&f, 0, sizeof f);
-        f.can_id = c->info.tx_base + PA10_CAN_FD_OFFSET + 1;
+        f.can_id = own_base(c) + PA10_CAN_FD_OFFSET + 1;
         f.flags = CANFD_BRS;
         f.len = (uint8_t)fd_len(len - first + 1);
         f.data[0] = c->counter;
@@ -185,13 +197,15 @@ static int can_send(void *st, const uint8_t *buf, size_t len)
         return PA10_ECLOSED;
     if (len < 1 || len > (c->info.fd ? FD_MAX : CLASSIC_MAX))
         return PA10_EINVAL;
+    c->t_send = pa10_mono_ns();
+    if (c->adapter) /* the reply to the command received last, with its counter */
+        return c->info.fd ? send_fd(c, buf, len) : send_classic(c, buf, len);
     /* A reply still incomplete is lost; what is left of it is dropped. */
     if (c->busy)
         c->info.rejected[PA10_CAN_LOST]++;
     c->discard = c->busy;
     c->busy = false;
     c->counter = (uint8_t)(c->counter + 1);
-    c->t_send = pa10_mono_ns();
     return c->info.fd ? send_fd(c, buf, len) : send_classic(c, buf, len);
 }
 
@@ -206,13 +220,15 @@ static int reject(can_link_t *c, pa10_can_reject_t r)
     return PA10_EPROTO;
 }
 
-/* Start a reply whose in-band length and counter are len, ctr. */
+/* Start a reply (adapter: a command) whose in-band length and counter are len, ctr. */
 static int start_reply(can_link_t *c, uint8_t len, uint8_t ctr, size_t maxlen)
 {
     int r = PA10_OK;
     if (c->busy)
         r = reject(c, PA10_CAN_LOST); /* the previous one is incomplete */
-    if (ctr != c->counter)
+    if (c->adapter)
+        c->counter = ctr; /* a new command: its reply will carry this counter */
+    else if (ctr != c->counter)
         return reject(c, PA10_CAN_FOREIGN);
     if (len < 2 || len > maxlen)
         return reject(c, PA10_CAN_LENGTH);
@@ -338,7 +354,7 @@ static int take_frame(can_link_t *c, const struct canfd_frame *f, ssize_t n)
         return error_frame(c, f->can_id);
     if (f->len > (n == CAN_MTU ? 8 : 64))
         return reject(c, PA10_CAN_LENGTH);
-    uint32_t base = c->info.rx_base + (c->info.fd ? PA10_CAN_FD_OFFSET : 0u);
+    uint32_t base = peer_base(c) + (c->info.fd ? PA10_CAN_FD_OFFSET : 0u);
     uint32_t span = c->info.fd ? 2u : PA10_CAN_SEGMENTS + 1u;
     uint32_t id = f->can_id;
     if ((id & (CAN_EFF_FLAG | CAN_RTR_FLAG)) || id < base || id >= base + span)
@@ -406,7 +422,7 @@ static int can_props(const void *st, pa10_link_props_t *p)
     memset(p, 0, sizeof *p);
     p->bit_rate = c->info.fd ? c->info.data_rate : c->info.bitrate;
     p->bits_per_cycle = c->info.nominal_bits + c->info.data_bits;
-    p->max_rate = c->info.max_rate;
+    p->max_rate = c->adapter ? 0.0 : c->info.max_rate; /* the adapter follows the host's rate */
     return PA10_OK;
 }
 
@@ -440,7 +456,7 @@ static const pa10_transport_ops_t can_ops = {
 
 /* ---- options --------------------------------------------------------------- */
 
-enum { CAN_FD, CAN_TX_ID, CAN_RX_ID, CAN_BITRATE, CAN_DATA_RATE, CAN_TIMEOUT, CAN_SOCK };
+enum { CAN_FD, CAN_TX_ID, CAN_RX_ID, CAN_BITRATE, CAN_DATA_RATE, CAN_TIMEOUT, CAN_SOCK, CAN_ROLE };
 
 static const pa10_driver_opt_t can_opts[] = {
     [CAN_FD] = {"fd", PA10_OPT_BOOL, 0, 1, NULL, "0",
@@ -458,6 +474,9 @@ static const pa10_driver_opt_t can_opts[] = {
                      "the longest a reply is waited for after its command (0: the core's deadline)", NULL},
     [CAN_SOCK] = {"sock", PA10_OPT_UINT, 0, 65535, NULL, "none",
                   "an already-open, bound `CAN_RAW` socket", NULL},
+    [CAN_ROLE] = {"role", PA10_OPT_CHOICE, 0, 0, "host|adapter", "host",
+                  "`adapter`: the other end (receives on `tx_id`, replies on `rx_id` with the "
+                  "command's counter), as `pa10-sim` serves it", NULL},
 };
 
 static int can_option(void *ctx, unsigned index, const pa10_opt_value_t *v)
@@ -482,9 +501,12 @@ static int can_option(void *ctx, unsigned index, const pa10_opt_value_t *v)
     case CAN_TIMEOUT:
         c->timeout_ns = (uint64_t)(v->d * 1e9 + 0.5);
         break;
-    default:
+    case CAN_SOCK:
         c->fd = (int)v->u;
         c->info.adopted = true;
+        break;
+    default:
+        c->adapter = v->choice == 1;
         break;
     }
     return PA10_OK;
@@ -556,23 +578,27 @@ static int can_check_iface(pa10_t *arm, can_link_t *c, int fd, int *ifindex)
     if (ioctl(fd, SIOCGIFTXQLEN, &ifr) < 0)
         return can_fail(arm, c, fd, "SIOCGIFTXQLEN");
     c->info.txqueuelen = (unsigned)ifr.ifr_qlen;
-    unsigned need = c->info.fd ? 1u : 1u + (PA10_LEN_C + SEG_BYTES - 1) / SEG_BYTES;
+    /* what this end sends per exchange: a command, or (adapter) the longest reply */
+    unsigned sent = c->adapter ? PA10_LEN_C_REPLY_EXT : PA10_LEN_C;
+    unsigned need = c->info.fd ? (sent > PA10_CAN_FD_FIRST ? 2u : 1u)
+                               : 1u + (sent + SEG_BYTES - 1) / SEG_BYTES;
     if (c->info.txqueuelen < need) {
         can_detail(arm,
-                   "can: '%s' txqueuelen %u holds less than one command (%u frames): ip link set "
+                   "can: '%s' txqueuelen %u holds less than one %s (%u frames): ip link set "
                    "%s txqueuelen 64",
-                   c->ifname, c->info.txqueuelen, need, c->ifname);
+                   c->ifname, c->info.txqueuelen, c->adapter ? "reply" : "command", need,
+                   c->ifname);
         close(fd);
         return PA10_ECONFIG;
     }
     return PA10_OK;
 }
 
-/* Receive only the adapter's identifiers, and the error classes we name. */
+/* Receive only the other end's identifiers, and the error classes we name. */
 static int can_filters(pa10_t *arm, can_link_t *c, int fd)
 {
     struct can_filter flt[PA10_CAN_SEGMENTS + 1];
-    uint32_t base = c->info.rx_base + (c->info.fd ? PA10_CAN_FD_OFFSET : 0u);
+    uint32_t base = peer_base(c) + (c->info.fd ? PA10_CAN_FD_OFFSET : 0u);
     size_t n = c->info.fd ? 2u : PA10_CAN_SEGMENTS + 1u;
     for (size_t i = 0; i < n; i++) {
         flt[i].can_id = base + (uint32_t)i;
@@ -623,7 +649,8 @@ static int can_budget(pa10_t *arm, can_link_t *c)
     i->exchange_s += leg;
     double frac = arm->opt.reply_deadline > 0.0 ? arm->opt.reply_deadline : 0.8;
     i->max_rate = frac / i->exchange_s;
-    if (arm->opt.force_rate || arm->opt.rate <= i->max_rate)
+    /* the adapter answers at the host's rate: the host's open enforces the budget */
+    if (c->adapter || arm->opt.force_rate || arm->opt.rate <= i->max_rate)
         return PA10_OK;
     if (i->fd)
         can_detail(arm,

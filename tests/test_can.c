@@ -5,7 +5,8 @@
  * them) and the test plays the adapter with its own codec of the layout in
  * docs/pa10.dbc: frames byte for byte, every rejection path by name, ENOBUFS,
  * error frames and bus-off, the budgets and the rate refusal, and whole
- * sessions against the simulator model over classic CAN and CAN FD. The
+ * sessions against the simulator model over classic CAN and CAN FD, and the
+ * driver's own adapter role (role=adapter) as the other end of a session. The
  * socket set-up (socket, SIOCGIFINDEX, SIOCGIFHWADDR, SIOCGIFMTU,
  * SIOCGIFTXQLEN, the CAN_RAW options, bind) runs against --wrap mocks with
  * byte-exact arguments and every error return.
@@ -22,6 +23,7 @@
 #include <linux/can/raw.h>
 #include <net/if.h>
 #include <net/if_arp.h>
+#include <poll.h>
 #include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -1050,6 +1052,195 @@ static void test_session_fd(void **state)
     session("&fd=1&data_rate=5M");
 }
 
+/* ---- role=adapter: the other end ------------------------------------------------------ */
+
+static pa10_t adapter_arm; /* the adapter's handle (large, so static) */
+
+/* Open the adapter's end on fd: can:can0?sock=FD&role=adapter plus opts. */
+static const pa10_transport_ops_t *adapter_open(int fd, const char *opts, void **st)
+{
+    char uri[128];
+    snprintf(uri, sizeof uri, "can:can0?sock=%d&role=adapter%s", fd, opts);
+    pa10_options_t o;
+    pa10_options_default(&o);
+    o.rate = 1000; /* the adapter refuses no rate: the host's open enforces the budget */
+    int rc = pa10_open_opts(&adapter_arm, uri, &o);
+    if (rc)
+        print_error("open %s: %s (%s)\n", uri, pa10_strerror(rc), pa10_error_detail(&adapter_arm));
+    assert_int_equal(rc, 0);
+    const pa10_transport_ops_t *ops = pa10_get_transport(&adapter_arm, st);
+    assert_non_null(ops);
+    return ops;
+}
+
+/* The adapter receives on the host's identifiers and replies on its own with the counter. */
+static void test_adapter_role_frames(void **state)
+{
+    (void)state;
+    int sv[2];
+    assert_int_equal(socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_CLOEXEC, 0, sv), 0);
+    void *st;
+    const pa10_transport_ops_t *ops = adapter_open(sv[0], "", &st);
+    /* A command "123456789" with counter 0x2A, as a host sends it (0x100, 0x101, 0x102). */
+    const uint8_t h[4] = {9, 0x2A, 0x29, 0xB1};
+    put_classic(sv[1], 0x100, h, 4);
+    put_classic(sv[1], 0x101, (const uint8_t *)"12345678", 8);
+    put_classic(sv[1], 0x102, (const uint8_t *)"9\0\0\0\0\0\0\0", 8);
+    uint8_t got[256];
+    assert_int_equal(ops->recv(st, got, sizeof got, now_ns() + 2000000000u), 9);
+    assert_memory_equal(got, "123456789", 9);
+    /* Its reply: 0x180 head with the command's counter, then 0x181 .. */
+    assert_int_equal(ops->send(st, (const uint8_t *)"ABCDEFGHIJ", 10), 0);
+    struct can_frame f;
+    assert_int_equal(read(sv[1], &f, sizeof f), (ssize_t)sizeof f);
+    assert_int_equal(f.can_id, 0x180);
+    uint16_t crc = crc_ccitt((const uint8_t *)"ABCDEFGHIJ", 10);
+    const uint8_t want[4] = {10, 0x2A, (uint8_t)(crc >> 8), (uint8_t)crc};
+    assert_memory_equal(f.data, want, 4);
+    assert_int_equal(read(sv[1], &f, sizeof f), (ssize_t)sizeof f);
+    assert_int_equal(f.can_id, 0x181);
+    assert_memory_equal(f.data, "ABCDEFGH", 8);
+    assert_int_equal(read(sv[1], &f, sizeof f), (ssize_t)sizeof f);
+    assert_int_equal(f.can_id, 0x182);
+    assert_memory_equal(f.data, "IJ\0\0\0\0\0\0", 8);
+    /* A frame on the adapter's own identifiers (another adapter's reply) is a wrong id. */
+    put_head(sv[1], 2, 0x2B, 0);
+    assert_int_equal(ops->recv(st, got, sizeof got, now_ns() + 2000000000u), PA10_EPROTO);
+    pa10_can_info_t in;
+    assert_int_equal(pa10_can_get_info(&adapter_arm, &in), 0);
+    assert_int_equal(in.rejected[PA10_CAN_WRONG_ID], 1);
+    assert_int_equal(in.exchanges_received, 1);
+    assert_int_equal(in.frames_sent, 3);
+    /* CAN FD: in on 0x110, out on 0x190 with the counter. */
+    pa10_close(&adapter_arm);
+    close(sv[1]);
+    assert_int_equal(socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_CLOEXEC, 0, sv), 0);
+    ops = adapter_open(sv[0], "&fd=1", &st);
+    const uint8_t d[8] = {3, 0x07, 0x11, 'E', 0x55};
+    put_fd(sv[1], 0x110, d, 8);
+    assert_int_equal(ops->recv(st, got, sizeof got, now_ns() + 2000000000u), 3);
+    assert_memory_equal(got, "\x11" "E" "\x55", 3);
+    assert_int_equal(ops->send(st, (const uint8_t *)"\x11" "E", 2), 0);
+    struct canfd_frame g;
+    assert_int_equal(read(sv[1], &g, sizeof g), (ssize_t)sizeof g);
+    assert_int_equal(g.can_id, 0x190);
+    assert_int_equal(g.len, 4);
+    assert_memory_equal(g.data, "\x02\x07\x11" "E", 4);
+    pa10_close(&adapter_arm);
+    close(sv[1]);
+}
+
+/* The adapter's side of a session: its driver end and the model behind it. */
+typedef struct adapter_server {
+    const pa10_transport_ops_t *ops;
+    void *st;
+    pa10_sim_t sim;
+    double period;
+    volatile bool stop;
+    unsigned long commands, replies, errors;
+    int last_error;
+    bool hung_up;
+    pthread_t th;
+} adapter_server_t;
+
+static void *adapter_main(void *arg)
+{
+    adapter_server_t *a = arg;
+    uint8_t cmd[256], rep[256];
+    while (!a->stop) {
+        int n = a->ops->recv(a->st, cmd, sizeof cmd, now_ns() + 20000000u);
+        if (n == PA10_ETIMEDOUT)
+            continue;
+        if (n <= 0) {
+            /* the host's end closes at pa10_end: a socketpair then reads as empty frames */
+            struct pollfd pfd = {.fd = a->ops->poll_fd(a->st), .events = POLLIN};
+            if (poll(&pfd, 1, 0) == 1 && (pfd.revents & POLLHUP)) {
+                a->hung_up = true; /* that read counted one short frame */
+                break;
+            }
+            a->errors++;
+            a->last_error = n;
+            continue;
+        }
+        a->commands++;
+        pa10_sim_advance(&a->sim, a->period);
+        int r = pa10_sim_handle(&a->sim, cmd, (size_t)n, rep, sizeof rep);
+        if (r > 0 && a->ops->send(a->st, rep, (size_t)r) == 0)
+            a->replies++;
+    }
+    return NULL;
+}
+
+/* A host can: and an adapter can:?role=adapter: reset, init, on, 100 cycles, off, end. */
+static void adapter_session(const char *opts)
+{
+    int sv[2];
+    assert_int_equal(socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_CLOEXEC, 0, sv), 0);
+    static adapter_server_t a;
+    memset(&a, 0, sizeof a);
+    a.period = 1.0 / 500;
+    a.ops = adapter_open(sv[1], opts, &a.st);
+    assert_int_equal(pa10_sim_init(&a.sim, NULL, NULL), 0);
+    assert_int_equal(pthread_create(&a.th, NULL, adapter_main, &a), 0);
+    pa10_options_t o;
+    pa10_options_default(&o);
+    o.rate = 500;
+    o.force_rate = true; /* classic CAN's wire budget does not bind a socketpair */
+    o.missed_replies = 20;
+    char uri[96];
+    snprintf(uri, sizeof uri, "can:can0?sock=%d%s", sv[0], opts);
+    assert_int_equal(pa10_open_opts(&arm, uri, &o), 0);
+    assert_int_equal(pa10_reset(&arm), 0);
+    assert_int_equal(pa10_init(&arm), 0);
+    assert_int_equal(pa10_on(&arm), 0);
+    const double v[PA10_AXES] = {0, 0.1, 0, 0, 0, 0, 0};
+    for (int i = 0; i < 100; i++) {
+        assert_int_equal(pa10_set_velocity(&arm, v), 0);
+        assert_int_equal(pa10_cycle(&arm), 0);
+    }
+    assert_int_equal(pa10_off(&arm), 0);
+    assert_int_equal(pa10_end(&arm), 0);
+    pa10_can_info_t host = info(), adp;
+    pa10_close(&arm);
+    a.stop = true;
+    pthread_join(a.th, NULL);
+    assert_int_equal(pa10_can_get_info(&adapter_arm, &adp), 0);
+    pa10_close(&adapter_arm);
+    pa10_sim_state_t st;
+    pa10_sim_get_state(&a.sim, &st);
+    assert_true(st.axis[1].angle > 0.005);
+    assert_int_equal(st.mode, PA10_SIM_STOP);
+    /* every command reached the model whole, and every reply the host whole */
+    assert_true(a.commands > 200);
+    if (a.errors)
+        print_error("adapter: %lu errors, the last %s\n", a.errors, pa10_strerror(a.last_error));
+    assert_int_equal(a.errors, 0);
+    assert_int_equal(a.replies, a.commands);
+    assert_int_equal(adp.exchanges_received, a.commands);
+    for (int r = 1; r < PA10_CAN_REJECT_COUNT; r++)
+        assert_int_equal(adp.rejected[r], r == PA10_CAN_SHORT && a.hung_up ? 1 : 0);
+    /* late replies (a loaded machine) come back foreign or incomplete; nothing else */
+    uint64_t other = 0;
+    for (int r = 1; r < PA10_CAN_REJECT_COUNT; r++)
+        if (r != PA10_CAN_FOREIGN && r != PA10_CAN_LOST)
+            other += host.rejected[r];
+    assert_int_equal(other, 0);
+    assert_true(host.exchanges_received > 200);
+    assert_int_equal(adp.frames_sent, host.frames_received);
+}
+
+static void test_adapter_session_classic(void **state)
+{
+    (void)state;
+    adapter_session("");
+}
+
+static void test_adapter_session_fd(void **state)
+{
+    (void)state;
+    adapter_session("&fd=1&data_rate=5M");
+}
+
 int main(void)
 {
 #define T(f) cmocka_unit_test_setup_teardown(f, setup, teardown)
@@ -1074,6 +1265,9 @@ int main(void)
         T(test_open_missing_interface),
         T(test_session_classic),
         T(test_session_fd),
+        T(test_adapter_role_frames),
+        T(test_adapter_session_classic),
+        T(test_adapter_session_fd),
     };
 #undef T
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -16,6 +16,10 @@
  *   sock=N         use the already-open, bound CAN_RAW descriptor N (the
  *                  helper that opened it set its filters); the handle owns
  *                  it; IFACE is only a label and nothing is checked on it
+ *   role=ROLE      host (default) or adapter: the other end, which receives
+ *                  on tx_id's identifiers, sends on rx_id's and copies the
+ *                  counter of the command it received into its reply (what
+ *                  pa10-sim serves on can:); no rate is refused there
  * Rates take a k or M suffix.
  *
  * Classic layout (identifier offsets from the direction's base):
