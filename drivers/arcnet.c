@@ -429,6 +429,11 @@ int pa10_arcnet_open(pa10_t *arm, void *storage, size_t size, const char *rest,
     return PA10_OK;
 }
 
+bool pa10_arcnet_arc_cap_loaded(void)
+{
+    return module_loaded("arc_cap");
+}
+
 int pa10_arcnet_get_info(pa10_t *arm, pa10_arcnet_info_t *info)
 {
     if (!arm || !info)

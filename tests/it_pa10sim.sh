@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Integration test of pa10-sim, the udp: and serial: transports and the
+# Integration test of pa10-sim, the udp:, serial: and can: transports and the
 # fault wrapper on the device side. Run by `make check` with O=builddir.
 #
 # Every daemon is started with --ready-file and the script polls for that
@@ -628,6 +628,69 @@ check "config: bad fault options from a file exit 1" "$? == 1"
 grep -q "bogus" "$TMP/bad3.err" && ok "config: ... and name the option" || bad "config: $(cat "$TMP/bad3.err")"
 timeout 10 "$SIM" --config "$TMP/sim.conf" --watchdog 20s >/dev/null 2>&1
 check "config: a bad value on the command line is still a usage error (2)" "$? == 2"
+
+# ---- can: and arcnet: (no CAN or ARCNET in this kernel: a handed-over socket) ----
+# pa10-sim serves can: as the adapter (role=adapter) on one end of a
+# SOCK_SEQPACKET socketpair, the host opens can:?sock=N on the other
+# (tests/sockpair.py passes each its end); both in lock step. Classic CAN
+# carries 250 Hz at most within its budget (the host's open enforces it), CAN FD
+# at 5 Mbit/s 1 kHz.
+for kind in classic fd; do
+    name=can_$kind
+    opts= rate=250 period=4ms
+    [ $kind = fd ] && opts='&fd=1&data_rate=5M' rate=1000 period=1ms
+    rm -f "$TMP/$name.ready" "$TMP/$name.state"
+    clear_vars h
+    timeout 120 python3 tests/sockpair.py "$TMP/$name.ready" "$TMP/$name.out" "$TMP/$name.err" -- \
+        "$SIM" --listen "can:pair?sock={fd}$opts" --lockstep=$period --watchdog 50ms \
+        --ready-file "$TMP/$name.ready" --state-file "$TMP/$name.state" --duration 100 -- \
+        "$HOST" scenario "lockstep:can:pair?sock={fd}$opts#grace=$LS_GRACE" $rate 10 \
+        >"$TMP/$name.host" 2>"$TMP/$name.host.err"
+    HOST_RC=$?
+    load h "$TMP/$name.host"
+    clear_vars d
+    load d "$TMP/$name.state"
+    check "$name: reset, init, on, stream, off, end over can: at $rate Hz" "HOST_RC == 0" \
+        "$TMP/$name.host" "$TMP/$name.host.err" "$TMP/$name.err"
+    check "$name: pa10-sim exits 0 when the host's end closes" "${h_sim_rc:-1} == 0" "$TMP/$name.err"
+    grep -q "the link's other end closed" "$TMP/$name.err" && ok "$name: ... and says so" ||
+        bad "$name: no 'other end closed' in $(cat "$TMP/$name.err")"
+    want=can:pair
+    [ -n "$opts" ] && want="can:pair?${opts#&}"
+    grep -qx "ready $want" "$TMP/$name.out" &&
+        ok "$name: the ready line names the link a host opens (no sock=, no role=)" ||
+        bad "$name: ready line: $(cat "$TMP/$name.out")"
+    if near "${h_s1:-0}" 0.2 0.02; then ok "$name: S1 = ${h_s1:-?} rad after 1 s at 0.2 rad/s"; else
+        bad "$name: S1 = ${h_s1:-?}, want 0.2 +- 0.02"; fi
+    check "$name: every command reached the model, every reply the host" \
+        "${d_commands:-0} == ${h_exchanges:-1} && ${d_tx:-0} == ${h_exchanges:-1}" "$TMP/$name.state"
+    check "$name: nothing late, lost or malformed on either side" \
+        "${h_lost:-1} + ${h_late:-1} + ${h_out_of_seq:-1} + ${h_malformed:-1} + ${d_link_rejected:-1} == 0" \
+        "$TMP/$name.host" "$TMP/$name.state"
+    check_str "$name: the model is back in stop mode" "${d_mode:-}" stop
+done
+# arcnet: over a handed-over socket: the model takes the servo's node ids; the
+# ready line gives the host's view, node ids changed round (the host here
+# only closes its end, which ends the daemon).
+name=arcnet_sock
+rm -f "$TMP/$name.ready"
+timeout 60 python3 tests/sockpair.py "$TMP/$name.ready" "$TMP/$name.out" "$TMP/$name.err" -- \
+    "$SIM" --listen "arcnet:pair?sock={fd}&host=0x10&servo=0x20" \
+    --ready-file "$TMP/$name.ready" --duration 50 -- true >"$TMP/$name.host" 2>&1
+check "$name: pa10-sim serves arcnet:?sock=N and exits 0 when the other end closes" \
+    "$? == 0 && $(grep -c '^sim_rc=0$' "$TMP/$name.host") == 1" "$TMP/$name.host" "$TMP/$name.err"
+grep -qx "ready arcnet:pair?servo=0x10&host=0x20" "$TMP/$name.out" &&
+    ok "$name: the ready line is the host's view (arcnet:pair?servo=0x10&host=0x20)" ||
+    bad "$name: ready line: $(cat "$TMP/$name.out")"
+# Without the kernel's CAN or the interface, pa10-sim names the interface and exits 1.
+for l in can:pa10nosuch0 arcnet:pa10nosuch0; do
+    timeout 10 "$SIM" --listen $l --duration 1 >/dev/null 2>"$TMP/nobus.err"
+    check "bus: --listen $l without such an interface exits 1" "$? == 1" "$TMP/nobus.err"
+    grep -q "pa10nosuch0" "$TMP/nobus.err" && ok "bus: ... naming it ($(head -c 100 "$TMP/nobus.err"))" ||
+        bad "bus: $(cat "$TMP/nobus.err")"
+done
+timeout 10 "$SIM" --listen 'can:pa10nosuch0?bogus=1' >/dev/null 2>&1
+check "bus: an unknown can: option on the command line exits 2" "$? == 2"
 
 # ---- pa10ctl against pa10-sim (when pa10ctl is built) ---------------------------
 

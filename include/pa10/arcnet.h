@@ -95,6 +95,13 @@ PA10_API uint32_t pa10_arcnet_exchange_bits(size_t len_cmd, size_t len_reply);
 /** Fill *info for the arm's `arcnet:` link. Returns 0, PA10_EINVAL, PA10_ENOTSUP (another transport). */
 PA10_API int pa10_arcnet_get_info(pa10_t *arm, pa10_arcnet_info_t *info);
 
+/**
+ * True when the `arc_cap` module is listed in /proc/modules (what open
+ * records in arc_cap_loaded), for a program that warns before it opens a
+ * link, or without opening one (`pa10ctl check`). Prints nothing.
+ */
+PA10_API bool pa10_arcnet_arc_cap_loaded(void);
+
 #ifdef __cplusplus
 }
 #endif

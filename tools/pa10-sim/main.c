@@ -146,6 +146,7 @@ static void cleanup(daemon_t *d)
     if (d->cfg.ready_file)
         unlink(d->cfg.ready_file);
     pa10_close(&d->arm);
+    pa10_close(&d->bus);
     if (d->sock >= 0)
         close(d->sock);
     if (d->master >= 0)
@@ -179,11 +180,37 @@ static void set_signals(void)
     signal(SIGPIPE, SIG_IGN);
 }
 
+enum link_kind { LINK_UDP, LINK_PTY, LINK_BUS };
+
+/* Read what arrived on the link; false when it is gone for good. */
+static bool serve_once(daemon_t *d, enum link_kind kind, short revents)
+{
+    if (kind == LINK_PTY)
+        serve_pty(d);
+    else if (kind == LINK_UDP)
+        serve_udp(d); /* on any event: recvfrom() also clears a pending socket error */
+    else
+        serve_bus(d, revents & POLLHUP);
+    if (kind == LINK_BUS && (revents & POLLHUP)) {
+        /* only a handed-over socket's other end can close (a bus never does) */
+        fprintf(stderr, PROG ": the link's other end closed\n");
+        return false;
+    }
+    if (!(revents & POLLIN)) {
+        /* An error or hang-up without data: do not spin on it. */
+        struct timespec nap = {0, 1000000};
+        nanosleep(&nap, NULL);
+    }
+    return true;
+}
+
 /* Serve until a signal or --duration (wall-clock time, in either mode). */
-static void serve(daemon_t *d, bool pty)
+static void serve(daemon_t *d, enum link_kind kind)
 {
     uint64_t end = d->cfg.duration > 0 ? d->t0 + (uint64_t)(d->cfg.duration * 1e9) : 0;
-    int fd = pty ? d->master : d->sock;
+    int fd = kind == LINK_PTY ? d->master
+             : kind == LINK_UDP ? d->sock
+                                : d->bus_ops->poll_fd(d->bus_st);
     while (!stop_signal) {
         if (end && pa10_mono_ns() >= end)
             break;
@@ -197,18 +224,8 @@ static void serve(daemon_t *d, bool pty)
         struct timespec ts = {0, 1000000};
         int pr = ppoll(&pfd, 1, &ts, NULL);
         advance_model(d);
-        if (pr > 0) {
-            /* Read on any event: recvfrom() also clears a pending socket error. */
-            if (pty)
-                serve_pty(d);
-            else
-                serve_udp(d);
-            if (!(pfd.revents & POLLIN)) {
-                /* An error or hang-up without data: do not spin on it. */
-                struct timespec nap = {0, 1000000};
-                nanosleep(&nap, NULL);
-            }
-        }
+        if (pr > 0 && !serve_once(d, kind, pfd.revents))
+            break;
         drain_replies(d);
     }
 }
@@ -222,14 +239,18 @@ int main(int argc, char **argv)
         return rc;
     setvbuf(stdout, NULL, _IOLBF, 0);
 
-    bool pty = !strcmp(d->cfg.listen, "pty") || !strcmp(d->cfg.listen, "serial:pty");
-    if (!pty && strncmp(d->cfg.listen, "udp://", 6) != 0) {
-        fprintf(stderr, PROG ": listen '%s' is neither udp://HOST:PORT nor pty\n", d->cfg.listen);
+    const char *l = d->cfg.listen;
+    enum link_kind kind = !strcmp(l, "pty") || !strcmp(l, "serial:pty") ? LINK_PTY
+                          : is_bus_uri(l)                               ? LINK_BUS
+                                                                        : LINK_UDP;
+    if (kind == LINK_UDP && strncmp(l, "udp://", 6) != 0) {
+        fprintf(stderr, PROG ": listen '%s' is neither udp://HOST:PORT, pty, can: nor arcnet:\n",
+                l);
         return d->cfg.listen_code;
     }
-    if ((rc = setup_model(d)) != 0 || (rc = setup_link(d, pty)) != 0)
+    if ((rc = setup_model(d)) != 0 || (rc = setup_link(d, kind == LINK_PTY)) != 0)
         return rc;
-    rc = pty ? open_pty(d) : open_udp(d, d->cfg.listen);
+    rc = kind == LINK_PTY ? open_pty(d) : kind == LINK_BUS ? open_bus(d, l) : open_udp(d, l);
     if (rc) {
         cleanup(d);
         return rc;
@@ -239,8 +260,10 @@ int main(int argc, char **argv)
 
     d->t0 = pa10_mono_ns();
     if (d->cfg.ready_file) {
-        char line[200];
-        snprintf(line, sizeof line, "%s\n", d->uri);
+        char line[sizeof d->uri + 2];
+        size_t n = strnlen(d->uri, sizeof d->uri - 1);
+        memcpy(line, d->uri, n);
+        memcpy(line + n, "\n", 2);
         if (write_atomic(d->cfg.ready_file, line)) {
             fprintf(stderr, PROG ": cannot write %s: %s\n", d->cfg.ready_file, strerror(errno));
             d->cfg.ready_file = NULL; /* not ours to remove */
@@ -250,7 +273,7 @@ int main(int argc, char **argv)
     }
     printf("ready %s\n", d->uri);
     fflush(stdout);
-    serve(d, pty);
+    serve(d, kind);
     dump_state(d, false);
     cleanup(d);
     return 0;

@@ -1,5 +1,7 @@
 /*
- * pa10-sim: the listening side, UDP or a pseudo-terminal.
+ * pa10-sim: the listening side, UDP, a pseudo-terminal, or a CAN or ARCNET
+ * link (can:, arcnet:, opened through libpa10's own drivers as the
+ * cabinet's end: the adapter's role on CAN, the servo's node ids on ARCNET).
  *
  * UDP: one payload per datagram. A session is bound to its first peer
  * (address and port): datagrams from any other source are refused (neither
@@ -20,7 +22,10 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <pa10/arcnet.h>
+
 #include "../../drivers/internal.h"
+#include "../link_warnings.h"
 #include "pa10sim.h"
 
 /* After the bound peer's E, this much silence frees the session for a new peer. */
@@ -125,6 +130,13 @@ int open_pty(daemon_t *d)
 /* Put one reply (or reply ‖ CRC on a serial line) on the wire. */
 void emit(daemon_t *d, const uint8_t *buf, size_t n)
 {
+    if (d->bus_ops) {
+        if (d->bus_ops->send(d->bus_st, buf, n) == PA10_OK)
+            d->tx_units++;
+        else
+            d->tx_errors++; /* ENOBUFS, a full queue: counted by the driver too */
+        return;
+    }
     if (d->sock >= 0) {
         if (!d->peerlen)
             return;
@@ -235,5 +247,104 @@ void serve_pty(daemon_t *d)
                 handle_command(d, cmd, len);
             }
         }
+    }
+}
+
+/* ---- can: and arcnet: the library's drivers, opened as the cabinet's end ---- */
+
+bool is_bus_uri(const char *spec)
+{
+    return !strncmp(spec, "can:", 4) || !strncmp(spec, "arcnet:", 7);
+}
+
+/* Does the query of spec set `key`? */
+static bool has_opt(const char *spec, const char *key)
+{
+    size_t kl = strlen(key);
+    for (const char *p = strchr(spec, '?'); p; p = strchr(p + 1, '&'))
+        if (!strncmp(p + 1, key, kl) && p[1 + kl] == '=')
+            return true;
+    return false;
+}
+
+/* The link as a host on the same bus opens it: without the daemon's own
+ * options (sock=, role=); on ARCNET the node ids change sides. */
+static void host_view(const char *spec, bool arcnet, char *out, size_t cap)
+{
+    const char *q = strchr(spec, '?');
+    size_t used = (size_t)snprintf(out, cap, "%.*s", (int)(q ? q - spec : (long)strlen(spec)),
+                                   spec);
+    char sep = '?';
+    for (const char *p = q; p && used < cap; p = strchr(p + 1, '&')) {
+        const char *opt = p + 1, *end = strchr(opt, '&');
+        int len = (int)(end ? end - opt : (long)strlen(opt));
+        const char *rename = NULL;
+        if (!len || !strncmp(opt, "sock=", 5) || !strncmp(opt, "role=", 5))
+            continue;
+        if (arcnet && !strncmp(opt, "host=", 5))
+            rename = "servo";
+        else if (arcnet && !strncmp(opt, "servo=", 6))
+            rename = "host";
+        if (rename) {
+            const char *val = strchr(opt, '=') + 1;
+            used += (size_t)snprintf(out + used, cap - used, "%c%s=%.*s", sep, rename,
+                                     len - (int)(val - opt), val);
+        } else {
+            used += (size_t)snprintf(out + used, cap - used, "%c%.*s", sep, len, opt);
+        }
+        sep = '&';
+    }
+}
+
+int open_bus(daemon_t *d, const char *spec)
+{
+    const bool arcnet = !strncmp(spec, "arcnet:", 7);
+    /* The cabinet's end: on CAN the adapter's role, on ARCNET the servo's node ids. */
+    char extra[64] = "";
+    if (!arcnet && !has_opt(spec, "role"))
+        snprintf(extra, sizeof extra, "role=adapter");
+    if (arcnet && !has_opt(spec, "host"))
+        snprintf(extra, sizeof extra, "host=0x%02X", PA10_ARCNET_SERVO);
+    if (arcnet && !has_opt(spec, "servo"))
+        snprintf(extra + strlen(extra), sizeof extra - strlen(extra), "%sservo=0x%02X",
+                 extra[0] ? "&" : "", PA10_ARCNET_HOST);
+    char uri[PA10_URI_MAX];
+    int n = snprintf(uri, sizeof uri, "%s%s%s", spec, extra[0] ? (strchr(spec, '?') ? "&" : "?") : "",
+                     extra);
+    if (n < 0 || (size_t)n >= sizeof uri)
+        return bad_listen(d, spec, "is too long");
+    pa10_options_t o;
+    pa10_options_default(&o);
+    o.force_rate = true; /* the host's open enforces the link's budget */
+    int rc = pa10_open_opts(&d->bus, uri, &o);
+    if (rc) {
+        int code = rc == PA10_EURI || rc == PA10_ERANGE ? d->cfg.listen_code : 1;
+        fprintf(stderr, PROG ": %s: cannot serve %s: %s (%s)\n",
+                d->cfg.listen_code == 2 ? "--listen" : "pa10-sim.listen", spec,
+                pa10_error_detail(&d->bus), pa10_strerror(rc));
+        return code;
+    }
+    d->bus_ops = pa10_get_transport(&d->bus, &d->bus_st);
+    char warning[256];
+    if (pa10_tool_link_warning(&d->bus, warning, sizeof warning))
+        fprintf(stderr, PROG ": warning: %s\n", warning);
+    host_view(spec, arcnet, d->uri, sizeof d->uri);
+    return 0;
+}
+
+void serve_bus(daemon_t *d, bool hung_up)
+{
+    for (int guard = 0; guard < 256; guard++) {
+        uint8_t buf[PA10_LEN_MAX + 8];
+        int n = d->bus_ops->recv(d->bus_st, buf, sizeof buf, 0); /* what has arrived */
+        if (n > 0) {
+            handle_command(d, buf, (size_t)n);
+            continue;
+        }
+        if (n == PA10_ETIMEDOUT || (hung_up && n == PA10_EPROTO))
+            return; /* all read; after a hang-up the empty read that ends the stream */
+        d->bus_rejected++; /* a frame or exchange the driver refused, counted by reason there */
+        if (n != PA10_EPROTO)
+            return; /* a link error (bus-off, interface down): not read again at once */
     }
 }

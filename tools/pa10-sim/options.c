@@ -24,11 +24,14 @@ static void usage(FILE *f)
 {
     fprintf(f,
             "usage: " PROG " [OPTIONS]\n"
-            "Serve the simulated PA10 cabinet over UDP or a serial pseudo-terminal.\n\n"
+            "Serve the simulated PA10 cabinet over UDP, a serial pseudo-terminal, CAN or\n"
+            "ARCNET.\n\n"
             "      --config FILE       read FILE after the system's and the user's\n"
             "                          configuration (repeatable); options override files\n"
             "  -l, --listen URI        udp://HOST:PORT (default udp://127.0.0.1:7010; port 0 =\n"
-            "                          any free port) or pty (a new pseudo-terminal)\n"
+            "                          any free port), pty (a new pseudo-terminal),\n"
+            "                          can:IFACE[?OPTS] (the adapter's end) or\n"
+            "                          arcnet:IFACE[?OPTS] (the servo's node, 0xFE)\n"
             "  -r, --ready-file PATH   once serving, write the URI a host opens (atomically)\n"
             "  -s, --state-file PATH   write the model's state and counters on SIGUSR1 and at exit\n"
             "  -f, --fault OPTS        inject faults into replies: the options of fault:URI#OPTS,\n"

@@ -100,6 +100,11 @@ typedef struct daemon {
     int master, slave_hold;
     char slave[128];
     pa10_frame_decoder_t dec;
+    /* can: or arcnet: (NULL bus_ops: neither) */
+    pa10_t bus;
+    const pa10_transport_ops_t *bus_ops;
+    void *bus_st;
+    uint64_t bus_rejected; /* frames or exchanges the driver refused */
     char uri[160];
     uint64_t rx_units, tx_units, tx_errors, oversize;
 } daemon_t;
@@ -116,6 +121,10 @@ int open_udp(daemon_t *d, const char *spec);
 int open_pty(daemon_t *d);
 void serve_udp(daemon_t *d);
 void serve_pty(daemon_t *d);
+/* can:IFACE or arcnet:IFACE: */
+bool is_bus_uri(const char *spec);
+int open_bus(daemon_t *d, const char *spec);
+void serve_bus(daemon_t *d, bool hung_up); /* hung_up: the other end closed (POLLHUP) */
 void emit(daemon_t *d, const uint8_t *buf, size_t n);
 
 /* state.c: the state file and the status line; files written without following links. */

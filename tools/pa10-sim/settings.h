@@ -17,7 +17,7 @@
 
 /** The daemon's settings, as the files and the command line give them. */
 typedef struct pa10sim_settings {
-    char listen[PA10_CONFIG_PATH_MAX];     /**< udp://HOST:PORT, pty or serial:pty */
+    char listen[PA10_CONFIG_PATH_MAX];     /**< udp://HOST:PORT, pty, serial:pty, can:, arcnet: */
     char ready_file[PA10_CONFIG_PATH_MAX]; /**< "" = none */
     char state_file[PA10_CONFIG_PATH_MAX]; /**< "" = none */
     char fault[PA10_CONFIG_PATH_MAX];      /**< fault: options on the device side, "" = none */
@@ -31,17 +31,18 @@ typedef struct pa10sim_settings {
     double peer_idle;                      /**< UDP: s of silence that end a peer's session */
 } pa10sim_settings_t;
 
-/* pa10-sim.listen: udp://HOST:PORT, pty or serial:pty. */
+/* pa10-sim.listen: udp://HOST:PORT, pty, serial:pty, can:IFACE[?...] or arcnet:IFACE[?...]. */
 static inline bool pa10sim_listen_ok(const pa10_config_key_t *k, const void *field, char *why,
                                      size_t cap)
 {
     (void)k;
     const char *v = field;
     if (!strcmp(v, "pty") || !strcmp(v, "serial:pty") ||
-        (!strncmp(v, "udp://", 6) && strchr(v + 6, ':') && v[6] != ':'))
+        (!strncmp(v, "udp://", 6) && strchr(v + 6, ':') && v[6] != ':') ||
+        (!strncmp(v, "can:", 4) && v[4]) || (!strncmp(v, "arcnet:", 7) && v[7]))
         return true;
     if (why && cap)
-        snprintf(why, cap, "must be udp://HOST:PORT, pty or serial:pty");
+        snprintf(why, cap, "must be udp://HOST:PORT, pty, serial:pty, can:IFACE or arcnet:IFACE");
     return false;
 }
 

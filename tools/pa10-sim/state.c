@@ -135,6 +135,8 @@ static void format_state(daemon_t *d, char *buf, size_t cap, char sep)
     put(&o, "rx=%llu%ctx=%llu%ctx_errors=%llu%coversize=%llu%c", (unsigned long long)d->rx_units,
         sep, (unsigned long long)d->tx_units, sep, (unsigned long long)d->tx_errors, sep,
         (unsigned long long)d->oversize, sep);
+    if (d->bus_ops)
+        put(&o, "link_rejected=%llu%c", (unsigned long long)d->bus_rejected, sep);
     if (d->sock >= 0)
         put(&o, "peers=%llu%crefused=%llu%c", (unsigned long long)d->peers, sep,
             (unsigned long long)d->refused, sep);
