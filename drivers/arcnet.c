@@ -193,11 +193,11 @@ static int arc_rate_check(const pa10_opt_value_t *v)
 enum { ARC_HOST, ARC_SERVO, ARC_BIT_RATE, ARC_TIMEOUT, ARC_SOCK };
 
 static const pa10_driver_opt_t arc_opts[] = {
-    [ARC_HOST] = {"host", PA10_OPT_UINT, 0, 255, NULL, "255 (0xFF)",
+    [ARC_HOST] = {"host", PA10_OPT_UINT, 0, 255, NULL, "0xFF",
                   "the host's node id. The card's driver sets it (`node=` of `com20020-pci`): "
                   "open reads it from the interface (`SIOCGIFHWADDR`) and refuses with "
                   "`PA10_ECONFIG` when it differs", NULL},
-    [ARC_SERVO] = {"servo", PA10_OPT_UINT, 0, 255, NULL, "254 (0xFE)",
+    [ARC_SERVO] = {"servo", PA10_OPT_UINT, 0, 255, NULL, "0xFE",
                    "the servo driver's node id; only its frames are accepted", NULL},
     [ARC_BIT_RATE] = {"bit_rate", PA10_OPT_BITRATE, 2.5e6, 10e6, NULL, "10M",
                       "`10M`, `5M` or `2.5M` (or in bit/s). It cannot be read from the card (the "
@@ -207,7 +207,8 @@ static const pa10_driver_opt_t arc_opts[] = {
     [ARC_TIMEOUT] = {"timeout", PA10_OPT_DURATION, 0.0, 10.0, NULL, "0",
                      "the longest a reply is waited for after its command (0: the core's deadline)", NULL},
     [ARC_SOCK] = {"sock", PA10_OPT_UINT, 0, 65535, NULL, "none",
-                  "an already-open, bound packet socket (see \"Handing over a socket\")", NULL},
+                  "an already-open, bound packet socket (see \"Handing over a socket\"); "
+                  "URI only", NULL, true},
 };
 
 static int arc_option(void *ctx, unsigned index, const pa10_opt_value_t *v)
@@ -240,6 +241,7 @@ const pa10_driver_t pa10_arcnet_driver = {
     .ops = &arc_ops,
     .opts = arc_opts,
     .nopts = sizeof arc_opts / sizeof arc_opts[0],
+    .section = "arcnet",
 };
 
 /* Write the handle's detail; arm may be NULL (reopen has no handle to report to). */

@@ -165,12 +165,37 @@ static bool driver_check(const pa10_config_key_t *k, const void *field, char *wh
 }
 
 
+/* A driver's option that is a key of its section: a type a configuration holds, not uri_only. */
+static bool is_section_key(const pa10_driver_opt_t *o)
+{
+    return !o->uri_only && (o->type == PA10_OPT_BOOL || o->type == PA10_OPT_UINT ||
+                            o->type == PA10_OPT_REAL || o->type == PA10_OPT_BITRATE ||
+                            o->type == PA10_OPT_DURATION);
+}
+
+/* The driver's keys, and its option that is key j (NULL past the last). */
+static unsigned section_keys(const pa10_driver_t *d)
+{
+    unsigned n = 0;
+    for (size_t i = 0; i < d->nopts; i++)
+        n += is_section_key(&d->opts[i]);
+    return n;
+}
+
+static const pa10_driver_opt_t *section_opt(const pa10_driver_t *d, unsigned j)
+{
+    for (size_t i = 0; i < d->nopts; i++)
+        if (is_section_key(&d->opts[i]) && j-- == 0)
+            return &d->opts[i];
+    return NULL;
+}
+
 /* Key j of section s (a transport's made from its descriptor). */
 static pa10_config_key_t key_of(const sect_t *s, unsigned j)
 {
     if (s->keys)
         return s->keys[j];
-    const pa10_driver_opt_t *o = &s->drv->opts[j];
+    const pa10_driver_opt_t *o = section_opt(s->drv, j);
     pa10_config_key_t k = {o->key, opt_type(o->type), o->min, o->max,
                            o->type == PA10_OPT_DURATION ? "s" : "",
                            V(transport) + (s->tbase + j) * sizeof(pa10_opt_value_t) +
@@ -206,13 +231,14 @@ static bool transport_sect(unsigned n, sect_t *s)
     const pa10_driver_t *const *d = pa10_drivers(&nd);
     unsigned tbase = 0;
     for (size_t i = 0; i < nd; i++) {
-        if (!d[i]->section || tbase + d[i]->nopts > PA10_CONFIG_TRANSPORT_KEYS)
+        const unsigned nk = section_keys(d[i]);
+        if (!d[i]->section || tbase + nk > PA10_CONFIG_TRANSPORT_KEYS)
             continue;
         if (n-- == 0) {
-            *s = (sect_t){d[i]->section, NULL, d[i], (unsigned)d[i]->nopts, tbase, NULL, NULL};
+            *s = (sect_t){d[i]->section, NULL, d[i], nk, tbase, NULL, NULL};
             return true;
         }
-        tbase += (unsigned)d[i]->nopts;
+        tbase += nk;
     }
     return false;
 }
@@ -367,11 +393,14 @@ int pa10_config_init(pa10_config_t *c)
     sect_t s;
     for (unsigned m = 0; transport_sect(m, &s); m++) {
         for (unsigned j = 0; j < s.n; j++) {
-            kref_t r = {s, key_of(&s, j), NULL};
-            r.field = (char *)v + r.k.offset;
-            scratch_t tmp;
-            if (r.s.drv->opts[j].def && pa10_cfg_parse_key(&r, r.s.drv->opts[j].def, &tmp, NULL, 0))
-                pa10_cfg_commit(&r, &tmp);
+            /* the default as the driver's URI parser reads it ("0x100", "1M") */
+            const pa10_driver_opt_t *o = section_opt(s.drv, j);
+            pa10_config_key_t k = key_of(&s, j);
+            pa10_uri_opt_t uo = {o->key, strlen(o->key), o->def, o->def ? strlen(o->def) : 0};
+            pa10_opt_value_t val;
+            if (o->def && pa10_uri_value(o, &uo, &val) == PA10_OK)
+                memcpy((char *)v + k.offset, (const char *)&val + opt_member(o->type),
+                       pa10_cfg_type(k.type)->size);
         }
     }
     return PA10_OK;

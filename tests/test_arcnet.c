@@ -32,6 +32,7 @@
 #include <pa10/arcnet.h>
 #include <pa10/pa10.h>
 
+#include "../tools/link_warnings.h"
 #include "link_model.h"
 
 int __real_socket(int domain, int type, int protocol);
@@ -571,6 +572,12 @@ static void test_setup_bind_and_sockopt_errors(void **state)
     assert_non_null(strstr(arm.detail, "PACKET_IGNORE_OUTGOING"));
 }
 
+/* What the tools print for it (tools/link_warnings.h), with /proc/modules reading `text`. */
+static struct warned {
+    bool handle, uri, sim_uri, loaded;
+    char text[256];
+} warned;
+
 static pa10_arcnet_info_t open_with_modules(const char *text)
 {
     snprintf(modules_path, sizeof modules_path, "/tmp/pa10-modules-%d", (int)getpid());
@@ -590,6 +597,12 @@ static pa10_arcnet_info_t open_with_modules(const char *text)
     assert_int_equal(pa10_open_opts(&a, uri, &o), 0);
     pa10_arcnet_info_t in;
     assert_int_equal(pa10_arcnet_get_info(&a, &in), 0);
+    memset(&warned, 0, sizeof warned);
+    warned.handle = pa10_tool_link_warning(&a, warned.text, sizeof warned.text);
+    char t[256];
+    warned.uri = pa10_tool_uri_warning("fault:arcnet:arc0#drop=0.1", t, sizeof t);
+    warned.sim_uri = pa10_tool_uri_warning("sim:", t, sizeof t);
+    warned.loaded = pa10_arcnet_arc_cap_loaded();
     pa10_close(&a);
     close(sv[1]);
     mk.modules = NULL;
@@ -603,15 +616,27 @@ static void test_arc_cap_warning(void **state)
     pa10_arcnet_info_t in = open_with_modules(
         "arcnet 40960 3 arc_rawmode,com20020, Live 0x0\narc_cap 16384 0 - Live 0x0\n");
     assert_true(in.arc_cap_loaded);
+    /* the tools' warning: for the open handle, and for a device URI not opened */
+    assert_true(warned.loaded);
+    assert_true(warned.handle);
+    assert_non_null(strstr(warned.text, "arc_cap is loaded"));
+    assert_non_null(strstr(warned.text, "1..8"));
+    assert_true(warned.uri);
+    assert_false(warned.sim_uri);
     assert_true(in.adopted);
     assert_int_equal(in.host, 0xFF);
     assert_int_equal(in.servo, 0xFE);
     in = open_with_modules("arcnet 40960 3 arc_rawmode, Live 0x0\nxarc_cap 1 0 - Live 0x0\n");
     assert_false(in.arc_cap_loaded);
-    /* Another transport has no ARCNET information. */
+    assert_false(warned.loaded);
+    assert_false(warned.handle);
+    assert_false(warned.uri);
+    /* Another transport has no ARCNET information, and no warning. */
     static pa10_t a;
     assert_int_equal(pa10_open(&a, "sim:"), 0);
     assert_int_equal(pa10_arcnet_get_info(&a, &in), PA10_ENOTSUP);
+    char t[256];
+    assert_false(pa10_tool_link_warning(&a, t, sizeof t));
     pa10_close(&a);
 }
 

@@ -149,7 +149,7 @@ typedef struct session_settings {
 static session_settings_t tsession;
 static pa10sim_settings_t tsim;
 
-/* pa10_config_init, then the sections pa10ctl registers (72 keys in all). */
+/* pa10_config_init, then the sections pa10ctl registers (82 keys in all). */
 static int config_init(pa10_config_t *c)
 {
 #define F(f) offsetof(session_settings_t, f)
@@ -419,19 +419,21 @@ static void test_key_list_matches_doc(void **state)
         "sim.params", "sim.watchdog", "sim.lag", "sim.brake_engage_delay",
         "sim.brake_release_delay", "sim.extended_reply", "sim.axis_base", "session.runtime_dir",
         "session.trace", "session.priority", "udp.timeout", "udp.max_rate", "serial.baud",
-        "serial.timeout", "serial.low_latency", "pa10-sim.listen", "pa10-sim.ready_file",
+        "serial.timeout", "serial.low_latency", "arcnet.host", "arcnet.servo", "arcnet.bit_rate",
+        "arcnet.timeout", "can.fd", "can.tx_id", "can.rx_id", "can.bitrate", "can.data_rate",
+        "can.timeout", "pa10-sim.listen", "pa10-sim.ready_file",
         "pa10-sim.state_file", "pa10-sim.fault", "pa10-sim.priority", "pa10-sim.duration",
         "pa10-sim.quiet", "pa10-sim.lockstep", "pa10-sim.lockstep_period",
         "pa10-sim.reply_deadline", "pa10-sim.any_peer", "pa10-sim.peer_idle"};
     const unsigned ndoc = (unsigned)(sizeof doc / sizeof doc[0]);
     /* 17 [arm] + 4 per axis x 7 + 7 [sim] + 3 [session] + 2 [udp] + 3 [serial]
-     * + 12 [pa10-sim] = 72 */
-    assert_int_equal(ndoc + 4 * PA10_AXES, 72);
+     * + 4 [arcnet] + 6 [can] + 12 [pa10-sim] = 82 */
+    assert_int_equal(ndoc + 4 * PA10_AXES, 82);
     /* the library's own: all but [session] and [pa10-sim], which the programs register */
-    assert_int_equal(pa10_config_key_count(), 72 - 3 - 12);
+    assert_int_equal(pa10_config_key_count(), 82 - 3 - 12);
     pa10_config_t c;
     assert_int_equal(config_init(&c), 0);
-    assert_int_equal(pa10_config_keys(&c), 72);
+    assert_int_equal(pa10_config_keys(&c), 82);
     assert_true(pa10_config_keys(&c) <= PA10_CONFIG_KEYS);
     /* listed in the doc's order: [session] before [udp], [pa10-sim] last */
     for (unsigned i = 0; i < ndoc; i++) {
@@ -456,7 +458,7 @@ static void test_key_list_matches_doc(void **state)
             assert_string_equal(o, "default");
         }
     }
-    assert_int_equal(pa10_config_describe(&c, 72, name, sizeof name, v, sizeof v, o, sizeof o),
+    assert_int_equal(pa10_config_describe(&c, 82, name, sizeof name, v, sizeof v, o, sizeof o),
                      PA10_EINVAL);
     assert_int_equal(pa10_config_describe(NULL, 0, name, sizeof name, v, sizeof v, o, sizeof o),
                      PA10_EINVAL);
@@ -1339,7 +1341,7 @@ static void load_text(pa10_config_t *c, const char *text, char *path, size_t cap
 
 /*
  * docs/configuration.md, the numeric keys that do not go into
- * pa10_options_t: [udp], [serial] timeout, [session] priority, [pa10-sim]
+ * pa10_options_t: [udp], [serial] timeout, [arcnet], [can], [session] priority, [pa10-sim]
  * priority and duration. Range, default, and where the value lands: the
  * field of the values, and for a transport key the URI option of that name
  * on a device of its scheme.
@@ -1353,6 +1355,15 @@ static const struct otherkey {
     {"udp", "timeout", K_REAL, 0, 10, 0, "udp://127.0.0.1:7010"},
     {"udp", "max_rate", K_REAL, 0, 1e6, 0, "udp://127.0.0.1:7010"},
     {"serial", "timeout", K_REAL, 0, 10, 0, "serial:/dev/ttyUSB0"},
+    {"arcnet", "host", K_INT, 0, 255, 255, "arcnet:arc0"},
+    {"arcnet", "servo", K_INT, 0, 255, 254, "arcnet:arc0"},
+    {"arcnet", "bit_rate", K_REAL, 2.5e6, 10e6, 10e6, "arcnet:arc0"},
+    {"arcnet", "timeout", K_REAL, 0, 10, 0, "arcnet:arc0"},
+    {"can", "tx_id", K_INT, 0, 2016, 256, "can:can0"},
+    {"can", "rx_id", K_INT, 0, 2016, 384, "can:can0"},
+    {"can", "bitrate", K_REAL, 10e3, 1e6, 1e6, "can:can0"},
+    {"can", "data_rate", K_REAL, 1e6, 10e6, 2e6, "can:can0"},
+    {"can", "timeout", K_REAL, 0, 10, 0, "can:can0"},
     {"session", "priority", K_INT, 0, 99, 20, NULL},
     {"pa10-sim", "priority", K_INT, 0, 99, 0, NULL},
     {"pa10-sim", "duration", K_REAL, 0, 1e6, 0, NULL},
@@ -1413,6 +1424,29 @@ static void test_other_numeric_keys(void **state)
         if (!strcmp(k->key, "timeout"))
             reject_kv(k->section, k->key, "5ms", k->key, __LINE__);
     }
+}
+
+/* [arcnet] and [can]: their keys reach a device of their scheme only; the URI-only
+ * options (a handed-over socket, the adapter's role) are no keys. */
+static void test_link_sections(void **state)
+{
+    (void)state;
+    pa10_config_t c;
+    char path[256];
+    load_text(&c,
+              "[arm]\ndevice = can:can0\n[can]\nfd = yes\ndata_rate = 5000000\n"
+              "[arcnet]\nhost = 16\n",
+              path, sizeof path);
+    assert_string_equal(DEVICE_URI(&c), "can:can0?fd=1&data_rate=5000000");
+    load_text(&c, "[arm]\ndevice = arcnet:arc1?servo=0x20\n[arcnet]\nhost = 16\nservo = 3\n",
+              path, sizeof path);
+    assert_string_equal(DEVICE_URI(&c), "arcnet:arc1?servo=0x20&host=16");
+    reject_kv("can", "sock", "3", "unknown key 'sock'", __LINE__);
+    reject_kv("can", "role", "adapter", "unknown key 'role'", __LINE__);
+    reject_kv("arcnet", "sock", "3", "unknown key 'sock'", __LINE__);
+    /* a bit rate the ARCNET driver cannot take is refused by its own check */
+    reject_kv("arcnet", "bit_rate", "7000000", "bit_rate", __LINE__);
+    reject_kv("can", "data_rate", "5M", "data_rate", __LINE__); /* files take bit/s */
 }
 
 /* serial.baud: exactly the rates of docs/transports.md. */
@@ -2029,6 +2063,7 @@ int main(void)
         cmocka_unit_test_setup(test_standby_beyond_limit, test_setup),
         cmocka_unit_test_setup(test_end_to_end, test_setup),
         cmocka_unit_test_setup(test_other_numeric_keys, test_setup),
+        cmocka_unit_test_setup(test_link_sections, test_setup),
         cmocka_unit_test_setup(test_serial_baud, test_setup),
         cmocka_unit_test_setup(test_transport_booleans, test_setup),
         cmocka_unit_test_setup(test_device_uri, test_setup),

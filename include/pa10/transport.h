@@ -137,6 +137,9 @@ typedef struct pa10_driver_opt {
     /** A further check of a parsed value (NULL: none): 0, or PA10_ERANGE for a value the
      *  driver cannot take (e.g. a line rate the platform lacks). */
     int (*check)(const pa10_opt_value_t *v);
+    /** Not a configuration key of the driver's section: a URI option only (an
+     *  inherited descriptor, a role that a file shared by both ends must not set). */
+    bool uri_only;
 } pa10_driver_opt_t;
 
 
@@ -171,8 +174,9 @@ typedef struct pa10_driver {
     /**
      * The configuration section whose keys are its options, under the same
      * names (<pa10/config.h>: [udp], [serial]; pa10_config_device appends
-     * those set to the device URI); NULL: none. Its options must be BOOL,
-     * UINT, REAL or DURATION.
+     * those set to the device URI); NULL: none. Its BOOL, UINT, REAL,
+     * DURATION and BITRATE options (bit/s in a file) are keys, unless
+     * `uri_only`; the others are URI options only.
      */
     const char *section;
 } pa10_driver_t;

@@ -254,24 +254,32 @@ static int spawn_session(const ctl_opts_t *o, char *msg, size_t cap)
         double left = end - ctl_now();
         if (left <= 0 || ctl_signal)
             break;
-        struct pollfd pf = {.fd = p[0], .events = POLLIN};
-        int r = poll(&pf, 1, left > 0.1 ? 100 : (int)(left * 1000) + 1);
-        if (r <= 0)
-            continue;
-        ssize_t n = read(p[0], buf + len, sizeof buf - 1 - len);
-        if (n < 0 && errno == EINTR)
-            continue;
-        if (n <= 0) {
-            snprintf(msg, cap, "the session exited during start-up (see --log FILE)");
-            break;
+        if (!memchr(buf, '\n', len)) { /* a line after a warning may be here already */
+            struct pollfd pf = {.fd = p[0], .events = POLLIN};
+            int r = poll(&pf, 1, left > 0.1 ? 100 : (int)(left * 1000) + 1);
+            if (r <= 0)
+                continue;
+            ssize_t n = read(p[0], buf + len, sizeof buf - 1 - len);
+            if (n < 0 && errno == EINTR)
+                continue;
+            if (n <= 0) {
+                snprintf(msg, cap, "the session exited during start-up (see --log FILE)");
+                break;
+            }
+            len += (size_t)n;
+            buf[len] = '\0';
         }
-        len += (size_t)n;
-        buf[len] = '\0';
         char *nl = strchr(buf, '\n');
         if (!nl && len < sizeof buf - 1)
             continue;
         if (nl)
             *nl = '\0';
+        if (nl && strncmp(buf, "warn ", 5) == 0) {
+            ctl_err("warning: %s", buf + 5); /* the session's, before its report */
+            len -= (size_t)(nl + 1 - buf);
+            memmove(buf, nl + 1, len + 1);
+            continue;
+        }
         if (strcmp(buf, "ok") == 0) {
             rc = 0;
         } else if (strncmp(buf, "err ", 4) == 0) {

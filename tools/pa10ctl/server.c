@@ -40,6 +40,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "../link_warnings.h"
 #include "pa10ctl.h"
 #include "session.h"
 
@@ -108,6 +109,16 @@ static int serve_setup(server_t *s)
         return startup_fail(s, rc, err);
     }
     s->arm_open = true;
+    char warning[256];
+    if (pa10_tool_link_warning(&s->arm, warning, sizeof warning)) {
+        sess_log("warning: %s", warning);
+        /* and to the client that starts the session, before its "ok" */
+        char line[300];
+        snprintf(line, sizeof line, "warn %s\n", warning);
+        if (s->ready_fd >= 0 && ctl_write_all(s->ready_fd, line, strlen(line)) != 0) {
+            /* the starting client went away: carry on */
+        }
+    }
     if (ctl_realtime(s->o->priority, err, sizeof err) != 0)
         sess_log("%s", err);
     pa10_get_options(&s->arm, &po);
