@@ -208,7 +208,7 @@ static const pa10_driver_opt_t arc_opts[] = {
                      "the longest a reply is waited for after its command (0: the core's deadline)", NULL},
     [ARC_SOCK] = {"sock", PA10_OPT_UINT, 0, 65535, NULL, "none",
                   "an already-open, bound packet socket (see \"Handing over a socket\"); "
-                  "URI only", NULL, true},
+                  "URI only", NULL},
 };
 
 static int arc_option(void *ctx, unsigned index, const pa10_opt_value_t *v)
@@ -242,6 +242,7 @@ const pa10_driver_t pa10_arcnet_driver = {
     .opts = arc_opts,
     .nopts = sizeof arc_opts / sizeof arc_opts[0],
     .section = "arcnet",
+    .uri_only = 1u << ARC_SOCK,
 };
 
 /* Write the handle's detail; arm may be NULL (reopen has no handle to report to). */

@@ -473,10 +473,10 @@ static const pa10_driver_opt_t can_opts[] = {
     [CAN_TIMEOUT] = {"timeout", PA10_OPT_DURATION, 0.0, 10.0, NULL, "0",
                      "the longest a reply is waited for after its command (0: the core's deadline)", NULL},
     [CAN_SOCK] = {"sock", PA10_OPT_UINT, 0, 65535, NULL, "none",
-                  "an already-open, bound `CAN_RAW` socket; URI only", NULL, true},
+                  "an already-open, bound `CAN_RAW` socket; URI only", NULL},
     [CAN_ROLE] = {"role", PA10_OPT_CHOICE, 0, 0, "host|adapter", "host",
                   "`adapter`: the other end (receives on `tx_id`, replies on `rx_id` with the "
-                  "command's counter), as `pa10-sim` serves it; URI only", NULL, true},
+                  "command's counter), as `pa10-sim` serves it; URI only", NULL},
 };
 
 static int can_option(void *ctx, unsigned index, const pa10_opt_value_t *v)
@@ -519,6 +519,7 @@ const pa10_driver_t pa10_can_driver = {
     .opts = can_opts,
     .nopts = sizeof can_opts / sizeof can_opts[0],
     .section = "can",
+    .uri_only = 1u << CAN_SOCK | 1u << CAN_ROLE,
 };
 
 /* ---- open ------------------------------------------------------------------- */

@@ -165,29 +165,30 @@ static bool driver_check(const pa10_config_key_t *k, const void *field, char *wh
 }
 
 
-/* A driver's option that is a key of its section: a type a configuration holds, not uri_only. */
-static bool is_section_key(const pa10_driver_opt_t *o)
+/* Option i of d is a key of its section: a type a configuration holds, not URI-only. */
+static bool is_section_key(const pa10_driver_t *d, size_t i)
 {
-    return !o->uri_only && (o->type == PA10_OPT_BOOL || o->type == PA10_OPT_UINT ||
-                            o->type == PA10_OPT_REAL || o->type == PA10_OPT_BITRATE ||
-                            o->type == PA10_OPT_DURATION);
+    const pa10_opt_type_t t = d->opts[i].type;
+    return !(i < 32 && (d->uri_only >> i) & 1u) &&
+           (t == PA10_OPT_BOOL || t == PA10_OPT_UINT || t == PA10_OPT_REAL ||
+            t == PA10_OPT_BITRATE || t == PA10_OPT_DURATION);
 }
 
-/* The driver's keys, and its option that is key j (NULL past the last). */
+/* The driver's keys, and its option that is key j (j < section_keys(d)). */
 static unsigned section_keys(const pa10_driver_t *d)
 {
     unsigned n = 0;
     for (size_t i = 0; i < d->nopts; i++)
-        n += is_section_key(&d->opts[i]);
+        n += is_section_key(d, i);
     return n;
 }
 
 static const pa10_driver_opt_t *section_opt(const pa10_driver_t *d, unsigned j)
 {
     for (size_t i = 0; i < d->nopts; i++)
-        if (is_section_key(&d->opts[i]) && j-- == 0)
+        if (is_section_key(d, i) && j-- == 0)
             return &d->opts[i];
-    return NULL;
+    return &d->opts[0]; /* not reached: j counts the keys */
 }
 
 /* Key j of section s (a transport's made from its descriptor). */

@@ -137,9 +137,6 @@ typedef struct pa10_driver_opt {
     /** A further check of a parsed value (NULL: none): 0, or PA10_ERANGE for a value the
      *  driver cannot take (e.g. a line rate the platform lacks). */
     int (*check)(const pa10_opt_value_t *v);
-    /** Not a configuration key of the driver's section: a URI option only (an
-     *  inherited descriptor, a role that a file shared by both ends must not set). */
-    bool uri_only;
 } pa10_driver_opt_t;
 
 
@@ -176,9 +173,15 @@ typedef struct pa10_driver {
      * names (<pa10/config.h>: [udp], [serial]; pa10_config_device appends
      * those set to the device URI); NULL: none. Its BOOL, UINT, REAL,
      * DURATION and BITRATE options (bit/s in a file) are keys, unless
-     * `uri_only`; the others are URI options only.
+     * `uri_only` names them; the others are URI options only.
      */
     const char *section;
+    /**
+     * Bit i set: option i is a URI option only, never a key of `section`
+     * (a handed-over descriptor, a role that a file read by both ends of a
+     * link must not set).
+     */
+    uint32_t uri_only;
 } pa10_driver_t;
 
 /** Every built-in driver, in registry order; *n gets the count. Never NULL. */
