@@ -190,8 +190,8 @@ static bool serve_once(daemon_t *d, enum link_kind kind, short revents)
     else if (kind == LINK_UDP)
         serve_udp(d); /* on any event: recvfrom() also clears a pending socket error */
     else
-        serve_bus(d, revents & POLLHUP);
-    if (kind == LINK_BUS && (revents & POLLHUP)) {
+        serve_bus(d);
+    if (kind == LINK_BUS && ((revents & POLLHUP) || bus_hung_up(d))) {
         /* only a handed-over socket's other end can close (a bus never does) */
         fprintf(stderr, PROG ": the link's other end closed\n");
         return false;

@@ -16,6 +16,7 @@
 #include <fcntl.h>
 #include <netdb.h>
 #include <netinet/in.h>
+#include <poll.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -332,7 +333,14 @@ int open_bus(daemon_t *d, const char *spec)
     return 0;
 }
 
-void serve_bus(daemon_t *d, bool hung_up)
+/* The link's other end has closed (only a handed-over socket's can: a bus never does). */
+bool bus_hung_up(const daemon_t *d)
+{
+    struct pollfd p = {.fd = d->bus_ops->poll_fd(d->bus_st), .events = POLLIN};
+    return poll(&p, 1, 0) == 1 && (p.revents & POLLHUP);
+}
+
+void serve_bus(daemon_t *d)
 {
     for (int guard = 0; guard < 256; guard++) {
         uint8_t buf[PA10_LEN_MAX + 8];
@@ -341,8 +349,10 @@ void serve_bus(daemon_t *d, bool hung_up)
             handle_command(d, buf, (size_t)n);
             continue;
         }
-        if (n == PA10_ETIMEDOUT || (hung_up && n == PA10_EPROTO))
-            return; /* all read; after a hang-up the empty read that ends the stream */
+        if (n == PA10_ETIMEDOUT)
+            return;
+        if (n == PA10_EPROTO && bus_hung_up(d))
+            return; /* the empty read at the end of a closed socket, not a frame */
         d->bus_rejected++; /* a frame or exchange the driver refused, counted by reason there */
         if (n != PA10_EPROTO)
             return; /* a link error (bus-off, interface down): not read again at once */

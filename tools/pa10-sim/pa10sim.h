@@ -124,7 +124,8 @@ void serve_pty(daemon_t *d);
 /* can:IFACE or arcnet:IFACE: */
 bool is_bus_uri(const char *spec);
 int open_bus(daemon_t *d, const char *spec);
-void serve_bus(daemon_t *d, bool hung_up); /* hung_up: the other end closed (POLLHUP) */
+void serve_bus(daemon_t *d);
+bool bus_hung_up(const daemon_t *d); /* a handed-over socket's other end closed */
 void emit(daemon_t *d, const uint8_t *buf, size_t n);
 
 /* state.c: the state file and the status line; files written without following links. */
