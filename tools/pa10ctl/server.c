@@ -40,9 +40,9 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "../link_warnings.h"
 #include "pa10ctl.h"
 #include "session.h"
+#include "../link_warnings.h"
 
 /* ---- logging ------------------------------------------------------------- */
 
@@ -87,6 +87,20 @@ static int startup_fail(server_t *s, int code, const char *msg)
 }
 
 
+/* What the driver found about the link (arc_cap on arcnet:): in the log, and to the
+ * client that starts the session, as a "warn" line before its report. */
+static void link_warning(server_t *s)
+{
+    char warning[256], line[300];
+    if (!pa10_tool_link_warning(&s->arm, warning, sizeof warning))
+        return;
+    sess_log("warning: %s", warning);
+    snprintf(line, sizeof line, "warn %s\n", warning);
+    if (s->ready_fd >= 0 && ctl_write_all(s->ready_fd, line, strlen(line)) != 0) {
+        /* the starting client went away: carry on */
+    }
+}
+
 static int serve_setup(server_t *s)
 {
     char err[512];
@@ -108,17 +122,8 @@ static int serve_setup(server_t *s)
                  ctl_pa10_msg(&s->arm, rc, m, sizeof m));
         return startup_fail(s, rc, err);
     }
+    link_warning(s);
     s->arm_open = true;
-    char warning[256];
-    if (pa10_tool_link_warning(&s->arm, warning, sizeof warning)) {
-        sess_log("warning: %s", warning);
-        /* and to the client that starts the session, before its "ok" */
-        char line[300];
-        snprintf(line, sizeof line, "warn %s\n", warning);
-        if (s->ready_fd >= 0 && ctl_write_all(s->ready_fd, line, strlen(line)) != 0) {
-            /* the starting client went away: carry on */
-        }
-    }
     if (ctl_realtime(s->o->priority, err, sizeof err) != 0)
         sess_log("%s", err);
     pa10_get_options(&s->arm, &po);
