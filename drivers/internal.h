@@ -90,6 +90,38 @@ struct timespec pa10_ns_to_timespec(uint64_t ns);
 int pa10_transport_open_uri(pa10_t *arm, void *storage, size_t size, const char *uri,
                             const pa10_transport_ops_t **ops);
 
+/**
+ * Split HOST:PORT or [IPV6]:PORT in [p, end) into NUL-terminated `host` and
+ * `port` (decimal, 0..65535, also in *portnum). Returns 0, or PA10_EURI with
+ * a static reason in *why (drivers/hostport.c).
+ */
+int pa10_split_hostport(const char *p, const char *end, char *host, size_t hcap, char *port,
+                        size_t pcap, unsigned long *portnum, const char **why);
+
+/**
+ * Parse "A,A,A,A,A,A,A" (`len` bytes, degrees, S1..W2) into radians; `out`
+ * is written only on success. Returns 0 or PA10_EURI (drivers/angles.c).
+ */
+int pa10_parse_angles(const char *s, size_t len, double out[PA10_AXES]);
+
+/** Bytes a caller may append to a pending reply (pa10-sim: the serial CRC). */
+#define PA10_SIM_PORT_EXTRA 2
+
+/** The model's side of a link: the reply to the last command, waiting (drivers/sim_port.c). */
+typedef struct pa10_sim_port {
+    pa10_sim_t *model;
+    size_t extra;
+    int pending; /* bytes of reply waiting, 0 = none */
+    uint8_t reply[PA10_LEN_MAX + PA10_SIM_PORT_EXTRA];
+} pa10_sim_port_t;
+
+/** Attach a port to `model`; `extra` bytes (at most PA10_SIM_PORT_EXTRA) may follow a reply. */
+void pa10_sim_port_init(pa10_sim_port_t *p, pa10_sim_t *model, size_t extra);
+/** Hand one command to the model; returns the reply's length, 0 if it answers nothing. */
+int pa10_sim_port_send(pa10_sim_port_t *p, const uint8_t *buf, size_t len);
+/** Take the waiting reply: its length, PA10_ETIMEDOUT if none, PA10_ENOSPC if `cap` is short. */
+int pa10_sim_port_recv(pa10_sim_port_t *p, uint8_t *buf, size_t cap);
+
 /** True when serial: can run at this line rate on this platform. */
 bool pa10_serial_baud_supported(unsigned long baud);
 

@@ -14,8 +14,7 @@ typedef struct sim_link {
     uint64_t vtime;   /* virtual clock, ns */
     uint64_t rt_base; /* realtime: host time of model time 0 */
     pa10_clock_t host;
-    int pending;      /* length of the reply waiting to be received, 0 = none */
-    uint8_t reply[PA10_LEN_MAX];
+    pa10_sim_port_t port; /* the reply waiting to be received */
 } sim_link_t;
 
 /* Bring the model's time up to the link's clock. */
@@ -51,8 +50,7 @@ static int sim_send(void *st, const uint8_t *buf, size_t len)
     if (!s->open)
         return PA10_ECLOSED;
     catch_up(s);
-    int r = pa10_sim_handle(&s->model, buf, len, s->reply, sizeof s->reply);
-    s->pending = r > 0 ? r : 0; /* a payload the cabinet rejects gets no reply */
+    pa10_sim_port_send(&s->port, buf, len); /* a payload the cabinet rejects gets no reply */
     return PA10_OK;
 }
 
@@ -62,28 +60,21 @@ static int sim_recv(void *st, uint8_t *buf, size_t cap, uint64_t deadline)
     (void)deadline; /* the model replies at once, or never */
     if (!s->open)
         return PA10_ECLOSED;
-    if (!s->pending)
-        return PA10_ETIMEDOUT;
-    int n = s->pending;
-    s->pending = 0;
-    if ((size_t)n > cap)
-        return PA10_ENOSPC;
-    memcpy(buf, s->reply, (size_t)n);
-    return n;
+    return pa10_sim_port_recv(&s->port, buf, cap);
 }
 
 static void sim_close(void *st)
 {
     sim_link_t *s = st;
     s->open = false; /* the simulated arm stays as it is, for a later reopen */
-    s->pending = 0;
+    s->port.pending = 0;
 }
 
 static int sim_reopen(void *st)
 {
     sim_link_t *s = st;
     s->open = true;
-    s->pending = 0;
+    s->port.pending = 0;
     return PA10_OK;
 }
 
@@ -118,31 +109,6 @@ static const pa10_transport_ops_t sim_ops = {
     .clock = sim_clock,
     .reopen = sim_reopen,
 };
-
-/* Seven comma-separated numbers, degrees, into radians. */
-static int parse_angles(const pa10_opt_value_t *v, double out[PA10_AXES])
-{
-    char buf[256];
-    if (v->len == 0 || v->len >= sizeof buf)
-        return PA10_EURI;
-    memcpy(buf, v->text, v->len);
-    buf[v->len] = '\0';
-    const char *p = buf;
-    for (int i = 0; i < PA10_AXES; i++) {
-        const char *e;
-        double a;
-        if (pa10_num_parse(p, &a, &e))
-            return PA10_EURI;
-        out[i] = a * (3.14159265358979323846 / 180.0);
-        p = e;
-        if (i < PA10_AXES - 1) {
-            if (*p != ',')
-                return PA10_EURI;
-            p++;
-        }
-    }
-    return *p ? PA10_EURI : PA10_OK;
-}
 
 enum { S_REALTIME, S_PARAMS, S_VARIANT, S_WATCHDOG, S_LAG, S_ANGLES, S_EXTENDED, S_AXIS_BASE, S_N };
 
@@ -180,7 +146,7 @@ static int sim_option(void *ctx, unsigned index, const pa10_opt_value_t *v)
     if (index == S_REALTIME)
         so->s->realtime = v->b;
     if (index == S_ANGLES)
-        return parse_angles(v, so->start.angle);
+        return pa10_parse_angles(v->text, v->len, so->start.angle);
     return PA10_OK;
 }
 
@@ -223,6 +189,7 @@ int pa10_sim_link_open(pa10_t *arm, void *storage, size_t size, const char *rest
         return PA10_ENOSPC;
     sim_link_t *s = storage;
     memset(s, 0, sizeof *s);
+    pa10_sim_port_init(&s->port, &s->model, 0);
     pa10_host_clock(&s->host);
     s->realtime = arm->opt.realtime;
 

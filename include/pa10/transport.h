@@ -171,10 +171,17 @@ typedef struct pa10_driver {
     /**
      * The configuration section whose keys are its options, under the same
      * names (<pa10/config.h>: [udp], [serial]; pa10_config_device appends
-     * those set to the device URI); NULL: none. Its options must be BOOL,
-     * UINT, REAL or DURATION.
+     * those set to the device URI); NULL: none. Its BOOL, UINT, REAL,
+     * DURATION and BITRATE options (bit/s in a file) are keys, unless
+     * `uri_only` names them; the others are URI options only.
      */
     const char *section;
+    /**
+     * Bit i set: option i is a URI option only, never a key of `section`
+     * (a handed-over descriptor, a role that a file read by both ends of a
+     * link must not set).
+     */
+    uint32_t uri_only;
 } pa10_driver_t;
 
 /** Every built-in driver, in registry order; *n gets the count. Never NULL. */

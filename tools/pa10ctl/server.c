@@ -47,6 +47,7 @@
 #include "modbus.h" /* modbus gateway */
 #include "pa10ctl.h"
 #include "session.h"
+#include "../link_warnings.h"
 
 /* ---- logging ------------------------------------------------------------- */
 
@@ -106,6 +107,20 @@ static int startup_fail(server_t *s, int code, const char *msg)
 }
 
 
+/* What the driver found about the link (arc_cap on arcnet:): in the log, and to the
+ * client that starts the session, as a "warn" line before its report. */
+static void link_warning(server_t *s)
+{
+    char warning[256], line[300];
+    if (!pa10_tool_link_warning(&s->arm, warning, sizeof warning))
+        return;
+    sess_log("warning: %s", warning);
+    snprintf(line, sizeof line, "warn %s\n", warning);
+    if (s->ready_fd >= 0 && ctl_write_all(s->ready_fd, line, strlen(line)) != 0) {
+        /* the starting client went away: carry on */
+    }
+}
+
 static int serve_setup(server_t *s)
 {
     char err[512];
@@ -127,6 +142,7 @@ static int serve_setup(server_t *s)
                  ctl_pa10_msg(&s->arm, rc, m, sizeof m));
         return startup_fail(s, rc, err);
     }
+    link_warning(s);
     s->arm_open = true;
     if (sess_rt_setup(s, err, sizeof err) != 0)
         return startup_fail(s, PA10_EIO, err);
