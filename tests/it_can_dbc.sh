@@ -62,11 +62,14 @@ if ! $CC -std=c11 -D_GNU_SOURCE -Iinclude ${CFLAGS:-} tests/it_pa10sim_host.c "$
     exit 1
 fi
 
-# start_sim: pa10-sim on a free UDP port; sets SIM_PID and SIM_ADDR (HOST:PORT).
+# start_sim [LOCKSTEP-PERIOD]: pa10-sim on a free UDP port, in lock step when a
+# period is given; sets SIM_PID and SIM_ADDR (HOST:PORT).
 start_sim() {
+    local ls=()
+    [ -n "${1:-}" ] && ls=("--lockstep=$1")
     rm -f "$TMP/sim.ready"
     "$SIM" -q -l udp://127.0.0.1:0 --ready-file "$TMP/sim.ready" --watchdog 50ms \
-        --duration 120 >"$TMP/sim.log" 2>&1 &
+        "${ls[@]}" --duration 120 >"$TMP/sim.log" 2>&1 &
     SIM_PID=$!
     pids+=("$SIM_PID")
     for _ in $(seq 1 100); do
@@ -88,16 +91,19 @@ stop_sim() {
 json() { "$PY" -c 'import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])' "$1" "$2"; }
 
 # scenario NAME RATE FD? URI-OPTIONS: the host's whole scenario through the adapter.
+# Both ends run in lock step (the host through the lockstep: wrapper, pa10-sim with
+# --lockstep at the host's period), so a slow Python adapter on a loaded
+# machine cannot make a reply late or the cabinet's watchdog trip.
 scenario() {
     local name=$1 rate=$2 fd=$3 opts=$4 sum=$TMP/$1.json
-    if ! start_sim; then
+    if ! start_sim "$((1000000 / rate))us"; then
         bad "$name: pa10-sim never became ready"
         return
     fi
     local fdflag=()
     [ "$fd" = 1 ] && fdflag=(--fd)
     timeout 60 "$PY" tests/can_adapter.py --dbc docs/pa10.dbc --sim "$SIM_ADDR" "${fdflag[@]}" \
-        --summary "$sum" -- "$HOST" scenario "can:adapter?sock={fd}$opts" "$rate" 20 \
+        --summary "$sum" -- "$HOST" scenario "lockstep:can:adapter?sock={fd}$opts#grace=2s" "$rate" 20 \
         >"$TMP/$name.out" 2>&1
     local rc=$?
     stop_sim

@@ -154,9 +154,13 @@ check "... and the session still answers" rc_is 0 pa -d "$D1" status
 check "--live with --pace is a usage error" rc_is 2 pa -d "$D1" --live --pace 10 stream /dev/null
 check "--live with --timed is a usage error" rc_is 2 pa -d "$D1" --live --timed stream /dev/null
 awk 'BEGIN { for (i = 0; i < 500; i++) print "0.1 0 0 0 0 0 0" }' >"$T/live.txt"
+done_lines() { grep -c 'stream done' "$T/s1.log"; }
+before=$(done_lines)
 pa -d "$D1" --live stream "$T/live.txt" >"$T/live.out" 2>"$T/live.err"; rc=$?
 check "stream --live of a file exits 0 (exit $rc)" [ $rc -eq 0 ]
-# what the session played, from its log: "stream done: A records, L cycles late, S skipped"
+# what the session played, from its log: "stream done: A records, L cycles late, S skipped";
+# the log is written by the session's output thread, so wait (5 s at most) for this stream's line
+for _ in $(seq 50); do [ "$(done_lines)" -gt "$before" ] && break; sleep 0.1; done
 last_done() { grep 'stream done' "$T/s1.log" | tail -n 1; }
 read -r A S < <(last_done | sed -n 's/.*done: \([0-9]*\) records, [0-9]* cycles late, \([0-9]*\) skipped.*/\1 \2/p')
 A=${A:-0}; S=${S:-0}
