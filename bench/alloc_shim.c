@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Benchmark helper: an LD_PRELOAD shim that counts the heap allocations of
  * every process it is loaded into (bench/run.sh uses it on a pa10ctl

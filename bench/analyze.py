@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: BSD-2-Clause
 """Benchmark analysis for bench/run.sh: reads traces and logs, prints key=value.
 
   analyze.py lateness TRACE RATE [FROM_S TO_S]

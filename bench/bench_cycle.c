@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Benchmark: what one host cycle costs on the CPU, against baselines
  * measured in the same run. Prints nanoseconds per operation and ratios.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Benchmark helper: lock-step exchanges against a running pa10-sim. Opens
  * URI at RATE with the transport's bit budget forced off (force_rate; the

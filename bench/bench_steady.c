@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Benchmark program: N host cycles of steady streaming on sim: in virtual
  * time, for bench/run.sh to measure under callgrind (instructions per cycle,

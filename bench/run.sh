@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-2-Clause
 # make bench: every benchmark of libpa10, one table (and the same as JSON).
 # Each figure stands beside the baseline it is compared against, measured in
 # the same run on the same machine. Nothing here passes or fails on a

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-2-Clause
 # The benchmark's own instruments, checked before they measure anything
 # (bench/run.sh runs this first and reports nothing if it fails):
 #   - the allocation shim counts where it is loaded, writes nothing where it

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Benchmark helper: a stall probe. Runs beside a pa10ctl scenario at the
  * same scheduling policy and priority, sleeps 1 ms in a loop and records

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Benchmark helper: the stream writer. Writes velocity records for
  * `pa10ctl stream` on standard output at a fixed rate and timestamps each

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /* libpa10: a list of seven joint angles in degrees, shared by sim: and pa10-sim --angles. */
 #include <string.h>
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /* libpa10 `arcnet:` transport: kernel ARCNET raw mode over PF_PACKET (see <pa10/arcnet.h>). */
 #include <errno.h>
 #include <fcntl.h>

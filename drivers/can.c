@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /* libpa10 `can:` transport: classic CAN and CAN FD through SocketCAN (see <pa10/can.h>). */
 #include <errno.h>
 #include <fcntl.h>

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * libpa10 pacing clock: CLOCK_MONOTONIC with absolute-deadline sleeps.
  * The overrun policy itself (send at once, realign to the grid, count it)

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * libpa10 configuration: one key table. Every key names its type
  * (drivers/config_types.c parses and writes it) and points straight at its

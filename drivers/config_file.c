@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * libpa10 configuration files: reading INI files (parsed by inih) into a
  * configuration, with FILE:LINE errors (docs/configuration.md, "Errors").

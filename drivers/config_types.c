@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * libpa10 configuration types: one parse and one format function per type
  * of <pa10/config.h> (docs/configuration.md, "Format"). Numbers are read

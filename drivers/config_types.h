@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Internal to drivers/: how each configuration type (<pa10/config.h>,
  * pa10_config_type_t) is parsed and written. One table, one parse and one

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /* libpa10 `fault:` wrapper: the project's one fault injector (see <pa10/fault.h>). */
 #include <stdalign.h>
 #include <string.h>

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /* libpa10: HOST:PORT and [IPV6]:PORT splitting, shared by udp: and pa10-sim's listen URI. */
 #include <string.h>
 

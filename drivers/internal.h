@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Internal to drivers/: URI option parsing and the hooks drivers share.
  * Grammar (docs/transports.md): scheme:path?key=value&key=value, and for a

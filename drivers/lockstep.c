@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /* libpa10 `lockstep:` wrapper: a simulated host clock over a real link (see <pa10/lockstep.h>). */
 #include <stdalign.h>
 #include <string.h>

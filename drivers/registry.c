@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * libpa10 driver registry: the list of drivers, nothing else. Each driver
  * declares itself (scheme, constructor, options) in its own file; adding a

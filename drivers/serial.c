@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * libpa10 `serial:` transport: COBS/CRC-16 frames over a raw-mode terminal
  * (see <pa10/serial.h>; the framing is src/framing.c).

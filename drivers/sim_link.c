@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /* libpa10 `sim:` transport: the cabinet model in-process (docs/transports.md). */
 #include <math.h>
 #include <stdlib.h>

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * libpa10: the model's side of a link, one command and its reply at a time.
  * Shared by the sim: transport and pa10-sim's device link.

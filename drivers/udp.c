@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /* libpa10 `udp:` transport: one payload per datagram (see <pa10/udp.h>). */
 #include <errno.h>
 #include <netdb.h>

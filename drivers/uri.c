@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /* libpa10: URI option parsing shared by the drivers. */
 #include <ctype.h>
 #include <errno.h>

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: BSD-2-Clause
 # libpa10 quick-start: pa10ctl driving the built-in simulated PA10.
 #
 #   make demo            (runs: O=build sh examples/demo.sh)

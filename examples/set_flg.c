@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * The original component's set_flg sequence on the built-in simulator:
  * reset, init, on, then stream a slow S1 velocity while the sequence

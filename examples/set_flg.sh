@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: BSD-2-Clause
 # The interrupt sequence of the original pa10vel component, with pa10ctl:
 # raise the interrupt flag around a re-initialisation of an active arm.
 #

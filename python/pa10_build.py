@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """cffi builder of pa10._pa10: out-of-line API mode, against the INSTALLED libpa10.
 
 The declarations are not copied by hand: they are generated at build time by

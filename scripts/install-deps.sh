@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: BSD-2-Clause
 # Install the Debian packages libpa10 needs, by purpose:
 #
 #   build   building the library, the tools and the examples (make, make demo)

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: BSD-2-Clause
 # Create (or update) the Python virtual environment the tests use, with the
 # PyPI packages listed in scripts/requirements-test.txt. Debian's python3-*
 # modules are never used: the python3 on PATH may not be Debian's.

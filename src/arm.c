@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * libpa10 arm: the host state machine, the service calls, the per-cycle
  * exchange and its supervision. Free of drivers: it talks to a transport

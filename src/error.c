@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /* libpa10: error strings and version. */
 #include <pa10/error.h>
 #include <pa10/version.h>

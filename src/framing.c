@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * libpa10 byte-stream framing (see <pa10/framing.h>, docs/transports.md):
  * 0x00, COBS(payload ‖ CRC-16/CCITT-FALSE big-endian), 0x00.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * libpa10 joint table: the built-in PA10 table and the calls that may only
  * make it more conservative. See include/pa10/joints.h and docs/limits.md.

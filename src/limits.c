@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * libpa10 limit checker: one cycle turns a requested velocity vector into
  * the command actually sent. The stages run in the order documented in

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * libpa10 protocol codec: PA10 servo-driver payloads and the ARCNET
  * short-packet page. Pure functions over caller buffers: no state, no

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Helpers shared by the CMocka tests that drive an arm on sim: (test_arm.c,
  * test_supervision.c). Include after <cmocka.h> and <pa10/sim_link.h>.

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: BSD-2-Clause
 """The adapter side of the `can:` transport, written from docs/pa10.dbc alone.
 
 Used by tests/it_can_dbc.sh. It makes a SOCK_SEQPACKET socketpair (one CAN

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Compiled by `make cross` for the Cortex-M4 with the smallest transport
  * storage (-DPA10_TRANSPORT_STORAGE=16): the handle must fit 2 KiB there,

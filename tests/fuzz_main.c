@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Corpus replay for the fuzz targets: links with any tests/fuzz_*.c that
  * defines LLVMFuzzerTestOneInput, and feeds it every file named on the

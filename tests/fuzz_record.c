@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Fuzz target for pa10ctl's stream-record parser (tools/pa10ctl/record.c,
  * included here so the target needs no other part of the tool).

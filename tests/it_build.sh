@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-2-Clause
 # Integration test of the build itself: what make hands to the programs it
 # runs, and what a plain `make` says when a build dependency is missing.
 #
@@ -49,6 +50,13 @@ else
 fi
 out=$("$MAKE" --no-print-directory -n O="$tmp/o" lib 2>&1)
 if printf '%s\n' "$out" | grep -q 'libinih-dev'; then bad "hint printed with inih present"; else ok "no hint when inih is present"; fi
+
+# 3. the licence: a LICENSE file, and every source file names it in its first lines.
+if grep -q 'BSD 2-Clause License' LICENSE 2>/dev/null; then ok "LICENSE holds the BSD 2-Clause text"; else bad "no LICENSE"; fi
+missing=$(git ls-files 2>/dev/null | grep -E '\.(c|h|sh|py|1|3)$|(^|/)Makefile$' | grep -v '^tests/corpus/' |
+    while read -r f; do head -n 3 "$f" | grep -q 'SPDX-License-Identifier: BSD-2-Clause' || echo "$f"; done)
+if [ -z "$missing" ]; then ok "every source file names its licence in its first lines"; else
+    bad "no SPDX line in: $(echo $missing | head -c 300)"; fi
 
 echo "build: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: BSD-2-Clause
 # End-to-end test of the `can:` transport against an adapter written from
 # docs/pa10.dbc with cantools (PyPI, in the venv scripts/venv.sh makes):
 # tests/can_adapter.py holds one end of a SOCK_SEQPACKET socketpair, the host

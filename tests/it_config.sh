@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-2-Clause
 # Integration test of the configuration files with the real pa10ctl
 # ($O/pa10ctl): `pa10ctl config` and its origins (defaults, the system
 # file, the user's file, --config files with their lines, PA10_DEVICE, the
@@ -342,7 +343,7 @@ check "... and is told the session keeps its own (arm.rate)" \
              grep -q 'arm.rate: the session.s 1000 (.*), this command.s 500 (command line)' '$T/keep.err'"
 pa -d "$D1" config >/dev/null 2>"$T/keep2.err"
 check "config against that session lists every difference (S1.max_speed from the example)" \
-    grep -q "S1.max_speed: the session's 0.8 ($EXAMPLE:15), this command's 1 (default)" "$T/keep2.err"
+    grep -q "S1.max_speed: the session's 0.8 ($EXAMPLE:16), this command's 1 (default)" "$T/keep2.err"
 pa --config "$EXAMPLE" -d "$D1" reset >/dev/null 2>"$T/keep3.err"
 check "a client with the same settings is told nothing" [ ! -s "$T/keep3.err" ]
 # end with a broken file still ends the session

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-2-Clause
 # Integration test of pa10ctl's Modbus gateway (docs/modbus.md): sessions
 # on the built-in simulator with the gateway on a loopback TCP port and on
 # one end of a pseudo-terminal pair (Modbus RTU), driven by mbpoll (Debian)

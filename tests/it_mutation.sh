@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-2-Clause
 # Integration test: the mutation check. Every safety mechanism listed in
 # tests/mutation/mutants.txt is removed in turn from a temporary copy of the
 # tree, and the test named for it must fail there (and pass on the

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-2-Clause
 # Integration test of pa10ctl: the real binary $O/pa10ctl against the
 # built-in simulator (sim:), with its sessions' sockets in a private
 # XDG_RUNTIME_DIR. It waits for conditions (pa10ctl itself waits for a new

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-2-Clause
 # Integration test of the session's real-time side (issue 13) and of
 # `pa10ctl record` (issue 15): the count of gaps between sends, checked
 # exactly in virtual time with a stall injected on the simulated clock;

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-2-Clause
 # Integration test of the pa10ctl session's defences: numeric options
 # range-checked before conversion, an over-long line on the session socket,
 # the stream client naming the fault that ended its stream, a session whose

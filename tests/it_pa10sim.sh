@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-2-Clause
 # Integration test of pa10-sim, the udp:, serial: and can: transports and the
 # fault wrapper on the device side. Run by `make check` with O=builddir.
 #

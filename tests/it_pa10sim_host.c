@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Host side of tests/it_pa10sim.sh: drives a running pa10-sim through the
  * public C API and prints what it saw as key=value lines. Built by the

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-2-Clause
 # Integration test: libpa10 as a user gets it. Installs the build in $O into
 # a temporary PREFIX (not DESTDIR: the .pc file must carry the real prefix),
 # builds a small program against it with pkg-config, linked dynamically, runs

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-2-Clause
 # Integration test of the Python package (python/): libpa10 installed into a
 # temporary prefix (make install PREFIX=...), `pip install` of the package
 # into a temporary virtual environment against it (found through

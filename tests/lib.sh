@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 # Helpers shared by the integration scripts (bash; source it).
 
 # it_reap DIR: end every pa10ctl or pa10-sim process whose command line or

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * A simulated cabinet behind one end of a SOCK_SEQPACKET socketpair, for
  * the link driver tests (test_arcnet.c, test_can.c): a thread reads one

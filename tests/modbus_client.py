@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: BSD-2-Clause
 """A second Modbus master for it_modbus.sh, written with pymodbus.
 
     modbus_client.py PORT

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: BSD-2-Clause
 """A linked pair of pseudo-terminals for the Modbus RTU test (it_modbus.sh).
 
     modbus_pty_pair.py FILE

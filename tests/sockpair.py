@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: BSD-2-Clause
 """Run a daemon and a host on the two ends of one SOCK_SEQPACKET socketpair.
 
 usage: sockpair.py READY SIM_OUT SIM_ERR -- SIM-COMMAND... -- HOST-COMMAND...

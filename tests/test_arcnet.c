@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Tests of the `arcnet:` transport (drivers/arcnet.c). The kernel here has
  * no ARCNET, so the driver runs over a SOCK_SEQPACKET socketpair handed over

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Tests of the arm API (src/arm.c) on the in-process simulator `sim:`:
  * the state table of every service call, what goes over the wire, the

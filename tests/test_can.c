@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Tests of the `can:` transport (drivers/can.c). The kernel here has no
  * CAN, so the driver runs over a SOCK_SEQPACKET socketpair handed over with

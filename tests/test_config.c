@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Tests of the configuration files (drivers/config.c, <pa10/config.h>),
  * written from docs/configuration.md: every key of its tables with its

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Unit tests of the serial framing (src/framing.c, <pa10/framing.h>):
  * CRC-16/CCITT-FALSE, COBS, frame encoder and the streaming decoder.

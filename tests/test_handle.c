@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Tests of the handle's build check (src/arm.c, drivers/registry.c). This
  * file is itself a caller built otherwise: it includes <pa10/pa10.h> with

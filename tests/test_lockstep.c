@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Tests of the `lockstep:` wrapper (drivers/lockstep.c) over a scripted
  * inner transport: the simulated clock, which replies it hands on, when a

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Randomized safety test of the limit checker (src/limits.c) against the
  * cabinet model (src/sim.c) with its worst plausible parameters: 20 ms

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Unit tests of the session's output ring (tools/pa10ctl/sess_ring.c):
  * messages come out whole and in order, across the wrap of the buffer; a

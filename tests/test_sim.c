@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Tests of the simulated PA10 cabinet (src/sim.c), written from the
  * cabinet's documented behaviour (docs/simulator.md). Expected values are

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Supervision tests (docs/architecture.md, "Every cycle", steps 4 to 8): each
  * fault leads where the contract says, and a reset afterwards recovers

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Tests of the URI registry and the options checks of pa10_open /
  * pa10_open_opts (drivers/registry.c, drivers/uri.c, drivers/sim_link.c,

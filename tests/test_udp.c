@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * Tests of the `udp:` transport (drivers/udp.c) over the loopback
  * interface, against a peer socket the test owns: URI parsing, exact

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * What the link drivers find and the library never prints, as text for the
  * tools (pa10ctl and pa10-sim) to print their own way. Header only: each

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * libpa10 `arcnet:` transport: the PA10 cabinet's own link, through the
  * Linux kernel's ARCNET raw encapsulation (arc-rawmode on a COM20020-family

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * libpa10 `can:` transport: PA10 payloads over classic CAN or CAN FD
  * through SocketCAN, to an adapter that sits between the CAN bus and the

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /* libpa10: symbol export macro. Every public function is marked PA10_API. */
 #ifndef PA10_EXPORT_H
 #define PA10_EXPORT_H

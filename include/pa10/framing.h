@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * libpa10 byte-stream framing: how a PA10 payload travels over a serial
  * line (the `serial:` transport and pa10-sim's pseudo-terminal).

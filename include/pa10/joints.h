@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * libpa10 joint table: limits, speeds, accelerations and torques of the
  * PA10's seven axis slots (S1 S2 S3 E1 E2 W1 W2, index 0..6).

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * libpa10 limit checker: turns a requested joint-velocity setpoint into the
  * command actually sent, one cycle at a time. docs/limits.md gives every

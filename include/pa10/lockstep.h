@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * libpa10 `lockstep:` wrapper: simulated time on the host over a real link.
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * libpa10 protocol codec: the PA10 servo-driver payloads and the ARCNET
  * short-packet page, as pure functions over caller buffers.

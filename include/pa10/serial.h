@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * libpa10 `serial:` transport: PA10 payloads over a serial line to a
  * serial-to-ARCNET adapter (or to pa10-sim's pseudo-terminal), framed as

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * libpa10 `sim:` transport: the simulated cabinet (<pa10/sim.h>) in-process.
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * libpa10 `udp:` transport: one PA10 payload per UDP datagram, for
  * pa10-sim and for network bridges to the cabinet (docs/transports.md).

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """pa10: the Mitsubishi PA10 arm from Python, through the installed libpa10.
 
     import pa10

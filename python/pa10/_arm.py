@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """pa10.Arm: one libpa10 handle (pa10_t) from Python."""
 import numpy as np
 

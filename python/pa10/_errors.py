@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The one exception class of the package, carrying libpa10's error."""
 from ._pa10 import ffi, lib
 

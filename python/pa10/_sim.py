@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """pa10.Sim: the simulated cabinet behind a `sim:` arm (<pa10/sim.h>)."""
 import numpy as np
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """python3 -m pa10.plot FILE.csv -o OUT.png|OUT.svg: a recording at a glance.
 
 One panel per joint: the measured angle, the band between the software and

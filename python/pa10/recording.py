@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Recordings: one CSV row per cycle (or every Nth), columns in docs/recording.md."""
 import numpy as np
 

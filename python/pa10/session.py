@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """pa10.Session: a client of a running `pa10ctl` session (docs/session-protocol.md)."""
 import json
 import os

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Fixtures of the pa10 test suite: a simulated arm, a scenario recording, pa10ctl."""
 import os
 import shutil

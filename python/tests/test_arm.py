@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Every Arm call against the simulated cabinet, with its errors and NumPy types."""
 import numpy as np
 import pytest

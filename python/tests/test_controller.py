@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """A user-style test: a small P controller against the simulated cabinet.
 
 It must reach its target, survive an injected alarm through reset, and

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """A recording written by `pa10ctl record` (the session's output thread) read with pa10.read_recording."""
 import os
 import subprocess

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The binding follows the installed headers: nothing declared by hand can drift."""
 import os
 import re

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The README's example runs as written and produces its picture."""
 import os
 import re

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """Recordings written from an Arm, read back, and plotted to PNG and SVG."""
 import struct
 import subprocess

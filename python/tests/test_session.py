@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """pa10.Session against a real pa10ctl session (ended on every path), and the version check."""
 import os
 import socket

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-2-Clause
 """The simulator fixture: injected faults and the cabinet's true state, in simulated time."""
 import numpy as np
 import pytest

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-2-Clause
 # Mutation check harness. For every mutant of tests/mutation/mutants.txt:
 # copy the source tree (src/ include/ tests/ Makefile) to a temporary
 # directory, apply the mutant's transform to the COPY, build the named test

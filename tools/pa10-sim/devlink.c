@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * pa10-sim: the device side of a link, as a libpa10 transport.
  *

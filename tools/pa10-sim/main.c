@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * pa10-sim: the simulated PA10 cabinet as a device in its own process.
  *

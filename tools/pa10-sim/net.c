@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * pa10-sim: the listening side, UDP, a pseudo-terminal, or a CAN or ARCNET
  * link (can:, arcnet:, opened through libpa10's own drivers as the

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /* pa10-sim: shared declarations of the daemon's files. */
 #ifndef PA10SIM_H
 #define PA10SIM_H

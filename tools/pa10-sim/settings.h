@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * pa10-sim's own section of the configuration files, [pa10-sim]
  * (docs/configuration.md): its values, its keys, and the registration

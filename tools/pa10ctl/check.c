@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * pa10ctl check FILE: validate a stream file offline, with the options a
  * stream would use (--timed, --pace, --deg, --rate, --speed-scale,

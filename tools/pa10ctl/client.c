@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * pa10ctl client: the commands that talk to a device's session, and the
  * start of a session.

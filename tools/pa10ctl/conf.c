@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * pa10ctl configuration (docs/configuration.md): every command resolves
  * the same settings a program linking libpa10 reads, later over earlier:

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * pa10ctl input: stream files read line by line through a fixed buffer,
  * so a non-blocking caller can interleave reading with other I/O. Each

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * pa10ctl's Modbus gateway (modbus.h; docs/modbus.md has the map).
  *

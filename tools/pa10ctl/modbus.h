@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * pa10ctl's Modbus gateway (docs/modbus.md has the register map).
  *

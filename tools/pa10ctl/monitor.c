@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * pa10ctl monitor: a read-only session in the foreground, for
  * commissioning. It takes the device's lock (no background session may run

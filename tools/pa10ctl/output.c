@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * pa10ctl output: angle records, `status` and `limits`, as text for people
  * and as JSON for programs. Angles in rad (deg with --deg), speeds in rad/s

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * pa10ctl: the command-line tool of libpa10 (docs/pa10ctl.1).
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * pa10ctl runtime paths: one directory per user, one socket and one lock
  * file per device.

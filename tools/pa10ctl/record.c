@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * pa10ctl stream-record parser (record.h): one line in, up to RECORD_MAX
  * finite doubles out, or a message naming the offending field. Pure: no

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * pa10ctl stream records: one line of numbers, whitespace- or
  * comma-separated, `#` starts a comment, blank lines carry nothing.

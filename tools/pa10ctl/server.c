@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * pa10ctl session (`pa10ctl serve`): owns the link to one device and runs
  * its cycle at the configured rate, forever, until `end` or a signal.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * pa10ctl session: requests from clients (session.h). One table names
  * every request, its number of words and its handler; the one multi-cycle

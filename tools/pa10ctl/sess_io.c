@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * pa10ctl session: the UNIX socket (session.h). Listening, accepting
  * clients of the same user, reading their lines and writing the replies

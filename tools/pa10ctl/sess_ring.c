@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * pa10ctl session: the output ring and its writer thread (sess_ring.h).
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * pa10ctl session: real time (session.h). Locked and pre-faulted memory,
  * the SCHED_FIFO priority, the count of gaps between consecutive sends,

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * The pa10ctl session (`pa10ctl serve`): its state and the interfaces
  * between its modules. Internal to the session:

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * pa10ctl stream [FILE|-]: velocity records to the session, measured
  * angles back on stdout.

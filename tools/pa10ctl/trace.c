@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * pa10ctl protocol trace (--trace FILE): every frame sent and received,
  * one line each, in the spirit of candump's log files:

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-2-Clause */
 /*
  * pa10ctl utilities: growable strings, JSON literals, messages, strict
  * number parsing, small fd helpers and the signal flag.
