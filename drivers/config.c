@@ -119,7 +119,7 @@ static const struct lib_section {
     {"S1", axis_keys[0], 4}, {"S2", axis_keys[1], 4}, {"S3", axis_keys[2], 4},
     {"E1", axis_keys[3], 4}, {"E2", axis_keys[4], 4}, {"W1", axis_keys[5], 4},
     {"W2", axis_keys[6], 4},
-    {"sim", sim_keys, COUNT(sim_keys)},
+    {PA10_SIM_SCHEME, sim_keys, COUNT(sim_keys)},
 };
 
 /* ---- the transports' keys: their descriptors' options ----------------------------- */

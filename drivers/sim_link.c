@@ -221,7 +221,7 @@ int pa10_sim_link_open(pa10_t *arm, void *storage, size_t size, const char *rest
 }
 
 const pa10_driver_t pa10_sim_driver = {
-    .scheme = "sim",
+    .scheme = PA10_SIM_SCHEME,
     .open = pa10_sim_link_open,
     .ops = &sim_ops,
     .opts = sim_opts_table,

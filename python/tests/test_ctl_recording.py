@@ -1,8 +1,11 @@
 # SPDX-License-Identifier: BSD-2-Clause
 """A recording written by `pa10ctl record` (the session's output thread) read with pa10.read_recording."""
 import os
+import struct
 import subprocess
+import sys
 import threading
+import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
@@ -91,6 +94,18 @@ def test_pa10ctl_record_scenario(ctl, tmp_path):
     assert rec.command[active, 6].max() > 0.05
     assert rec.angle[-1, 6] > 0.01  # W2 moved during the stream
     assert (rec.fault == "none").all()
+
+    # the CLI scenario's recording plotted, as a user would: a valid PNG and SVG
+    png, svg = tmp_path / "scenario.png", tmp_path / "scenario.svg"
+    for out in (png, svg):
+        r = subprocess.run([sys.executable, "-m", "pa10.plot", str(path), "-o", str(out)],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+    head = png.read_bytes()[:24]
+    assert head[:8] == b"\x89PNG\r\n\x1a\n" and head[12:16] == b"IHDR"
+    w, h = struct.unpack(">II", head[16:24])
+    assert w >= 600 and h >= 1000
+    assert ET.parse(str(svg)).getroot().tag.endswith("svg")
 
 
 def test_pa10ctl_record_every(ctl, tmp_path):
