@@ -5,6 +5,7 @@
 #   make check           unit tests (CMocka) and integration tests
 #   make asan / ubsan    the same tests under AddressSanitizer / UBSan
 #   make sanitize        the same tests under both at once (CI)
+#   make integration SKIP_IT="it_mutation ..."   leave integration scripts out
 #   make valgrind        unit tests under valgrind
 #   make cross           freestanding build of src/ for a Cortex-M; its handle fits 2 KiB
 #   make install         PREFIX=/usr/local, DESTDIR for staging
@@ -214,8 +215,11 @@ unit: $(TEST_BIN) $(FUZZ_BIN)
 	  echo "== $$t (corpus)"; $(TEST_WRAPPER) $$t tests/corpus/$$n/* || fail=1; \
 	done; exit $$fail
 
+# SKIP_IT: integration scripts to leave out (CI's load and sanitizer passes
+# leave out the mutation harness, whose verdicts neither changes).
+SKIP_IT ?=
 integration: all
-	@fail=0; for t in $(TEST_SH); do \
+	@fail=0; for t in $(filter-out $(SKIP_IT:%=tests/%.sh),$(TEST_SH)); do \
 	  echo "== $$t"; O=$(O) bash $$t || fail=1; \
 	done; exit $$fail
 
