@@ -24,6 +24,8 @@
 
 #define SIM_SWITCHES 4
 
+#define PI 3.14159265358979323846
+
 /*
  * Switch polarity, in this one place. `on` is the input as the API names it
  * (pressed, held, closed, tripped); the comm-CPU status bit is set while the
@@ -443,10 +445,12 @@ static uint8_t step_joint(pa10_sim_t *s, unsigned i, double h)
         /* Target, cut to zero outward while at/over the servo limit. */
         /* as pa10_counts_to_speed, without the call */
         double target = (double)j->act_speed / (double)PA10_SPEED_COUNTS_PER_RAD_S;
-        if (j->angle >= lim && target > 0.0)
-            target = 0.0;
-        if (j->angle <= -lim && target < 0.0)
-            target = 0.0;
+        if (fabs(j->angle) >= lim) { /* rare: one test in range */
+            if (j->angle >= lim && target > 0.0)
+                target = 0.0;
+            if (j->angle <= -lim && target < 0.0)
+                target = 0.0;
+        }
         j->target = target;
         j->ramp = toward(j->ramp, target, s->step_ramp[i]); /* accel * h */
         if (p->lag[i] <= 0.0)
@@ -471,7 +475,7 @@ static uint8_t step_joint(pa10_sim_t *s, unsigned i, double h)
         j->ramp = v; /* bumpless hand-over when the speed servo takes over */
 
     double a = j->angle + v * h;
-    if (j->servo_on) {
+    if (j->servo_on && fabs(a) > lim) {
         /* Servo limit: no outward motion past it, motion away allowed. */
         if (v > 0.0 && a > lim) {
             a = j->angle > lim ? j->angle : lim;
@@ -485,7 +489,7 @@ static uint8_t step_joint(pa10_sim_t *s, unsigned i, double h)
                 j->ramp = 0.0;
         }
     }
-    if (a > jt->mech_limit || a < -jt->mech_limit) {
+    if (fabs(a) > jt->mech_limit) {
         /* Mechanical hard stop. */
         a = a > 0.0 ? jt->mech_limit : -jt->mech_limit;
         v = 0.0;
@@ -549,11 +553,18 @@ PA10_API int pa10_sim_advance(pa10_sim_t *s, double dt)
         return PA10_EINVAL;
     if (dt == 0.0)
         return 0;
-    double nd = ceil(dt / s->p.step - SIM_TEPS);
-    if (nd < 1.0)
-        nd = 1.0;
-    if (nd > SIM_MAX_STEPS)
-        return PA10_EINVAL;
+    double nd;
+    if (dt == s->step_dt) {
+        nd = s->step_nd; /* the same period as last time: the same split */
+    } else {
+        nd = ceil(dt / s->p.step - SIM_TEPS);
+        if (nd < 1.0)
+            nd = 1.0;
+        if (nd > SIM_MAX_STEPS)
+            return PA10_EINVAL;
+        s->step_dt = dt;
+        s->step_nd = nd;
+    }
     uint64_t n = (uint64_t)nd;
     double h = dt / nd;
     if (h != s->step_h)
@@ -603,6 +614,24 @@ static void apply_a(pa10_sim_t *s, uint16_t number)
     clear_cpu_alarm(s);
 }
 
+/* Round to nearest, ties away from zero, saturated at +-lim (as the
+ * codec's pa10_*_to_counts, without the call; the model's angles and
+ * speeds are finite, NaN still gives 0). */
+static int32_t sim_round(double x, double lim)
+{
+    if (!(x < lim)) /* NaN too */
+        return x != x ? 0 : (int32_t)lim;
+    if (x <= -lim)
+        return -(int32_t)lim;
+    int32_t t = (int32_t)x;
+    const double f = x - (double)t;
+    if (f >= 0.5)
+        t++;
+    else if (f <= -0.5)
+        t--;
+    return t;
+}
+
 static int reply_c(const pa10_sim_t *s, uint8_t seq, uint8_t *reply, size_t cap)
 {
     size_t need = s->p.extended_reply ? PA10_LEN_C_REPLY_EXT : PA10_LEN_C_REPLY;
@@ -616,8 +645,11 @@ static int reply_c(const pa10_sim_t *s, uint8_t seq, uint8_t *reply, size_t cap)
             continue; /* zero in every field */
         const pa10_sim_joint_t *j = &s->j[i];
         r.axis[i].status = axis_status(s, i);
-        r.axis[i].angle = pa10_angle_to_counts(j->angle);
-        r.axis[i].speed = pa10_speed_to_counts(j->speed);
+        /* as pa10_angle_to_counts and pa10_speed_to_counts, inline */
+        r.axis[i].angle = sim_round(j->angle * ((double)PA10_ANGLE_COUNTS_PER_REV / (2.0 * PI)),
+                                    (double)INT32_MAX);
+        r.axis[i].speed = (int16_t)sim_round(j->speed * (double)PA10_SPEED_COUNTS_PER_RAD_S,
+                                             (double)PA10_COUNT16_MAX);
         /* speed mode holds against gravity: nothing to report without a load */
         const bool no_load = !(j->act_word & PA10_CW_TORQUE) && s->p.gravity_torque[i] == 0.0;
         const double tq = no_load ? 0.0 : motor_torque(s, i);

@@ -155,6 +155,10 @@ typedef struct pa10_sim {
     double step_alpha[PA10_AXES];
     double step_ramp[PA10_AXES];
     double step_overvel[PA10_AXES];
+    /* Added for the cost of a call: the last dt given to pa10_sim_advance
+     * (0: none yet) and the number of sub-steps it was split into. */
+    double step_dt;
+    double step_nd;
 } pa10_sim_t;
 
 /**
