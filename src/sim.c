@@ -410,16 +410,60 @@ static double toward(double x, double target, double max_delta)
     return target;
 }
 
-/* One sub-step of h seconds for used axis i. Returns an alarm code to
- * raise (0 for none). */
-static uint8_t step_joint(pa10_sim_t *s, unsigned i, double h)
+/* The speed of used axis i after a sub-step of h, from what drives it
+ * (speed servo, brake, torque servo, or nothing); updates its ramp and
+ * target in the speed servo. Reads the state into locals first: stores
+ * through `j` would otherwise force every parameter to be loaded again. */
+static double step_speed(pa10_sim_t *s, unsigned i, double h, bool speed_servo)
 {
     const pa10_sim_params_t *p = &s->p;
     const pa10_joint_t *jt = &p->joints.joint[i];
     pa10_sim_joint_t *j = &s->j[i];
-    uint8_t raise = 0;
+    const double angle = j->angle;
+    double v = j->speed;
 
-    /* Brake: the actual state follows the command after its delay. */
+    if (speed_servo) {
+        const double lim = jt->servo_limit;
+        const double lag = p->lag[i], alpha = s->step_alpha[i], dr = s->step_ramp[i];
+        /* Target, cut to zero outward while at/over the servo limit. */
+        /* as pa10_counts_to_speed, without the call */
+        double target = (double)j->act_speed / (double)PA10_SPEED_COUNTS_PER_RAD_S;
+        if (fabs(angle) >= lim) { /* rare: one test in range */
+            if (angle >= lim && target > 0.0)
+                target = 0.0;
+            if (angle <= -lim && target < 0.0)
+                target = 0.0;
+        }
+        const double ramp = toward(j->ramp, target, dr); /* accel * h */
+        j->target = target;
+        j->ramp = ramp;
+        if (lag <= 0.0)
+            v = ramp;
+        else
+            v += (ramp - v) * alpha; /* 1 - exp(-h / lag), see step_factors */
+    } else if (j->brake_engaged) {
+        /* Braked: decelerate to zero, then hold; gravity does nothing. */
+        v = toward(v, 0.0, p->brake_decel[i] * h);
+    } else if (j->servo_on) {
+        /* Torque mode. */
+        double tau = pa10_counts_to_torque(j->act_torque, jt->rated_torque) * p->gear_ratio;
+        v += (tau + gravity_torque(s, i, angle)) / p->inertia[i] * h;
+    } else {
+        /* Free joint: gravity sag and viscous friction. */
+        const double g = p->gravity_accel[i] == 0.0 ? 0.0 : p->gravity_accel[i] * sin(angle);
+        v += (g - p->friction * v) * h;
+    }
+    if (j->pinned)
+        v = 0.0; /* blocked: cannot move, whatever drives it */
+    if (!speed_servo)
+        j->ramp = v; /* bumpless hand-over when the speed servo takes over */
+    return v;
+}
+
+/* The brake of axis j over a sub-step of h: the actual state follows the
+ * command after its delay; a watchdog trip drops the servo once it holds. */
+static void step_brake(const pa10_sim_params_t *p, pa10_sim_joint_t *j, double h)
+{
     if (j->brake_cmd != j->brake_engaged) {
         j->brake_timer += h;
         double delay = j->brake_cmd ? p->brake_engage_delay : p->brake_release_delay;
@@ -430,68 +474,46 @@ static uint8_t step_joint(pa10_sim_t *s, unsigned i, double h)
     } else {
         j->brake_timer = 0.0;
     }
-    /* Watchdog trip: the servo drops once the brake holds. */
     if (j->drop_servo && j->brake_engaged) {
         j->servo_on = false;
         j->drop_servo = false;
     }
+}
 
-    bool torque_mode = (j->act_word & PA10_CW_TORQUE) != 0;
-    bool speed_servo = j->servo_on && !j->brake_engaged && !torque_mode;
-    double lim = jt->servo_limit;
-    double v = j->speed;
+/* One sub-step of h seconds for used axis i. Returns an alarm code to
+ * raise (0 for none). */
+static uint8_t step_joint(pa10_sim_t *s, unsigned i, double h)
+{
+    const pa10_sim_params_t *p = &s->p;
+    const pa10_joint_t *jt = &p->joints.joint[i];
+    pa10_sim_joint_t *j = &s->j[i];
+    uint8_t raise = 0;
 
-    if (speed_servo) {
-        /* Target, cut to zero outward while at/over the servo limit. */
-        /* as pa10_counts_to_speed, without the call */
-        double target = (double)j->act_speed / (double)PA10_SPEED_COUNTS_PER_RAD_S;
-        if (fabs(j->angle) >= lim) { /* rare: one test in range */
-            if (j->angle >= lim && target > 0.0)
-                target = 0.0;
-            if (j->angle <= -lim && target < 0.0)
-                target = 0.0;
-        }
-        j->target = target;
-        j->ramp = toward(j->ramp, target, s->step_ramp[i]); /* accel * h */
-        if (p->lag[i] <= 0.0)
-            v = j->ramp;
-        else
-            v += (j->ramp - v) * s->step_alpha[i]; /* 1 - exp(-h / lag), see step_factors */
-    } else if (j->brake_engaged) {
-        /* Braked: decelerate to zero, then hold; gravity does nothing. */
-        v = toward(v, 0.0, p->brake_decel[i] * h);
-    } else if (j->servo_on) {
-        /* Torque mode. */
-        double tau = pa10_counts_to_torque(j->act_torque, jt->rated_torque) * p->gear_ratio;
-        v += (tau + gravity_torque(s, i, j->angle)) / p->inertia[i] * h;
-    } else {
-        /* Free joint: gravity sag and viscous friction. */
-        const double g = p->gravity_accel[i] == 0.0 ? 0.0 : p->gravity_accel[i] * sin(j->angle);
-        v += (g - p->friction * v) * h;
-    }
-    if (j->pinned)
-        v = 0.0; /* blocked: cannot move, whatever drives it */
-    if (!speed_servo)
-        j->ramp = v; /* bumpless hand-over when the speed servo takes over */
+    step_brake(p, j, h);
+    const bool servo_on = j->servo_on;
+    const bool speed_servo = servo_on && !j->brake_engaged && !(j->act_word & PA10_CW_TORQUE);
+    const double lim = jt->servo_limit, mech = jt->mech_limit, overvel = s->step_overvel[i];
+    const double angle = j->angle;
+    double v = step_speed(s, i, h, speed_servo);
 
-    double a = j->angle + v * h;
-    if (j->servo_on && fabs(a) > lim) {
+    double a = angle + v * h;
+    if (servo_on && fabs(a) > lim) {
         /* Servo limit: no outward motion past it, motion away allowed. */
         if (v > 0.0 && a > lim) {
-            a = j->angle > lim ? j->angle : lim;
+            a = angle > lim ? angle : lim;
             v = 0.0;
             if (j->ramp > 0.0)
                 j->ramp = 0.0;
         } else if (v < 0.0 && a < -lim) {
-            a = j->angle < -lim ? j->angle : -lim;
+            a = angle < -lim ? angle : -lim;
             v = 0.0;
             if (j->ramp < 0.0)
                 j->ramp = 0.0;
         }
     }
-    if (fabs(a) > jt->mech_limit) {
+    if (fabs(a) > mech) {
         /* Mechanical hard stop. */
-        a = a > 0.0 ? jt->mech_limit : -jt->mech_limit;
+        a = a > 0.0 ? mech : -mech;
         v = 0.0;
         j->ramp = 0.0;
         raise = PA10_ALARM_POSITION_LIMIT;
@@ -500,7 +522,7 @@ static uint8_t step_joint(pa10_sim_t *s, unsigned i, double h)
     j->speed = v;
 
     /* Over-velocity (servo on). */
-    if (j->servo_on && fabs(v) > s->step_overvel[i]) { /* overvel_ratio * max_speed */
+    if (servo_on && fabs(v) > overvel) { /* overvel_ratio * max_speed */
         j->overvel_timer += h;
         if (j->overvel_timer > p->overvel_time + SIM_TEPS)
             raise = PA10_ALARM_OVER_VELOCITY;
