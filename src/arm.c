@@ -42,6 +42,11 @@ enum phase {
 
 static const double zero[PA10_AXES]; /* a velocity vector of zeros */
 
+/* The factors of pa10_counts_to_angle and pa10_counts_to_speed, for the
+ * cycle's loops to convert without a call per axis (the same values). */
+#define ANGLE_PER_COUNT (2.0 * 3.14159265358979323846 / (double)PA10_ANGLE_COUNTS_PER_REV)
+#define SPEED_COUNTS ((double)PA10_SPEED_COUNTS_PER_RAD_S)
+
 /* The transport storage is cast to each driver's state struct. */
 _Static_assert(_Alignof(pa10_t) >= _Alignof(max_align_t), "the handle is aligned for any type");
 _Static_assert(offsetof(pa10_t, transport) % _Alignof(max_align_t) == 0,
@@ -464,7 +469,7 @@ static bool supervise(pa10_t *a, const pa10_reply_c_t *r, bool servo_expected)
 static void store_feedback(pa10_t *a, const pa10_reply_c_t *r)
 {
     for (int i = 0; i < PA10_AXES; i++) {
-        a->fb.angle[i] = pa10_counts_to_angle(r->axis[i].angle);
+        a->fb.angle[i] = (double)r->axis[i].angle * ANGLE_PER_COUNT; /* pa10_counts_to_angle */
         a->fb.speed[i] = r->axis[i].speed;
         a->fb.torque[i] = r->axis[i].torque;
         a->fb.status[i] = r->axis[i].status;
@@ -498,7 +503,7 @@ static int control_exchange(pa10_t *a, uint16_t word, const double want[PA10_AXE
     const bool moving = (word & PA10_CW_SERVO) && !(word & PA10_CW_BRAKE);
     double prev[PA10_AXES];
     for (int i = 0; i < PA10_AXES; i++)
-        prev[i] = pa10_counts_to_speed(a->cmd[i]); /* exactly what was sent */
+        prev[i] = (double)a->cmd[i] / SPEED_COUNTS; /* exactly what was sent (counts_to_speed) */
     /* While replies are missing the setpoint is zero: the arm decelerates
      * at each axis's maximum and never accelerates on predicted angles. */
     if (a->link.consecutive_missing > 0)

@@ -156,7 +156,12 @@ static int stage_nonfinite(const double setpoint[PA10_AXES], pa10_limit_counters
 {
     int rc = PA10_OK;
     /* MUTATION-POINT: nonfinite */
-    for (unsigned i = 0; i < PA10_AXES; i++) {
+    /* x - x is 0 for a finite sum and NaN when any term is NaN or
+     * infinite (or the sum overflows): only then are the axes looked at. */
+    double sum = 0.0;
+    for (unsigned i = 0; i < PA10_AXES; i++)
+        sum += setpoint[i];
+    for (unsigned i = 0; !(sum - sum == 0.0) && i < PA10_AXES; i++) {
         if (!isfinite(setpoint[i])) {
             rc = PA10_ENONFINITE;
             count(cnt, i, PA10_CLAMP_NONFINITE);
@@ -262,13 +267,13 @@ static double side_speed(const pa10_joint_t *j, const pa10_limit_params_t *p, un
  * the link is lost now; the angle is known to half a count beyond the
  * bounds lo..hi. May decelerate harder than stage 3, never accelerates. */
 static double stage_brake(const pa10_joint_t *j, const pa10_limit_params_t *p, unsigned i,
-                          double lo, double hi, double v, window_t *w, pa10_limit_counters_t *cnt)
+                          double lo, double hi, double v, double free, window_t *w,
+                          pa10_limit_counters_t *cnt)
 {
     /* MUTATION-POINT: brake */
     {
         const double d_pos = j->soft_limit - hi - HALF_ANGLE_COUNT;
         const double d_neg = j->soft_limit + lo - HALF_ANGLE_COUNT;
-        const double free = free_distance(j, p, i);
         const double up = side_speed(j, p, i, d_pos, free);
         const double down = -side_speed(j, p, i, d_neg, free);
         if (up < w->hi)
@@ -341,21 +346,25 @@ static long stage_counts(const pa10_joint_t *j, const pa10_limit_params_t *p, un
     return c;
 }
 
-/* Stages 2 to 5 for one used axis, from the velocity stage 1 left. */
+/* Stages 2 to 5 for one used axis, from the velocity stage 1 left; `free`
+ * is its free_distance. */
 static long check_axis(const pa10_joint_t *j, const pa10_limit_params_t *p, unsigned i,
-                       double prev, double lo, double hi, double v, pa10_limit_counters_t *cnt)
+                       double prev, double lo, double hi, double v, double free,
+                       pa10_limit_counters_t *cnt)
 {
     v = stage_speed(j, i, v, cnt);
     v = stage_accel(j, p, i, prev, v, cnt);
     window_t w = {-j->max_speed, j->max_speed};
     v = stage_range(j, p, i, lo, hi, v, &w, cnt);
-    v = stage_brake(j, p, i, lo, hi, v, &w, cnt);
+    v = stage_brake(j, p, i, lo, hi, v, free, &w, cnt);
     return stage_counts(j, p, i, prev, v, &w, cnt);
 }
 
-/* Stages 1 to 5 on arguments already found valid. */
+/* Stages 1 to 5 on arguments already found valid; free[i] is axis i's
+ * free_distance. */
 static int run_stages(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
-                      const double prev[PA10_AXES], const double lo[PA10_AXES],
+                      const double free[PA10_AXES], const double prev[PA10_AXES],
+                      const double lo[PA10_AXES],
                       const double hi[PA10_AXES], const double setpoint[PA10_AXES],
                       double cmd[PA10_AXES], int16_t counts[PA10_AXES],
                       pa10_limit_counters_t *cnt)
@@ -372,7 +381,7 @@ static int run_stages(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
         }
         /* END MUTATION-POINT */
         const double v = rc == PA10_OK ? setpoint[i] : 0.0;
-        const long c = check_axis(j, p, i, prev[i], lo[i], hi[i], v, cnt);
+        const long c = check_axis(j, p, i, prev[i], lo[i], hi[i], v, free[i], cnt);
         counts[i] = (int16_t)c;
         cmd[i] = (double)c / (double)PA10_SPEED_COUNTS_PER_RAD_S;
     }
@@ -388,7 +397,10 @@ int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
         zero_out(cmd, counts);
         return PA10_EINVAL;
     }
-    return run_stages(t, p, prev, angle, angle, setpoint, cmd, counts, cnt);
+    double free[PA10_AXES];
+    for (unsigned i = 0; i < PA10_AXES; i++)
+        free[i] = free_distance(&t->joint[i], p, i);
+    return run_stages(t, p, free, prev, angle, angle, setpoint, cmd, counts, cnt);
 }
 
 /* ---- the cycle's path: validated once, guarded by a checksum ------------ */
@@ -421,12 +433,15 @@ static void fold(uint64_t s[4], const void *data, size_t n)
 _Static_assert(sizeof(pa10_joint_table_t) % 8 == 0, "the table is summed in whole words");
 _Static_assert(sizeof(pa10_limit_params_t) % 8 == 0, "the parameters are summed in whole words");
 
-/* The stamp of a table and its parameters as they are in memory; never 0. */
-static uint64_t stamp_of(const pa10_joint_table_t *t, const pa10_limit_params_t *p)
+/* The stamp of a table, its parameters and the free distances derived
+ * from them as they are in memory; never 0. */
+static uint64_t stamp_of(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
+                         const double free[PA10_AXES])
 {
     uint64_t s[4] = {0x9e3779b97f4a7c15u, 0, 0, 0};
     fold(s, t, sizeof *t);
     fold(s, p, sizeof *p);
+    fold(s, free, PA10_AXES * sizeof free[0]);
     /* mix the lanes so that equal changes in two lanes do not cancel */
     const uint64_t st = s[0] ^ (s[1] * 0xff51afd7ed558ccdu) ^ (s[2] * 0xc4ceb9fe1a85ec53u) ^
                         ((s[3] << 31 | s[3] >> 33) * 0x9e3779b97f4a7c15u);
@@ -441,7 +456,9 @@ int pa10_limit_prepare(pa10_limit_guard_t *g, const pa10_joint_table_t *t,
     g->stamp = 0;
     if (t == NULL || p == NULL || !params_ok(p) || pa10_joints_validate(t) != PA10_OK)
         return PA10_EINVAL;
-    g->stamp = stamp_of(t, p);
+    for (unsigned i = 0; i < PA10_AXES; i++)
+        g->free[i] = free_distance(&t->joint[i], p, i);
+    g->stamp = stamp_of(t, p, g->free);
     return PA10_OK;
 }
 
@@ -457,7 +474,7 @@ int pa10_limit_check_guarded(pa10_limit_guard_t *g, const pa10_joint_table_t *t,
         return PA10_EINVAL;
     }
     /* MUTATION-POINT: guard */
-    if (g->stamp == 0 || stamp_of(t, p) != g->stamp) {
+    if (g->stamp == 0 || stamp_of(t, p, g->free) != g->stamp) {
         /* changed or corrupted since it was last found valid: validate again */
         if (pa10_limit_prepare(g, t, p) != PA10_OK) {
             zero_out(cmd, counts);
@@ -465,15 +482,23 @@ int pa10_limit_check_guarded(pa10_limit_guard_t *g, const pa10_joint_table_t *t,
         }
     }
     /* END MUTATION-POINT */
+    /* x - x is 0 for a finite sum and NaN when any term is NaN or infinite
+     * (or the sum overflows: then each axis is looked at) */
+    double sum = 0.0;
+    bool ordered = true;
     for (unsigned i = 0; i < PA10_AXES; i++) {
-        /* x - x is 0 for a finite sum and NaN when any term is NaN or infinite */
-        const double sum = lo[i] + hi[i] + prev[i];
-        if (!(sum - sum == 0.0) || lo[i] > hi[i]) {
-            zero_out(cmd, counts);
-            return PA10_EINVAL;
-        }
+        sum += lo[i] + hi[i] + prev[i];
+        ordered &= !(lo[i] > hi[i]);
     }
-    return run_stages(t, p, prev, lo, hi, setpoint, cmd, counts, cnt);
+    for (unsigned i = 0; !(sum - sum == 0.0) && i < PA10_AXES; i++) {
+        if (!isfinite(lo[i]) || !isfinite(hi[i]) || !isfinite(prev[i]))
+            ordered = false;
+    }
+    if (!ordered) {
+        zero_out(cmd, counts);
+        return PA10_EINVAL;
+    }
+    return run_stages(t, p, g->free, prev, lo, hi, setpoint, cmd, counts, cnt);
 }
 
 /*

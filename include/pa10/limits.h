@@ -120,9 +120,14 @@ PA10_API int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_para
  * then only checks, cheaply, that they are still the ones found valid.
  */
 
-/** A table and parameters found valid: their checksum (0: none yet). */
+/**
+ * A table and parameters found valid: their checksum (0: none yet) and
+ * what the checker derives from them once instead of every cycle.
+ */
 typedef struct pa10_limit_guard {
-    uint64_t stamp; /**< checksum of the table and parameters as validated, 0 = none */
+    uint64_t stamp; /**< checksum of the table, parameters and `free` as validated, 0 = none */
+    double free[PA10_AXES]; /**< rad: distance to a software limit beyond which the
+                                 braking stage leaves the speed alone, per axis */
 } pa10_limit_guard_t;
 
 /**
