@@ -100,11 +100,10 @@ static double stop_speed(double a, double T, double D)
     return 2.0 * D / (T + sqrt(T * T + 2.0 * D / a));
 }
 
-double pa10_limit_brake_speed(const pa10_joint_t *j, const pa10_limit_params_t *p, unsigned axis,
-                              double d)
+/* pa10_limit_brake_speed for valid arguments and 0 < d < infinity. */
+static double brake_speed(const pa10_joint_t *j, const pa10_limit_params_t *p, unsigned axis,
+                          double d)
 {
-    if (j == NULL || p == NULL || axis >= PA10_AXES || !(d > 0.0) || isinf(d))
-        return 0.0;
     const double lag = LAG_FACTOR * p->lag;
     /* The host stops the axis: it keeps the command for this period, the
      * servo lags, then the host decelerates at the axis maximum. */
@@ -116,6 +115,14 @@ double pa10_limit_brake_speed(const pa10_joint_t *j, const pa10_limit_params_t *
     const double link = stop_speed(p->brake_decel[axis],
                                    lag + p->period + p->watchdog + p->brake_delay, d + margin);
     return host < link ? host : link;
+}
+
+double pa10_limit_brake_speed(const pa10_joint_t *j, const pa10_limit_params_t *p, unsigned axis,
+                              double d)
+{
+    if (j == NULL || p == NULL || axis >= PA10_AXES || !(d > 0.0) || isinf(d))
+        return 0.0;
+    return brake_speed(j, p, axis, d);
 }
 
 static void count(pa10_limit_counters_t *cnt, unsigned axis, pa10_clamp_t kind)
@@ -259,7 +266,11 @@ static double free_distance(const pa10_joint_t *j, const pa10_limit_params_t *p,
 static double side_speed(const pa10_joint_t *j, const pa10_limit_params_t *p, unsigned i,
                          double d, double free)
 {
-    return d >= free ? j->max_speed : pa10_limit_brake_speed(j, p, i, d);
+    /* !(d > 0) (NaN too) stops the axis, as pa10_limit_brake_speed does;
+     * d is finite here (bounds and limits are) */
+    if (d >= free)
+        return j->max_speed;
+    return d > 0.0 ? brake_speed(j, p, i, d) : 0.0;
 }
 
 /* Stage 4b: braking distance. Toward each software limit the speed must
@@ -316,10 +327,15 @@ static long stage_counts(const pa10_joint_t *j, const pa10_limit_params_t *p, un
      * stage 3 allows (a count at most; only where stage 3 bounded v). */
     /* MUTATION-POINT: accel-rounding */
     const double cp = prev * per;
-    if (v <= prev + dv && (double)c > cp + dv * per + 1e-6)
-        c = (long)floor(cp + dv * per + 1e-6);
-    else if (v >= prev - dv && (double)c < cp - dv * per - 1e-6)
-        c = (long)ceil(cp - dv * per - 1e-6);
+    const double c_up = cp + dv * per + 1e-6, c_down = cp - dv * per - 1e-6;
+    /* c_down < c_up: at most one of the two bounds is crossed */
+    if ((double)c > c_up) {
+        if (v <= prev + dv)
+            c = (long)floor(c_up);
+    } else if ((double)c < c_down) {
+        if (v >= prev - dv)
+            c = (long)ceil(c_down);
+    }
     /* END MUTATION-POINT */
     /* MUTATION-POINT: count-max */
     if (c > cmax) {
