@@ -371,8 +371,16 @@ static long check_axis(const pa10_joint_t *j, const pa10_limit_params_t *p, unsi
     v = stage_speed(j, i, v, cnt);
     v = stage_accel(j, p, i, prev, v, cnt);
     window_t w = {-j->max_speed, j->max_speed};
-    v = stage_range(j, p, i, lo, hi, v, &w, cnt);
-    v = stage_brake(j, p, i, lo, hi, v, free, &w, cnt);
+    /* Far from both software limits (each side's distance at least the
+     * free distance, which is > 0, so the angle is inside the range too)
+     * with v inside +-max_speed, stages 4a and 4b leave v and the window
+     * as they are: they are skipped. */
+    const double d_pos = j->soft_limit - hi - HALF_ANGLE_COUNT;
+    const double d_neg = j->soft_limit + lo - HALF_ANGLE_COUNT;
+    if (!(d_pos >= free && d_neg >= free && v <= w.hi && v >= w.lo)) {
+        v = stage_range(j, p, i, lo, hi, v, &w, cnt);
+        v = stage_brake(j, p, i, lo, hi, v, free, &w, cnt);
+    }
     return stage_counts(j, p, i, prev, v, &w, cnt);
 }
 
