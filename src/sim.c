@@ -171,20 +171,26 @@ static bool any_servo_on(const pa10_sim_t *s)
     return false;
 }
 
-static uint16_t axis_status(const pa10_sim_t *s, unsigned i)
+/* The status word of used axis i. */
+static inline uint16_t used_axis_status(const pa10_sim_t *s, unsigned i)
 {
     const pa10_sim_joint_t *j = &s->j[i];
-    if (!used(s, i))
-        return 0;
     unsigned w = 0;
     if (!j->servo_on)
         w |= PA10_AX_SERVO_OFF;
     double lim = s->p.joints.joint[i].servo_limit;
-    if (j->angle >= lim)
-        w |= PA10_AX_LIMIT_POS;
-    if (j->angle <= -lim)
-        w |= PA10_AX_LIMIT_NEG;
+    if (fabs(j->angle) >= lim) { /* rare: one test in range */
+        if (j->angle >= lim)
+            w |= PA10_AX_LIMIT_POS;
+        if (j->angle <= -lim)
+            w |= PA10_AX_LIMIT_NEG;
+    }
     return PA10_WITH_ALARM(w, j->alarm);
+}
+
+static uint16_t axis_status(const pa10_sim_t *s, unsigned i)
+{
+    return used(s, i) ? used_axis_status(s, i) : 0;
 }
 
 static uint16_t cpu_status(const pa10_sim_t *s)
@@ -342,6 +348,7 @@ PA10_API int pa10_sim_init(pa10_sim_t *s, const pa10_sim_params_t *p,
         j->brake_cmd = !free_brake;
         j->brake_engaged = !free_brake;
         j->alarm = start->alarm[i];
+        s->reply_angle[i] = NAN; /* no sine cached yet */
     }
     return 0;
 }
@@ -654,7 +661,36 @@ static int32_t sim_round(double x, double lim)
     return t;
 }
 
-static int reply_c(const pa10_sim_t *s, uint8_t seq, uint8_t *reply, size_t cap)
+/* The torque counts reported for used axis i (as motor_torque then
+ * pa10_torque_to_counts, without the calls): speed mode holds against
+ * gravity, nothing to report without a load; the sine of an angle that
+ * has not changed since the last reply is not computed again. */
+static int16_t reply_torque(pa10_sim_t *s, unsigned i)
+{
+    const pa10_sim_joint_t *j = &s->j[i];
+    const double rated = s->p.joints.joint[i].rated_torque;
+    double tq;
+    if (!j->servo_on)
+        return 0;
+    if (j->act_word & PA10_CW_TORQUE) {
+        tq = pa10_counts_to_torque(j->act_torque, rated);
+    } else {
+        const double g = s->p.gravity_torque[i];
+        if (g == 0.0)
+            return 0;
+        if (!(j->angle == s->reply_angle[i])) { /* NaN at start: never equal */
+            s->reply_angle[i] = j->angle;
+            s->reply_sin[i] = sin(j->angle);
+        }
+        tq = -(g * s->reply_sin[i]) / s->p.gear_ratio;
+    }
+    if (tq == 0.0)
+        return 0;
+    return (int16_t)sim_round(tq * (double)PA10_TORQUE_COUNTS_RATED / rated,
+                              (double)PA10_COUNT16_MAX);
+}
+
+static int reply_c(pa10_sim_t *s, uint8_t seq, uint8_t *reply, size_t cap)
 {
     size_t need = s->p.extended_reply ? PA10_LEN_C_REPLY_EXT : PA10_LEN_C_REPLY;
     if (cap < need)
@@ -666,17 +702,13 @@ static int reply_c(const pa10_sim_t *s, uint8_t seq, uint8_t *reply, size_t cap)
         if (!used(s, i))
             continue; /* zero in every field */
         const pa10_sim_joint_t *j = &s->j[i];
-        r.axis[i].status = axis_status(s, i);
+        r.axis[i].status = used_axis_status(s, i);
         /* as pa10_angle_to_counts and pa10_speed_to_counts, inline */
         r.axis[i].angle = sim_round(j->angle * ((double)PA10_ANGLE_COUNTS_PER_REV / (2.0 * PI)),
                                     (double)INT32_MAX);
         r.axis[i].speed = (int16_t)sim_round(j->speed * (double)PA10_SPEED_COUNTS_PER_RAD_S,
                                              (double)PA10_COUNT16_MAX);
-        /* speed mode holds against gravity: nothing to report without a load */
-        const bool no_load = !(j->act_word & PA10_CW_TORQUE) && s->p.gravity_torque[i] == 0.0;
-        const double tq = no_load ? 0.0 : motor_torque(s, i);
-        r.axis[i].torque =
-            tq == 0.0 ? 0 : pa10_torque_to_counts(tq, s->p.joints.joint[i].rated_torque);
+        r.axis[i].torque = reply_torque(s, i);
     }
     r.cpu_status = cpu_status(s);
     r.has_inputs = s->p.extended_reply;

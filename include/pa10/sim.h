@@ -159,6 +159,10 @@ typedef struct pa10_sim {
      * (0: none yet) and the number of sub-steps it was split into. */
     double step_dt;
     double step_nd;
+    /* Added for the cost of a reply: per axis the angle whose sine the
+     * gravity torque of the last reply used (NaN: none) and that sine. */
+    double reply_angle[PA10_AXES];
+    double reply_sin[PA10_AXES];
 } pa10_sim_t;
 
 /**
