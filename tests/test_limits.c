@@ -950,6 +950,23 @@ static void test_guard(void **state)
     g.stamp ^= 0x40;
     assert_int_equal(GUARDED(), 0);
     assert_int_equal(counts[S1], 1500);
+    /* a corrupted free distance (one that would let S1 run into its limit
+     * unbraked): the stamp differs, it is derived again */
+    const double free_s1 = g.free[S1];
+    assert_true(free_s1 > 0.0);
+    g.free[S1] = -1.0;
+    f.angle[S1] = lo[S1] = f.t.joint[S1].soft_limit - 0.001;
+    assert_int_equal(GUARDED(), 0);
+    assert_true(g.free[S1] == free_s1);
+    assert_int_equal(cycle(&f), 0);
+    f.prev[S1] = 0.5;
+    assert_int_equal(counts[S1], f.counts[S1]); /* braked as pa10_limit_check brakes */
+    assert_true(counts[S1] < 1500);
+    g.free[S1] = 1e9;
+    assert_int_equal(GUARDED(), 0);
+    assert_true(g.free[S1] == free_s1);
+    assert_int_equal(counts[S1], f.counts[S1]);
+    lo[S1] = f.angle[S1] = 0.0;
 #undef GUARDED
     assert_int_equal(pa10_limit_prepare(NULL, &f.t, &f.p), PA10_EINVAL);
     assert_int_equal(pa10_limit_prepare(&g, NULL, &f.p), PA10_EINVAL);

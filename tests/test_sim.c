@@ -1012,6 +1012,66 @@ static void test_torque_readback(void **state)
     assert_int_equal(r.axis[E1].torque, 0);
 }
 
+/* The reported gravity torque follows the angle reply after reply: the
+ * sine is kept only while the angle stays the same (a joint at rest). */
+static void test_torque_follows_angle(void **state)
+{
+    (void)state;
+    pa10_sim_t s;
+    pa10_sim_start_t start;
+    memset(&start, 0, sizeof start);
+    start.angle[S2] = DEG(30.0);
+    init_default(&s, &start);
+    send_short(&s, 1, 'S');
+    pa10_cmd_c_t c = cmd_all(PA10_WORD_VELOCITY);
+    pa10_reply_c_t r;
+    const double rated = s.p.joints.joint[S2].rated_torque;
+    int16_t at_rest = 0;
+    for (int k = 0; k < 40; k++) {
+        c.axis[S2].speed = k < 20 ? 2000 : 0; /* 0.4 rad/s, then stop */
+        send_c(&s, &c, &r);
+        pa10_sim_state_t st = st_of(&s);
+        const double tq = -(60.0 * sin(st.axis[S2].angle)) / 50.0;
+        assert_int_equal(r.axis[S2].torque, (int16_t)lround(tq * 4096.0 / rated));
+        if (k == 39)
+            at_rest = r.axis[S2].torque;
+        if (k < 39)
+            adv(&s, 0.005); /* within the watchdog */
+    }
+    /* at rest: the same angle, the same torque, reply after reply */
+    send_c(&s, &c, &r);
+    assert_int_equal(r.axis[S2].torque, at_rest);
+    assert_true(at_rest != -530); /* it moved from 30 degrees */
+}
+
+/* A period split into sub-steps once is split the same way every time, and
+ * another period is split afresh: the state matches a model that splits
+ * every call anew. */
+static void test_advance_split_cached(void **state)
+{
+    (void)state;
+    pa10_sim_t a, b;
+    start_control(&a);
+    pa10_cmd_c_t c = cmd_all(PA10_WORD_VELOCITY);
+    c.axis[S1].speed = 3000;
+    c.axis[E2].speed = -2000;
+    const double dts[] = {0.001, 0.001, 0.0015, 0.0015, 0.0007, 0.001, 0.0023, 0.001};
+    for (unsigned k = 0; k < 40; k++) {
+        send_c(&a, &c, NULL);
+        b = a;
+        b.step_dt = 0.0; /* no split remembered */
+        b.step_h = 0.0;
+        const double dt = dts[k % (sizeof dts / sizeof dts[0])];
+        assert_int_equal(pa10_sim_advance(&a, dt), 0);
+        assert_int_equal(pa10_sim_advance(&b, dt), 0);
+        for (unsigned i = 0; i < PA10_AXES; i++) {
+            assert_memory_equal(&a.j[i].angle, &b.j[i].angle, sizeof(double));
+            assert_memory_equal(&a.j[i].speed, &b.j[i].speed, sizeof(double));
+        }
+        assert_memory_equal(&a.time, &b.time, sizeof(double));
+    }
+}
+
 static void test_torque_mode(void **state)
 {
     (void)state;
@@ -1668,6 +1728,8 @@ int main(void)
         cmocka_unit_test(test_gravity_sag),
         cmocka_unit_test(test_free_joint_friction),
         cmocka_unit_test(test_torque_readback),
+        cmocka_unit_test(test_torque_follows_angle),
+        cmocka_unit_test(test_advance_split_cached),
         cmocka_unit_test(test_torque_mode),
         cmocka_unit_test(test_over_velocity),
         cmocka_unit_test(test_velocity_deviation),
