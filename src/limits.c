@@ -434,24 +434,30 @@ int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
  * of several. */
 static void fold(uint64_t s[4], const void *data, size_t n)
 {
+    /* The lanes in locals (stores through `s` could alias the data) and
+     * counted loops: compilers keep the sums in registers, or vectors. */
     const unsigned char *b = data;
-    size_t k = 0;
-    for (; k + 32 <= n; k += 32) {
+    uint64_t a0 = s[0], a1 = s[1], a2 = s[2], a3 = s[3];
+    for (size_t m = n / 32; m != 0; m--, b += 32) {
         uint64_t w0, w1, w2, w3;
-        memcpy(&w0, b + k, 8);
-        memcpy(&w1, b + k + 8, 8);
-        memcpy(&w2, b + k + 16, 8);
-        memcpy(&w3, b + k + 24, 8);
-        s[0] += w0;
-        s[1] += w1;
-        s[2] += w2;
-        s[3] += w3;
+        memcpy(&w0, b, 8);
+        memcpy(&w1, b + 8, 8);
+        memcpy(&w2, b + 16, 8);
+        memcpy(&w3, b + 24, 8);
+        a0 += w0;
+        a1 += w1;
+        a2 += w2;
+        a3 += w3;
     }
-    for (; k + 8 <= n; k += 8) {
+    for (size_t m = (n % 32) / 8; m != 0; m--, b += 8) {
         uint64_t w;
-        memcpy(&w, b + k, 8);
-        s[0] += w;
+        memcpy(&w, b, 8);
+        a0 += w;
     }
+    s[0] = a0;
+    s[1] = a1;
+    s[2] = a2;
+    s[3] = a3;
 }
 
 _Static_assert(sizeof(pa10_joint_table_t) % 8 == 0, "the table is summed in whole words");
