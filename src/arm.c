@@ -398,7 +398,7 @@ static int link_failed(pa10_t *a, int rc)
  *   4. an axis limit bit or "uncontrollable";
  *   5. servo power off where the servo should be on.
  */
-static bool supervise(pa10_t *a, const pa10_reply_c_t *r, bool servo_expected)
+static bool supervise(pa10_t *a, const pa10_reply_c_t *r, bool servo_expected, unsigned any)
 {
     /* Switch polarity as docs/protocol.md states (one place: these masks). */
     uint16_t c = r->cpu_status;
@@ -428,9 +428,7 @@ static bool supervise(pa10_t *a, const pa10_reply_c_t *r, bool servo_expected)
     const uint16_t checked = (uint16_t)(PA10_WITH_ALARM(0u, 0xFFu) | PA10_AX_LIMIT_POS |
                                         PA10_AX_LIMIT_NEG | PA10_AX_UNCONTROLLABLE |
                                         (servo_expected ? PA10_AX_SERVO_OFF : 0u));
-    unsigned any = 0;
-    for (int i = 0; i < PA10_AXES; i++)
-        any |= used(a, i) ? r->axis[i].status : 0u;
+    /* any: the status words of the used axes or'ed (store_feedback) */
     if (!cpu_code && !(any & checked))
         return true;
     for (int i = 0; i < PA10_AXES; i++) {
@@ -466,18 +464,24 @@ static bool supervise(pa10_t *a, const pa10_reply_c_t *r, bool servo_expected)
     return true;
 }
 
-static void store_feedback(pa10_t *a, const pa10_reply_c_t *r)
+/* Keep a reply as the feedback; returns the status words of the used axes
+ * or'ed together, for supervise's usual case. */
+static unsigned store_feedback(pa10_t *a, const pa10_reply_c_t *r)
 {
+    unsigned any = 0;
     for (int i = 0; i < PA10_AXES; i++) {
-        a->fb.angle[i] = (double)r->axis[i].angle * ANGLE_PER_COUNT; /* pa10_counts_to_angle */
+        const double angle = (double)r->axis[i].angle * ANGLE_PER_COUNT; /* counts_to_angle */
+        a->fb.angle[i] = angle;
+        a->est_lo[i] = angle; /* measured: no spread */
+        a->est_hi[i] = angle;
         a->fb.speed[i] = r->axis[i].speed;
         a->fb.torque[i] = r->axis[i].torque;
         a->fb.status[i] = r->axis[i].status;
+        any |= used(a, i) ? r->axis[i].status : 0u;
     }
     a->fb.cpu_status = r->cpu_status;
     a->fb.valid = true;
-    memcpy(a->est_lo, a->fb.angle, sizeof a->est_lo); /* measured: no spread */
-    memcpy(a->est_hi, a->fb.angle, sizeof a->est_hi);
+    return any;
 }
 
 /* A C went without its reply: the cabinet executed `prev` over the period
@@ -540,8 +544,8 @@ static int control_exchange(pa10_t *a, uint16_t word, const double want[PA10_AXE
     pa10_reply_c_t rep;
     int rc = exchange(a, out, sizeof out, &rep);
     if (rc == PA10_OK) {
-        store_feedback(a, &rep);
-        if (!supervise(a, &rep, servo_expected))
+        const unsigned any = store_feedback(a, &rep);
+        if (!supervise(a, &rep, servo_expected, any))
             return PA10_EFAULT;
         return PA10_OK;
     }
