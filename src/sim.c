@@ -648,17 +648,14 @@ static void apply_a(pa10_sim_t *s, uint16_t number)
  * speeds are finite, NaN still gives 0). */
 static int32_t sim_round(double x, double lim)
 {
-    if (!(x < lim)) /* NaN too */
-        return x != x ? 0 : (int32_t)lim;
-    if (x <= -lim)
-        return -(int32_t)lim;
-    int32_t t = (int32_t)x;
-    const double f = x - (double)t;
-    if (f >= 0.5)
-        t++;
-    else if (f <= -0.5)
-        t--;
-    return t;
+    if (fabs(x) < lim) { /* the usual case; NaN is not */
+        int32_t t = (int32_t)x;
+        const double f = x - (double)t;
+        return t + (f >= 0.5) - (f <= -0.5);
+    }
+    if (x != x)
+        return 0;
+    return x > 0.0 ? (int32_t)lim : -(int32_t)lim;
 }
 
 /* The torque counts reported for used axis i (as motor_torque then
