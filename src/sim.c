@@ -417,6 +417,30 @@ static double toward(double x, double target, double max_delta)
     return target;
 }
 
+/* The speed servo of axis i at `angle` and speed v: the new speed; the
+ * target and the ramp updated. */
+static inline double servo_speed(pa10_sim_t *s, unsigned i, double angle, double v)
+{
+    pa10_sim_joint_t *j = &s->j[i];
+    const double lim = s->p.joints.joint[i].servo_limit;
+    const double lag = s->p.lag[i], alpha = s->step_alpha[i], dr = s->step_ramp[i];
+    /* Target, cut to zero outward while at/over the servo limit. */
+    /* as pa10_counts_to_speed, without the call */
+    double target = (double)j->act_speed / (double)PA10_SPEED_COUNTS_PER_RAD_S;
+    if (fabs(angle) >= lim) { /* rare: one test in range */
+        if (angle >= lim && target > 0.0)
+            target = 0.0;
+        if (angle <= -lim && target < 0.0)
+            target = 0.0;
+    }
+    const double ramp = toward(j->ramp, target, dr); /* accel * h */
+    j->target = target;
+    j->ramp = ramp;
+    if (lag <= 0.0)
+        return ramp;
+    return v + (ramp - v) * alpha; /* 1 - exp(-h / lag), see step_factors */
+}
+
 /* The speed of used axis i after a sub-step of h, from what drives it
  * (speed servo, brake, torque servo, or nothing); updates its ramp and
  * target in the speed servo. Reads the state into locals first: stores
@@ -430,24 +454,7 @@ static double step_speed(pa10_sim_t *s, unsigned i, double h, bool speed_servo)
     double v = j->speed;
 
     if (speed_servo) {
-        const double lim = jt->servo_limit;
-        const double lag = p->lag[i], alpha = s->step_alpha[i], dr = s->step_ramp[i];
-        /* Target, cut to zero outward while at/over the servo limit. */
-        /* as pa10_counts_to_speed, without the call */
-        double target = (double)j->act_speed / (double)PA10_SPEED_COUNTS_PER_RAD_S;
-        if (fabs(angle) >= lim) { /* rare: one test in range */
-            if (angle >= lim && target > 0.0)
-                target = 0.0;
-            if (angle <= -lim && target < 0.0)
-                target = 0.0;
-        }
-        const double ramp = toward(j->ramp, target, dr); /* accel * h */
-        j->target = target;
-        j->ramp = ramp;
-        if (lag <= 0.0)
-            v = ramp;
-        else
-            v += (ramp - v) * alpha; /* 1 - exp(-h / lag), see step_factors */
+        v = servo_speed(s, i, angle, v);
     } else if (j->brake_engaged) {
         /* Braked: decelerate to zero, then hold; gravity does nothing. */
         v = toward(v, 0.0, p->brake_decel[i] * h);
@@ -487,6 +494,24 @@ static void step_brake(const pa10_sim_params_t *p, pa10_sim_joint_t *j, double h
     }
 }
 
+/* The brake commanded free and free, the servo on, not pinned, speed
+ * mode: the four flags compared at once (they are adjacent bytes). */
+_Static_assert(offsetof(pa10_sim_joint_t, brake_engaged) ==
+                       offsetof(pa10_sim_joint_t, brake_cmd) + 1 &&
+                   offsetof(pa10_sim_joint_t, servo_on) ==
+                       offsetof(pa10_sim_joint_t, brake_cmd) + 2 &&
+                   offsetof(pa10_sim_joint_t, pinned) == offsetof(pa10_sim_joint_t, brake_cmd) + 3,
+               "the joint's four flags are adjacent");
+
+static inline bool in_speed_servo(const pa10_sim_joint_t *j)
+{
+    static const bool want[4] = {false, false, true, false}; /* cmd, engaged, servo, pinned */
+    uint32_t have, w;
+    memcpy(&have, (const unsigned char *)j + offsetof(pa10_sim_joint_t, brake_cmd), 4);
+    memcpy(&w, want, 4);
+    return have == w && !(j->act_word & PA10_CW_TORQUE);
+}
+
 /* One sub-step of h seconds for used axis i. Returns an alarm code to
  * raise (0 for none). */
 static uint8_t step_joint(pa10_sim_t *s, unsigned i, double h)
@@ -496,12 +521,21 @@ static uint8_t step_joint(pa10_sim_t *s, unsigned i, double h)
     pa10_sim_joint_t *j = &s->j[i];
     uint8_t raise = 0;
 
-    step_brake(p, j, h);
-    const bool servo_on = j->servo_on;
-    const bool speed_servo = servo_on && !j->brake_engaged && !(j->act_word & PA10_CW_TORQUE);
     const double lim = jt->servo_limit, mech = jt->mech_limit, overvel = s->step_overvel[i];
     const double angle = j->angle;
-    double v = step_speed(s, i, h, speed_servo);
+    bool servo_on, speed_servo;
+    double v;
+    if (in_speed_servo(j)) {
+        /* the usual case: what step_brake and step_speed would do */
+        j->brake_timer = 0.0;
+        servo_on = speed_servo = true;
+        v = servo_speed(s, i, angle, j->speed);
+    } else {
+        step_brake(p, j, h);
+        servo_on = j->servo_on;
+        speed_servo = servo_on && !j->brake_engaged && !(j->act_word & PA10_CW_TORQUE);
+        v = step_speed(s, i, h, speed_servo);
+    }
 
     double a = angle + v * h;
     if (servo_on && fabs(a) > lim) {
