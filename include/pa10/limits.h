@@ -126,14 +126,14 @@ PA10_API int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_para
  */
 typedef struct pa10_limit_guard {
     uint64_t stamp; /**< checksum of the table, parameters and `free` as validated, 0 = none */
-    double free[PA10_AXES]; /**< rad: distance to a software limit beyond which the
-                                 braking stage leaves the speed alone, per axis */
+    double free[PA10_AXES]; /**< rad, per axis: the distance to a software limit from which
+                                 the braking stage leaves the speed alone */
 } pa10_limit_guard_t;
 
 /**
- * Validate `t` and `p` (as pa10_limit_check does) and stamp `g` with their
- * checksum. Returns 0, or PA10_EINVAL (NULL, or a table or parameters
- * refused; the stamp is then 0).
+ * Validate `t` and `p` (as pa10_limit_check does), derive `g->free` from
+ * them and stamp `g` with the checksum of all three. Returns 0, or
+ * PA10_EINVAL (NULL, or a table or parameters refused; the stamp is then 0).
  */
 PA10_API int pa10_limit_prepare(pa10_limit_guard_t *g, const pa10_joint_table_t *t,
                                 const pa10_limit_params_t *p);
