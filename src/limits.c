@@ -101,11 +101,10 @@ static double stop_speed(double a, double T, double D)
     return 2.0 * D / (T + sqrt(T * T + 2.0 * D / a));
 }
 
-double pa10_limit_brake_speed(const pa10_joint_t *j, const pa10_limit_params_t *p, unsigned axis,
-                              double d)
+/* pa10_limit_brake_speed for valid arguments and 0 < d < infinity. */
+static double brake_speed(const pa10_joint_t *j, const pa10_limit_params_t *p, unsigned axis,
+                          double d)
 {
-    if (j == NULL || p == NULL || axis >= PA10_AXES || !(d > 0.0) || isinf(d))
-        return 0.0;
     const double lag = LAG_FACTOR * p->lag;
     /* The host stops the axis: it keeps the command for this period, the
      * servo lags, then the host decelerates at the axis maximum. */
@@ -117,6 +116,14 @@ double pa10_limit_brake_speed(const pa10_joint_t *j, const pa10_limit_params_t *
     const double link = stop_speed(p->brake_decel[axis],
                                    lag + p->period + p->watchdog + p->brake_delay, d + margin);
     return host < link ? host : link;
+}
+
+double pa10_limit_brake_speed(const pa10_joint_t *j, const pa10_limit_params_t *p, unsigned axis,
+                              double d)
+{
+    if (j == NULL || p == NULL || axis >= PA10_AXES || !(d > 0.0) || isinf(d))
+        return 0.0;
+    return brake_speed(j, p, axis, d);
 }
 
 static void count(pa10_limit_counters_t *cnt, unsigned axis, pa10_clamp_t kind)
@@ -157,7 +164,12 @@ static int stage_nonfinite(const double setpoint[PA10_AXES], pa10_limit_counters
 {
     int rc = PA10_OK;
     /* MUTATION-POINT: nonfinite */
-    for (unsigned i = 0; i < PA10_AXES; i++) {
+    /* x - x is 0 for a finite sum and NaN when any term is NaN or
+     * infinite (or the sum overflows): only then are the axes looked at. */
+    double sum = 0.0;
+    for (unsigned i = 0; i < PA10_AXES; i++)
+        sum += setpoint[i];
+    for (unsigned i = 0; !(sum - sum == 0.0) && i < PA10_AXES; i++) {
         if (!isfinite(setpoint[i])) {
             rc = PA10_ENONFINITE;
             count(cnt, i, PA10_CLAMP_NONFINITE);
@@ -255,7 +267,11 @@ static double free_distance(const pa10_joint_t *j, const pa10_limit_params_t *p,
 static double side_speed(const pa10_joint_t *j, const pa10_limit_params_t *p, unsigned i,
                          double d, double free)
 {
-    return d >= free ? j->max_speed : pa10_limit_brake_speed(j, p, i, d);
+    /* !(d > 0) (NaN too) stops the axis, as pa10_limit_brake_speed does;
+     * d is finite here (bounds and limits are) */
+    if (d >= free)
+        return j->max_speed;
+    return d > 0.0 ? brake_speed(j, p, i, d) : 0.0;
 }
 
 /* Stage 4b: braking distance. Toward each software limit the speed must
@@ -263,13 +279,13 @@ static double side_speed(const pa10_joint_t *j, const pa10_limit_params_t *p, un
  * the link is lost now; the angle is known to half a count beyond the
  * bounds lo..hi. May decelerate harder than stage 3, never accelerates. */
 static double stage_brake(const pa10_joint_t *j, const pa10_limit_params_t *p, unsigned i,
-                          double lo, double hi, double v, window_t *w, pa10_limit_counters_t *cnt)
+                          double lo, double hi, double v, double free, window_t *w,
+                          pa10_limit_counters_t *cnt)
 {
     /* MUTATION-POINT: brake */
     {
         const double d_pos = j->soft_limit - hi - HALF_ANGLE_COUNT;
         const double d_neg = j->soft_limit + lo - HALF_ANGLE_COUNT;
-        const double free = free_distance(j, p, i);
         const double up = side_speed(j, p, i, d_pos, free);
         const double down = -side_speed(j, p, i, d_neg, free);
         if (up < w->hi)
@@ -312,10 +328,15 @@ static long stage_counts(const pa10_joint_t *j, const pa10_limit_params_t *p, un
      * stage 3 allows (a count at most; only where stage 3 bounded v). */
     /* MUTATION-POINT: accel-rounding */
     const double cp = prev * per;
-    if (v <= prev + dv && (double)c > cp + dv * per + 1e-6)
-        c = (long)floor(cp + dv * per + 1e-6);
-    else if (v >= prev - dv && (double)c < cp - dv * per - 1e-6)
-        c = (long)ceil(cp - dv * per - 1e-6);
+    const double c_up = cp + dv * per + 1e-6, c_down = cp - dv * per - 1e-6;
+    /* c_down < c_up: at most one of the two bounds is crossed */
+    if ((double)c > c_up) {
+        if (v <= prev + dv)
+            c = (long)floor(c_up);
+    } else if ((double)c < c_down) {
+        if (v >= prev - dv)
+            c = (long)ceil(c_down);
+    }
     /* END MUTATION-POINT */
     /* MUTATION-POINT: count-max */
     if (c > cmax) {
@@ -342,21 +363,33 @@ static long stage_counts(const pa10_joint_t *j, const pa10_limit_params_t *p, un
     return c;
 }
 
-/* Stages 2 to 5 for one used axis, from the velocity stage 1 left. */
+/* Stages 2 to 5 for one used axis, from the velocity stage 1 left; `free`
+ * is its free_distance. */
 static long check_axis(const pa10_joint_t *j, const pa10_limit_params_t *p, unsigned i,
-                       double prev, double lo, double hi, double v, pa10_limit_counters_t *cnt)
+                       double prev, double lo, double hi, double v, double free,
+                       pa10_limit_counters_t *cnt)
 {
     v = stage_speed(j, i, v, cnt);
     v = stage_accel(j, p, i, prev, v, cnt);
     window_t w = {-j->max_speed, j->max_speed};
-    v = stage_range(j, p, i, lo, hi, v, &w, cnt);
-    v = stage_brake(j, p, i, lo, hi, v, &w, cnt);
+    /* Far from both software limits (each side's distance at least the
+     * free distance, which is > 0, so the angle is inside the range too)
+     * with v inside +-max_speed, stages 4a and 4b leave v and the window
+     * as they are: they are skipped. */
+    const double d_pos = j->soft_limit - hi - HALF_ANGLE_COUNT;
+    const double d_neg = j->soft_limit + lo - HALF_ANGLE_COUNT;
+    if (!(d_pos >= free && d_neg >= free && v <= w.hi && v >= w.lo)) {
+        v = stage_range(j, p, i, lo, hi, v, &w, cnt);
+        v = stage_brake(j, p, i, lo, hi, v, free, &w, cnt);
+    }
     return stage_counts(j, p, i, prev, v, &w, cnt);
 }
 
-/* Stages 1 to 5 on arguments already found valid. */
+/* Stages 1 to 5 on arguments already found valid; free[i] is axis i's
+ * free_distance. */
 static int run_stages(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
-                      const double prev[PA10_AXES], const double lo[PA10_AXES],
+                      const double free[PA10_AXES], const double prev[PA10_AXES],
+                      const double lo[PA10_AXES],
                       const double hi[PA10_AXES], const double setpoint[PA10_AXES],
                       double cmd[PA10_AXES], int16_t counts[PA10_AXES],
                       pa10_limit_counters_t *cnt)
@@ -373,7 +406,7 @@ static int run_stages(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
         }
         /* END MUTATION-POINT */
         const double v = rc == PA10_OK ? setpoint[i] : 0.0;
-        const long c = check_axis(j, p, i, prev[i], lo[i], hi[i], v, cnt);
+        const long c = check_axis(j, p, i, prev[i], lo[i], hi[i], v, free[i], cnt);
         counts[i] = (int16_t)c;
         cmd[i] = (double)c / (double)PA10_SPEED_COUNTS_PER_RAD_S;
     }
@@ -389,7 +422,10 @@ int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
         zero_out(cmd, counts);
         return PA10_EINVAL;
     }
-    return run_stages(t, p, prev, angle, angle, setpoint, cmd, counts, cnt);
+    double free[PA10_AXES];
+    for (unsigned i = 0; i < PA10_AXES; i++)
+        free[i] = free_distance(&t->joint[i], p, i);
+    return run_stages(t, p, free, prev, angle, angle, setpoint, cmd, counts, cnt);
 }
 
 /* ---- the cycle's path: validated once, guarded by a checksum ------------ */
@@ -399,35 +435,44 @@ int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
  * of several. */
 static void fold(uint64_t s[4], const void *data, size_t n)
 {
+    /* The lanes in locals (stores through `s` could alias the data) and
+     * counted loops: compilers keep the sums in registers, or vectors. */
     const unsigned char *b = data;
-    size_t k = 0;
-    for (; k + 32 <= n; k += 32) {
+    uint64_t a0 = s[0], a1 = s[1], a2 = s[2], a3 = s[3];
+    for (size_t m = n / 32; m != 0; m--, b += 32) {
         uint64_t w0, w1, w2, w3;
-        memcpy(&w0, b + k, 8);
-        memcpy(&w1, b + k + 8, 8);
-        memcpy(&w2, b + k + 16, 8);
-        memcpy(&w3, b + k + 24, 8);
-        s[0] += w0;
-        s[1] += w1;
-        s[2] += w2;
-        s[3] += w3;
+        memcpy(&w0, b, 8);
+        memcpy(&w1, b + 8, 8);
+        memcpy(&w2, b + 16, 8);
+        memcpy(&w3, b + 24, 8);
+        a0 += w0;
+        a1 += w1;
+        a2 += w2;
+        a3 += w3;
     }
-    for (; k + 8 <= n; k += 8) {
+    for (size_t m = (n % 32) / 8; m != 0; m--, b += 8) {
         uint64_t w;
-        memcpy(&w, b + k, 8);
-        s[0] += w;
+        memcpy(&w, b, 8);
+        a0 += w;
     }
+    s[0] = a0;
+    s[1] = a1;
+    s[2] = a2;
+    s[3] = a3;
 }
 
 _Static_assert(sizeof(pa10_joint_table_t) % 8 == 0, "the table is summed in whole words");
 _Static_assert(sizeof(pa10_limit_params_t) % 8 == 0, "the parameters are summed in whole words");
 
-/* The stamp of a table and its parameters as they are in memory; never 0. */
-static uint64_t stamp_of(const pa10_joint_table_t *t, const pa10_limit_params_t *p)
+/* The stamp of a table, its parameters and the free distances derived
+ * from them as they are in memory; never 0. */
+static uint64_t stamp_of(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
+                         const double free[PA10_AXES])
 {
     uint64_t s[4] = {0x9e3779b97f4a7c15u, 0, 0, 0};
     fold(s, t, sizeof *t);
     fold(s, p, sizeof *p);
+    fold(s, free, PA10_AXES * sizeof free[0]);
     /* mix the lanes so that equal changes in two lanes do not cancel */
     const uint64_t st = s[0] ^ (s[1] * 0xff51afd7ed558ccdu) ^ (s[2] * 0xc4ceb9fe1a85ec53u) ^
                         ((s[3] << 31 | s[3] >> 33) * 0x9e3779b97f4a7c15u);
@@ -442,7 +487,9 @@ int pa10_limit_prepare(pa10_limit_guard_t *g, const pa10_joint_table_t *t,
     g->stamp = 0;
     if (t == NULL || p == NULL || !params_ok(p) || pa10_joints_validate(t) != PA10_OK)
         return PA10_EINVAL;
-    g->stamp = stamp_of(t, p);
+    for (unsigned i = 0; i < PA10_AXES; i++)
+        g->free[i] = free_distance(&t->joint[i], p, i);
+    g->stamp = stamp_of(t, p, g->free);
     return PA10_OK;
 }
 
@@ -458,7 +505,7 @@ int pa10_limit_check_guarded(pa10_limit_guard_t *g, const pa10_joint_table_t *t,
         return PA10_EINVAL;
     }
     /* MUTATION-POINT: guard */
-    if (g->stamp == 0 || stamp_of(t, p) != g->stamp) {
+    if (g->stamp == 0 || stamp_of(t, p, g->free) != g->stamp) {
         /* changed or corrupted since it was last found valid: validate again */
         if (pa10_limit_prepare(g, t, p) != PA10_OK) {
             zero_out(cmd, counts);
@@ -466,15 +513,23 @@ int pa10_limit_check_guarded(pa10_limit_guard_t *g, const pa10_joint_table_t *t,
         }
     }
     /* END MUTATION-POINT */
+    /* x - x is 0 for a finite sum and NaN when any term is NaN or infinite
+     * (or the sum overflows: then each axis is looked at) */
+    double sum = 0.0;
+    bool ordered = true;
     for (unsigned i = 0; i < PA10_AXES; i++) {
-        /* x - x is 0 for a finite sum and NaN when any term is NaN or infinite */
-        const double sum = lo[i] + hi[i] + prev[i];
-        if (!(sum - sum == 0.0) || lo[i] > hi[i]) {
-            zero_out(cmd, counts);
-            return PA10_EINVAL;
-        }
+        sum += lo[i] + hi[i] + prev[i];
+        ordered &= !(lo[i] > hi[i]);
     }
-    return run_stages(t, p, prev, lo, hi, setpoint, cmd, counts, cnt);
+    for (unsigned i = 0; !(sum - sum == 0.0) && i < PA10_AXES; i++) {
+        if (!isfinite(lo[i]) || !isfinite(hi[i]) || !isfinite(prev[i]))
+            ordered = false;
+    }
+    if (!ordered) {
+        zero_out(cmd, counts);
+        return PA10_EINVAL;
+    }
+    return run_stages(t, p, g->free, prev, lo, hi, setpoint, cmd, counts, cnt);
 }
 
 /*

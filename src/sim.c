@@ -25,6 +25,8 @@
 
 #define SIM_SWITCHES 4
 
+#define PI 3.14159265358979323846
+
 /*
  * Switch polarity, in this one place. `on` is the input as the API names it
  * (pressed, held, closed, tripped); the comm-CPU status bit is set while the
@@ -170,20 +172,26 @@ static bool any_servo_on(const pa10_sim_t *s)
     return false;
 }
 
-static uint16_t axis_status(const pa10_sim_t *s, unsigned i)
+/* The status word of used axis i. */
+static inline uint16_t used_axis_status(const pa10_sim_t *s, unsigned i)
 {
     const pa10_sim_joint_t *j = &s->j[i];
-    if (!used(s, i))
-        return 0;
     unsigned w = 0;
     if (!j->servo_on)
         w |= PA10_AX_SERVO_OFF;
     double lim = s->p.joints.joint[i].servo_limit;
-    if (j->angle >= lim)
-        w |= PA10_AX_LIMIT_POS;
-    if (j->angle <= -lim)
-        w |= PA10_AX_LIMIT_NEG;
+    if (fabs(j->angle) >= lim) { /* rare: one test in range */
+        if (j->angle >= lim)
+            w |= PA10_AX_LIMIT_POS;
+        if (j->angle <= -lim)
+            w |= PA10_AX_LIMIT_NEG;
+    }
     return PA10_WITH_ALARM(w, j->alarm);
+}
+
+static uint16_t axis_status(const pa10_sim_t *s, unsigned i)
+{
+    return used(s, i) ? used_axis_status(s, i) : 0;
 }
 
 static uint16_t cpu_status(const pa10_sim_t *s)
@@ -341,6 +349,7 @@ PA10_API int pa10_sim_init(pa10_sim_t *s, const pa10_sim_params_t *p,
         j->brake_cmd = !free_brake;
         j->brake_engaged = !free_brake;
         j->alarm = start->alarm[i];
+        s->reply_angle[i] = NAN; /* no sine cached yet */
     }
     return 0;
 }
@@ -409,16 +418,67 @@ static double toward(double x, double target, double max_delta)
     return target;
 }
 
-/* One sub-step of h seconds for used axis i. Returns an alarm code to
- * raise (0 for none). */
-static uint8_t step_joint(pa10_sim_t *s, unsigned i, double h)
+/* The speed servo of axis i at `angle` and speed v: the new speed; the
+ * target and the ramp updated. */
+static inline double servo_speed(pa10_sim_t *s, unsigned i, double angle, double v)
+{
+    pa10_sim_joint_t *j = &s->j[i];
+    const double lim = s->p.joints.joint[i].servo_limit;
+    const double lag = s->p.lag[i], alpha = s->step_alpha[i], dr = s->step_ramp[i];
+    /* Target, cut to zero outward while at/over the servo limit. */
+    /* as pa10_counts_to_speed, without the call */
+    double target = (double)j->act_speed / (double)PA10_SPEED_COUNTS_PER_RAD_S;
+    if (fabs(angle) >= lim) { /* rare: one test in range */
+        if (angle >= lim && target > 0.0)
+            target = 0.0;
+        if (angle <= -lim && target < 0.0)
+            target = 0.0;
+    }
+    const double ramp = toward(j->ramp, target, dr); /* accel * h */
+    j->target = target;
+    j->ramp = ramp;
+    if (lag <= 0.0)
+        return ramp;
+    return v + (ramp - v) * alpha; /* 1 - exp(-h / lag), see step_factors */
+}
+
+/* The speed of used axis i after a sub-step of h, from what drives it
+ * (speed servo, brake, torque servo, or nothing); updates its ramp and
+ * target in the speed servo. Reads the state into locals first: stores
+ * through `j` would otherwise force every parameter to be loaded again. */
+static double step_speed(pa10_sim_t *s, unsigned i, double h, bool speed_servo)
 {
     const pa10_sim_params_t *p = &s->p;
     const pa10_joint_t *jt = &p->joints.joint[i];
     pa10_sim_joint_t *j = &s->j[i];
-    uint8_t raise = 0;
+    const double angle = j->angle;
+    double v = j->speed;
 
-    /* Brake: the actual state follows the command after its delay. */
+    if (speed_servo) {
+        v = servo_speed(s, i, angle, v);
+    } else if (j->brake_engaged) {
+        /* Braked: decelerate to zero, then hold; gravity does nothing. */
+        v = toward(v, 0.0, p->brake_decel[i] * h);
+    } else if (j->servo_on) {
+        /* Torque mode. */
+        double tau = pa10_counts_to_torque(j->act_torque, jt->rated_torque) * p->gear_ratio;
+        v += (tau + gravity_torque(s, i, angle)) / p->inertia[i] * h;
+    } else {
+        /* Free joint: gravity sag and viscous friction. */
+        const double g = p->gravity_accel[i] == 0.0 ? 0.0 : p->gravity_accel[i] * sin(angle);
+        v += (g - p->friction * v) * h;
+    }
+    if (j->pinned)
+        v = 0.0; /* blocked: cannot move, whatever drives it */
+    if (!speed_servo)
+        j->ramp = v; /* bumpless hand-over when the speed servo takes over */
+    return v;
+}
+
+/* The brake of axis j over a sub-step of h: the actual state follows the
+ * command after its delay; a watchdog trip drops the servo once it holds. */
+static void step_brake(const pa10_sim_params_t *p, pa10_sim_joint_t *j, double h)
+{
     if (j->brake_cmd != j->brake_engaged) {
         j->brake_timer += h;
         double delay = j->brake_cmd ? p->brake_engage_delay : p->brake_release_delay;
@@ -429,66 +489,73 @@ static uint8_t step_joint(pa10_sim_t *s, unsigned i, double h)
     } else {
         j->brake_timer = 0.0;
     }
-    /* Watchdog trip: the servo drops once the brake holds. */
     if (j->drop_servo && j->brake_engaged) {
         j->servo_on = false;
         j->drop_servo = false;
     }
+}
 
-    bool torque_mode = (j->act_word & PA10_CW_TORQUE) != 0;
-    bool speed_servo = j->servo_on && !j->brake_engaged && !torque_mode;
-    double lim = jt->servo_limit;
-    double v = j->speed;
+/* The brake commanded free and free, the servo on, not pinned, speed
+ * mode: the four flags compared at once (they are adjacent bytes). */
+_Static_assert(offsetof(pa10_sim_joint_t, brake_engaged) ==
+                       offsetof(pa10_sim_joint_t, brake_cmd) + 1 &&
+                   offsetof(pa10_sim_joint_t, servo_on) ==
+                       offsetof(pa10_sim_joint_t, brake_cmd) + 2 &&
+                   offsetof(pa10_sim_joint_t, pinned) == offsetof(pa10_sim_joint_t, brake_cmd) + 3,
+               "the joint's four flags are adjacent");
 
-    if (speed_servo) {
-        /* Target, cut to zero outward while at/over the servo limit. */
-        /* as pa10_counts_to_speed, without the call */
-        double target = (double)j->act_speed / (double)PA10_SPEED_COUNTS_PER_RAD_S;
-        if (j->angle >= lim && target > 0.0)
-            target = 0.0;
-        if (j->angle <= -lim && target < 0.0)
-            target = 0.0;
-        j->target = target;
-        j->ramp = toward(j->ramp, target, s->step_ramp[i]); /* accel * h */
-        if (p->lag[i] <= 0.0)
-            v = j->ramp;
-        else
-            v += (j->ramp - v) * s->step_alpha[i]; /* 1 - exp(-h / lag), see step_factors */
-    } else if (j->brake_engaged) {
-        /* Braked: decelerate to zero, then hold; gravity does nothing. */
-        v = toward(v, 0.0, p->brake_decel[i] * h);
-    } else if (j->servo_on) {
-        /* Torque mode. */
-        double tau = pa10_counts_to_torque(j->act_torque, jt->rated_torque) * p->gear_ratio;
-        v += (tau + gravity_torque(s, i, j->angle)) / p->inertia[i] * h;
+static inline bool in_speed_servo(const pa10_sim_joint_t *j)
+{
+    static const bool want[4] = {false, false, true, false}; /* cmd, engaged, servo, pinned */
+    uint32_t have, w;
+    memcpy(&have, (const unsigned char *)j + offsetof(pa10_sim_joint_t, brake_cmd), 4);
+    memcpy(&w, want, 4);
+    return have == w && !(j->act_word & PA10_CW_TORQUE);
+}
+
+/* One sub-step of h seconds for used axis i. Returns an alarm code to
+ * raise (0 for none). */
+static uint8_t step_joint(pa10_sim_t *s, unsigned i, double h)
+{
+    const pa10_sim_params_t *p = &s->p;
+    const pa10_joint_t *jt = &p->joints.joint[i];
+    pa10_sim_joint_t *j = &s->j[i];
+    uint8_t raise = 0;
+
+    const double lim = jt->servo_limit, mech = jt->mech_limit, overvel = s->step_overvel[i];
+    const double angle = j->angle;
+    bool servo_on, speed_servo;
+    double v;
+    if (in_speed_servo(j)) {
+        /* the usual case: what step_brake and step_speed would do */
+        j->brake_timer = 0.0;
+        servo_on = speed_servo = true;
+        v = servo_speed(s, i, angle, j->speed);
     } else {
-        /* Free joint: gravity sag and viscous friction. */
-        const double g = p->gravity_accel[i] == 0.0 ? 0.0 : p->gravity_accel[i] * sin(j->angle);
-        v += (g - p->friction * v) * h;
+        step_brake(p, j, h);
+        servo_on = j->servo_on;
+        speed_servo = servo_on && !j->brake_engaged && !(j->act_word & PA10_CW_TORQUE);
+        v = step_speed(s, i, h, speed_servo);
     }
-    if (j->pinned)
-        v = 0.0; /* blocked: cannot move, whatever drives it */
-    if (!speed_servo)
-        j->ramp = v; /* bumpless hand-over when the speed servo takes over */
 
-    double a = j->angle + v * h;
-    if (j->servo_on) {
+    double a = angle + v * h;
+    if (servo_on && fabs(a) > lim) {
         /* Servo limit: no outward motion past it, motion away allowed. */
         if (v > 0.0 && a > lim) {
-            a = j->angle > lim ? j->angle : lim;
+            a = angle > lim ? angle : lim;
             v = 0.0;
             if (j->ramp > 0.0)
                 j->ramp = 0.0;
         } else if (v < 0.0 && a < -lim) {
-            a = j->angle < -lim ? j->angle : -lim;
+            a = angle < -lim ? angle : -lim;
             v = 0.0;
             if (j->ramp < 0.0)
                 j->ramp = 0.0;
         }
     }
-    if (a > jt->mech_limit || a < -jt->mech_limit) {
+    if (fabs(a) > mech) {
         /* Mechanical hard stop. */
-        a = a > 0.0 ? jt->mech_limit : -jt->mech_limit;
+        a = a > 0.0 ? mech : -mech;
         v = 0.0;
         j->ramp = 0.0;
         raise = PA10_ALARM_POSITION_LIMIT;
@@ -497,7 +564,7 @@ static uint8_t step_joint(pa10_sim_t *s, unsigned i, double h)
     j->speed = v;
 
     /* Over-velocity (servo on). */
-    if (j->servo_on && fabs(v) > s->step_overvel[i]) { /* overvel_ratio * max_speed */
+    if (servo_on && fabs(v) > overvel) { /* overvel_ratio * max_speed */
         j->overvel_timer += h;
         if (j->overvel_timer > p->overvel_time + SIM_TEPS)
             raise = PA10_ALARM_OVER_VELOCITY;
@@ -550,11 +617,18 @@ PA10_API int pa10_sim_advance(pa10_sim_t *s, double dt)
         return PA10_EINVAL;
     if (dt == 0.0)
         return 0;
-    double nd = ceil(dt / s->p.step - SIM_TEPS);
-    if (nd < 1.0)
-        nd = 1.0;
-    if (nd > SIM_MAX_STEPS)
-        return PA10_EINVAL;
+    double nd;
+    if (dt == s->step_dt) {
+        nd = s->step_nd; /* the same period as last time: the same split */
+    } else {
+        nd = ceil(dt / s->p.step - SIM_TEPS);
+        if (nd < 1.0)
+            nd = 1.0;
+        if (nd > SIM_MAX_STEPS)
+            return PA10_EINVAL;
+        s->step_dt = dt;
+        s->step_nd = nd;
+    }
     uint64_t n = (uint64_t)nd;
     double h = dt / nd;
     if (h != s->step_h)
@@ -604,7 +678,51 @@ static void apply_a(pa10_sim_t *s, uint16_t number)
     clear_cpu_alarm(s);
 }
 
-static int reply_c(const pa10_sim_t *s, uint8_t seq, uint8_t *reply, size_t cap)
+/* Round to nearest, ties away from zero, saturated at +-lim (as the
+ * codec's pa10_*_to_counts, without the call; the model's angles and
+ * speeds are finite, NaN still gives 0). */
+static int32_t sim_round(double x, double lim)
+{
+    if (fabs(x) < lim) { /* the usual case; NaN is not */
+        int32_t t = (int32_t)x;
+        const double f = x - (double)t;
+        return t + (f >= 0.5) - (f <= -0.5);
+    }
+    if (x != x)
+        return 0;
+    return x > 0.0 ? (int32_t)lim : -(int32_t)lim;
+}
+
+/* The torque counts reported for used axis i (as motor_torque then
+ * pa10_torque_to_counts, without the calls): speed mode holds against
+ * gravity, nothing to report without a load; the sine of an angle that
+ * has not changed since the last reply is not computed again. */
+static int16_t reply_torque(pa10_sim_t *s, unsigned i)
+{
+    const pa10_sim_joint_t *j = &s->j[i];
+    const double rated = s->p.joints.joint[i].rated_torque;
+    double tq;
+    if (!j->servo_on)
+        return 0;
+    if (j->act_word & PA10_CW_TORQUE) {
+        tq = pa10_counts_to_torque(j->act_torque, rated);
+    } else {
+        const double g = s->p.gravity_torque[i];
+        if (g == 0.0)
+            return 0;
+        if (!(j->angle == s->reply_angle[i])) { /* NaN at start: never equal */
+            s->reply_angle[i] = j->angle;
+            s->reply_sin[i] = sin(j->angle);
+        }
+        tq = -(g * s->reply_sin[i]) / s->p.gear_ratio;
+    }
+    if (tq == 0.0)
+        return 0;
+    return (int16_t)sim_round(tq * (double)PA10_TORQUE_COUNTS_RATED / rated,
+                              (double)PA10_COUNT16_MAX);
+}
+
+static int reply_c(pa10_sim_t *s, uint8_t seq, uint8_t *reply, size_t cap)
 {
     size_t need = s->p.extended_reply ? PA10_LEN_C_REPLY_EXT : PA10_LEN_C_REPLY;
     if (cap < need)
@@ -616,14 +734,13 @@ static int reply_c(const pa10_sim_t *s, uint8_t seq, uint8_t *reply, size_t cap)
         if (!used(s, i))
             continue; /* zero in every field */
         const pa10_sim_joint_t *j = &s->j[i];
-        r.axis[i].status = axis_status(s, i);
-        r.axis[i].angle = pa10_angle_to_counts(j->angle);
-        r.axis[i].speed = pa10_speed_to_counts(j->speed);
-        /* speed mode holds against gravity: nothing to report without a load */
-        const bool no_load = !(j->act_word & PA10_CW_TORQUE) && s->p.gravity_torque[i] == 0.0;
-        const double tq = no_load ? 0.0 : motor_torque(s, i);
-        r.axis[i].torque =
-            tq == 0.0 ? 0 : pa10_torque_to_counts(tq, s->p.joints.joint[i].rated_torque);
+        r.axis[i].status = used_axis_status(s, i);
+        /* as pa10_angle_to_counts and pa10_speed_to_counts, inline */
+        r.axis[i].angle = sim_round(j->angle * ((double)PA10_ANGLE_COUNTS_PER_REV / (2.0 * PI)),
+                                    (double)INT32_MAX);
+        r.axis[i].speed = (int16_t)sim_round(j->speed * (double)PA10_SPEED_COUNTS_PER_RAD_S,
+                                             (double)PA10_COUNT16_MAX);
+        r.axis[i].torque = reply_torque(s, i);
     }
     r.cpu_status = cpu_status(s);
     r.has_inputs = s->p.extended_reply;

@@ -121,15 +121,20 @@ PA10_API int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_para
  * then only checks, cheaply, that they are still the ones found valid.
  */
 
-/** A table and parameters found valid: their checksum (0: none yet). */
+/**
+ * A table and parameters found valid: their checksum (0: none yet) and
+ * what the checker derives from them once instead of every cycle.
+ */
 typedef struct pa10_limit_guard {
-    uint64_t stamp; /**< checksum of the table and parameters as validated, 0 = none */
+    uint64_t stamp; /**< checksum of the table, parameters and `free` as validated, 0 = none */
+    double free[PA10_AXES]; /**< rad, per axis: the distance to a software limit from which
+                                 the braking stage leaves the speed alone */
 } pa10_limit_guard_t;
 
 /**
- * Validate `t` and `p` (as pa10_limit_check does) and stamp `g` with their
- * checksum. Returns 0, or PA10_EINVAL (NULL, or a table or parameters
- * refused; the stamp is then 0).
+ * Validate `t` and `p` (as pa10_limit_check does), derive `g->free` from
+ * them and stamp `g` with the checksum of all three. Returns 0, or
+ * PA10_EINVAL (NULL, or a table or parameters refused; the stamp is then 0).
  */
 PA10_API int pa10_limit_prepare(pa10_limit_guard_t *g, const pa10_joint_table_t *t,
                                 const pa10_limit_params_t *p);
