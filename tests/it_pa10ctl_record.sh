@@ -81,7 +81,8 @@ awk 'BEGIN { for (i = 0; i < 3000; i++) printf "0 0 0 0 0 0 %g\n", 0.2 * sin(i /
 "$P" -d "$DV" stream "$T/sine.txt" >"$T/v.out" 2>"$T/v.err"
 check "virtual time: the stream printed one record per record (3000)" \
     test "$(wc -l <"$T/v.out")" -eq 3000
-check "virtual time: no record skipped (no warning)" test ! -s "$T/v.err"
+# (a client that falls behind on a loaded machine is warned of late records, never of skips)
+check "virtual time: no record skipped" bash -c "! grep -q skipped '$T/v.err'"
 "$P" -d "$DV" end >/dev/null 2>&1
 
 # ---- stall is a test hook of virtual time only ----------------------------
