@@ -379,17 +379,13 @@ sim_stop() { local p; p=$(cat "$tmp/$1.pid"); kill -TERM "$p" 2>/dev/null; wait 
 # 10 s here: a platform stall must not stop the model's arm, only the
 # replies are counted.
 bench_lockstep() {
-    local tr listen uri r out frac best fails lsopt=() note
-    local ls
-    ls=$("$SIM" --help 2>&1 | grep -o -E -- '--lock-?step' | head -1)
-    if [ -n "$ls" ]; then
-        lsopt=("$ls"); note="pa10-sim $ls"
-    else
-        note="pa10-sim has no lock-step mode: its model runs on its own clock"
-    fi
+    local tr listen uri r out frac best fails
+    # pa10-sim on its own clock (this measures real-time exchanges, not its
+    # --lockstep test mode), taking each rate's new host port (--any-peer)
+    local note="pa10-sim --any-peer"
     for tr in udp pty; do
         [ $tr = udp ] && listen=udp://127.0.0.1:0 || listen=pty
-        sim_start lock$tr $listen --watchdog 10s "${lsopt[@]}" || { na "lock-step rate $tr" "pa10-sim did not start"; continue; }
+        sim_start lock$tr $listen --watchdog 10s --any-peer || { na "lock-step rate $tr" "pa10-sim did not start"; continue; }
         uri=$SURI
         best=0 fails=0
         for r in $LOCK_RATES; do
