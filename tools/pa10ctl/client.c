@@ -538,11 +538,14 @@ static int record_req(const ctl_opts_t *o, const char *arg, char *req, size_t ca
     char path[PATH_MAX];
     if (ctl_record_path(arg, path, sizeof path) != 0)
         return -1;
-    if (strlen(path) + 40 > cap) {
+    int n = snprintf(req, cap, "record every=%lu ", o->every_set ? o->every : 1ul);
+    size_t len = strlen(path);
+    if (n < 0 || (size_t)n + len + 2 > cap) {
         ctl_err("record '%s': path too long", arg);
         return -1;
     }
-    snprintf(req, cap, "record every=%lu %s\n", o->every_set ? o->every : 1ul, path);
+    memcpy(req + n, path, len);
+    memcpy(req + (size_t)n + len, "\n", 2);
     return 0;
 }
 
