@@ -7,8 +7,10 @@
  * "lag=0.02", accept "0,5" and write "timeout=0,005". The drivers use these
  * helpers instead: the C syntax alone, in every locale.
  */
+#include <locale.h>
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "internal.h"
@@ -43,13 +45,34 @@ static const char *digits(const char *p, uint64_t *m, int *nsig, int *drop, bool
     return p;
 }
 
-/* The value m * 10^e, correctly rounded when both are small (the common case). */
-static double scale10(uint64_t m, int e)
+/* The "C" locale, made once (NULL if it cannot be made). */
+static locale_t c_locale(void)
+{
+    static locale_t c;
+    if (!c)
+        c = newlocale(LC_ALL_MASK, "C", (locale_t)0);
+    return c;
+}
+
+/*
+ * The value of text [s, end) (already checked to be C syntax), which is
+ * m * 10^e: exact arithmetic when both are small (the common case), else
+ * the C library's correctly rounded conversion in the "C" locale.
+ */
+static double scale10(const char *s, const char *end, uint64_t m, int e, int drop)
 {
     if (m == 0)
         return 0.0;
-    if (m < (1ull << 53) && e >= -22 && e <= 22)
+    if (!drop && m < (1ull << 53) && e >= -22 && e <= 22)
         return e >= 0 ? (double)m * pow10_exact(e) : (double)m / pow10_exact(-e);
+    char text[128];
+    size_t n = (size_t)(end - s);
+    locale_t c = c_locale();
+    if (c && n < sizeof text) {
+        memcpy(text, s, n);
+        text[n] = '\0';
+        return fabs(strtod_l(text, NULL, c));
+    }
     if (e > 400)
         return HUGE_VAL;
     if (e < -400)
@@ -101,7 +124,7 @@ int pa10_num_parse(const char *s, double *out, const char **end)
             p = q;
         }
     }
-    double v = scale10(m, e);
+    double v = scale10(s, p, m, e, drop);
     if (!isfinite(v))
         return PA10_ERANGE;
     *out = neg ? -v : v;
