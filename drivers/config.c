@@ -458,6 +458,7 @@ int pa10_config_set(pa10_config_t *c, const char *key, const char *value,
         return PA10_ECONFIG;
     }
     scratch_t tmp;
+    memset(&tmp, 0, sizeof tmp); /* committed whole: no stale bytes in the field */
     char why[160];
     if (!pa10_cfg_parse_key(&r, value, &tmp, why, sizeof why)) {
         msg(err, cap, "%s.%s: %s", r.s.name, r.k.name, why);

@@ -180,6 +180,7 @@ static int handler(void *user, const char *section, const char *name, const char
     char text[INI_MAX_LINE];
     strip_comment(value, text, sizeof text);
     scratch_t tmp;
+    memset(&tmp, 0, sizeof tmp); /* committed whole: no stale bytes in the field */
     char why[160];
     if (!pa10_cfg_parse_key(&r, text, &tmp, why, sizeof why)) {
         fail(l, l->line, "%s.%s: %s", r.s.name, r.k.name, why);
