@@ -123,15 +123,9 @@ static int arc_recv(void *st, uint8_t *buf, size_t cap, uint64_t deadline)
             a->err = errno; /* ENETDOWN: the interface went down */
             return PA10_EIO;
         }
-        uint64_t now = pa10_mono_ns();
-        if (now >= deadline)
-            return PA10_ETIMEDOUT;
-        struct timespec ts = pa10_ns_to_timespec(deadline - now);
-        struct pollfd pfd = {.fd = a->fd, .events = POLLIN};
-        if (ppoll(&pfd, 1, &ts, NULL) < 0 && errno != EINTR) {
-            a->err = errno;
-            return PA10_EIO;
-        }
+        int w = pa10_fd_wait(a->fd, POLLIN, deadline, &a->err);
+        if (w)
+            return w;
     }
 }
 

@@ -392,15 +392,9 @@ static int can_recv(void *st, uint8_t *buf, size_t cap, uint64_t deadline)
             c->err = errno;
             return PA10_EIO;
         }
-        uint64_t now = pa10_mono_ns();
-        if (now >= deadline)
-            return PA10_ETIMEDOUT;
-        struct timespec ts = pa10_ns_to_timespec(deadline - now);
-        struct pollfd pfd = {.fd = c->fd, .events = POLLIN};
-        if (ppoll(&pfd, 1, &ts, NULL) < 0 && errno != EINTR) {
-            c->err = errno;
-            return PA10_EIO;
-        }
+        int w = pa10_fd_wait(c->fd, POLLIN, deadline, &c->err);
+        if (w)
+            return w;
     }
 }
 

@@ -5,6 +5,7 @@
  * is the core's (src/arm.c), so it is the same on every clock.
  */
 #include <errno.h>
+#include <poll.h>
 #include <time.h>
 
 #include "internal.h"
@@ -20,6 +21,20 @@ struct timespec pa10_ns_to_timespec(uint64_t ns)
 {
     struct timespec ts = {.tv_sec = (time_t)(ns / 1000000000u), .tv_nsec = (long)(ns % 1000000000u)};
     return ts;
+}
+
+int pa10_fd_wait(int fd, short events, uint64_t deadline, int *err)
+{
+    uint64_t now = pa10_mono_ns();
+    if (now >= deadline)
+        return PA10_ETIMEDOUT;
+    struct timespec ts = pa10_ns_to_timespec(deadline - now);
+    struct pollfd pfd = {.fd = fd, .events = events};
+    if (ppoll(&pfd, 1, &ts, NULL) < 0 && errno != EINTR) {
+        *err = errno;
+        return PA10_EIO;
+    }
+    return PA10_OK;
 }
 
 static uint64_t mono_now(void *ctx)

@@ -83,6 +83,13 @@ void pa10_host_clock(pa10_clock_t *clk);
 uint64_t pa10_mono_ns(void);
 /** Nanoseconds as a struct timespec (for ppoll and clock_nanosleep). */
 struct timespec pa10_ns_to_timespec(uint64_t ns);
+/**
+ * Wait until fd has one of `events` (POLLIN, POLLOUT) or the absolute
+ * deadline (CLOCK_MONOTONIC ns) passes. Returns PA10_ETIMEDOUT when the
+ * deadline has passed, PA10_EIO with the errno in *err when ppoll failed,
+ * else PA10_OK (ready, woken by a signal, or time up: try the I/O again).
+ */
+int pa10_fd_wait(int fd, short events, uint64_t deadline, int *err);
 
 /**
  * Open a transport by URI into `storage` (used by pa10_open and by

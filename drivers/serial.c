@@ -220,17 +220,13 @@ static int serial_send(void *st, const uint8_t *buf, size_t len)
             s->err = errno;
             return PA10_EIO;
         }
-        uint64_t now = pa10_mono_ns();
-        if (now >= limit) {
+        int rc = pa10_fd_wait(s->fd, POLLOUT, limit, &s->err);
+        if (rc == PA10_ETIMEDOUT) {
             s->err = EAGAIN;
             return PA10_OK;
         }
-        struct timespec ts = pa10_ns_to_timespec(limit - now);
-        struct pollfd pfd = {.fd = s->fd, .events = POLLOUT};
-        if (ppoll(&pfd, 1, &ts, NULL) < 0 && errno != EINTR) {
-            s->err = errno;
-            return PA10_EIO;
-        }
+        if (rc)
+            return rc;
     }
     return PA10_OK;
 }

@@ -76,19 +76,11 @@ static int udp_recv(void *st, uint8_t *buf, size_t cap, uint64_t deadline)
             u->err = errno; /* ECONNREFUSED: the peer's port is closed */
             return PA10_EIO;
         }
-        uint64_t now = pa10_mono_ns();
-        if (now >= deadline)
-            return PA10_ETIMEDOUT;
-        uint64_t left = deadline - now;
-        struct timespec ts = pa10_ns_to_timespec(left);
-        struct pollfd pfd = {.fd = u->fd, .events = POLLIN};
-        int r = ppoll(&pfd, 1, &ts, NULL);
-        if (r < 0 && errno != EINTR) {
-            u->err = errno;
-            return PA10_EIO;
-        }
         /* Readable, an error pending, EINTR or time up: try again; the
-         * deadline check above ends the loop. */
+         * wait's deadline check ends the loop. */
+        int w = pa10_fd_wait(u->fd, POLLIN, deadline, &u->err);
+        if (w)
+            return w;
     }
 }
 
