@@ -8,7 +8,6 @@
 #include <net/if_arp.h>
 #include <netinet/in.h>
 #include <poll.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/ioctl.h>
@@ -240,17 +239,6 @@ const pa10_driver_t pa10_arcnet_driver = {
     .uri_only = 1u << ARC_SOCK,
 };
 
-/* Write the handle's detail; arm may be NULL (reopen has no handle to report to). */
-__attribute__((format(printf, 2, 3))) static void arc_detail(pa10_t *arm, const char *fmt, ...)
-{
-    if (!arm)
-        return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(arm->detail, sizeof arm->detail, fmt, ap);
-    va_end(ap);
-}
-
 /* Fail with errno kept and a detail naming the interface. */
 static int arc_fail(pa10_t *arm, arc_link_t *a, int fd, const char *what)
 {
@@ -258,15 +246,15 @@ static int arc_fail(pa10_t *arm, arc_link_t *a, int fd, const char *what)
     if (arm)
         arm->os_error = errno;
     if (errno == EPERM || errno == EACCES)
-        arc_detail(arm,
+        pa10_set_detail(arm,
                  "arcnet: %s on '%s': no CAP_NET_RAW (setcap cap_net_raw+ep the program, or "
                  "run it with that capability)",
                  what, a->ifname);
     else if (errno == ENODEV || errno == ENXIO)
-        arc_detail(arm, "arcnet: no interface '%s' (%s)", a->ifname,
+        pa10_set_detail(arm, "arcnet: no interface '%s' (%s)", a->ifname,
                  what);
     else
-        arc_detail(arm, "arcnet: %s on '%s': %s", what, a->ifname,
+        pa10_set_detail(arm, "arcnet: %s on '%s': %s", what, a->ifname,
                  strerror(errno));
     if (fd >= 0)
         close(fd);
@@ -285,7 +273,7 @@ static int arc_check_iface(pa10_t *arm, arc_link_t *a, int fd, int *ifindex)
     if (ioctl(fd, SIOCGIFHWADDR, &ifr) < 0)
         return arc_fail(arm, a, fd, "SIOCGIFHWADDR");
     if (ifr.ifr_hwaddr.sa_family != ARPHRD_ARCNET) {
-        arc_detail(arm,
+        pa10_set_detail(arm,
                  "arcnet: '%s' is not an ARCNET interface (hardware type %u)", a->ifname,
                  (unsigned)ifr.ifr_hwaddr.sa_family);
         close(fd);
@@ -293,7 +281,7 @@ static int arc_check_iface(pa10_t *arm, arc_link_t *a, int fd, int *ifindex)
     }
     uint8_t node = (uint8_t)ifr.ifr_hwaddr.sa_data[0];
     if (node != a->info.host) {
-        arc_detail(arm,
+        pa10_set_detail(arm,
                  "arcnet: '%s' has node id 0x%02X, the host must be 0x%02X (set it with the "
                  "card driver's node= parameter, or host=)",
                  a->ifname, node, a->info.host);

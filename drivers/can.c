@@ -8,7 +8,6 @@
 #include <net/if.h>
 #include <net/if_arp.h>
 #include <poll.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/ioctl.h>
@@ -519,17 +518,6 @@ const pa10_driver_t pa10_can_driver = {
 
 /* ---- open ------------------------------------------------------------------- */
 
-/* Write the handle's detail; arm may be NULL (reopen has no handle to report to). */
-__attribute__((format(printf, 2, 3))) static void can_detail(pa10_t *arm, const char *fmt, ...)
-{
-    if (!arm)
-        return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(arm->detail, sizeof arm->detail, fmt, ap);
-    va_end(ap);
-}
-
 /* Fail with errno kept and a detail naming the interface. */
 static int can_fail(pa10_t *arm, can_link_t *c, int fd, const char *what)
 {
@@ -537,11 +525,11 @@ static int can_fail(pa10_t *arm, can_link_t *c, int fd, const char *what)
     if (arm)
         arm->os_error = errno;
     if (errno == EAFNOSUPPORT || errno == EPROTONOSUPPORT)
-        can_detail(arm, "can: no CAN in this kernel for '%s' (modprobe can-raw)", c->ifname);
+        pa10_set_detail(arm, "can: no CAN in this kernel for '%s' (modprobe can-raw)", c->ifname);
     else if (errno == ENODEV || errno == ENXIO)
-        can_detail(arm, "can: no interface '%s' (%s)", c->ifname, what);
+        pa10_set_detail(arm, "can: no interface '%s' (%s)", c->ifname, what);
     else
-        can_detail(arm, "can: %s on '%s': %s", what, c->ifname, strerror(errno));
+        pa10_set_detail(arm, "can: %s on '%s': %s", what, c->ifname, strerror(errno));
     if (fd >= 0)
         close(fd);
     return PA10_EIO;
@@ -559,7 +547,7 @@ static int can_check_iface(pa10_t *arm, can_link_t *c, int fd, int *ifindex)
     if (ioctl(fd, SIOCGIFHWADDR, &ifr) < 0)
         return can_fail(arm, c, fd, "SIOCGIFHWADDR");
     if (ifr.ifr_hwaddr.sa_family != ARPHRD_CAN) {
-        can_detail(arm, "can: '%s' is not a CAN interface (hardware type %u)", c->ifname,
+        pa10_set_detail(arm, "can: '%s' is not a CAN interface (hardware type %u)", c->ifname,
                    (unsigned)ifr.ifr_hwaddr.sa_family);
         close(fd);
         return PA10_ECONFIG;
@@ -567,7 +555,7 @@ static int can_check_iface(pa10_t *arm, can_link_t *c, int fd, int *ifindex)
     if (ioctl(fd, SIOCGIFMTU, &ifr) < 0)
         return can_fail(arm, c, fd, "SIOCGIFMTU");
     if (c->info.fd && ifr.ifr_mtu != CANFD_MTU) {
-        can_detail(arm, "can: '%s' is not CAN FD (mtu %d): ip link set %s mtu 72 (vcan) or type "
+        pa10_set_detail(arm, "can: '%s' is not CAN FD (mtu %d): ip link set %s mtu 72 (vcan) or type "
                    "can ... fd on", c->ifname, ifr.ifr_mtu, c->ifname);
         close(fd);
         return PA10_ECONFIG;
@@ -580,7 +568,7 @@ static int can_check_iface(pa10_t *arm, can_link_t *c, int fd, int *ifindex)
     unsigned need = c->info.fd ? (sent > PA10_CAN_FD_FIRST ? 2u : 1u)
                                : 1u + (sent + SEG_BYTES - 1) / SEG_BYTES;
     if (c->info.txqueuelen < need) {
-        can_detail(arm,
+        pa10_set_detail(arm,
                    "can: '%s' txqueuelen %u holds less than one %s (%u frames): ip link set "
                    "%s txqueuelen 64",
                    c->ifname, c->info.txqueuelen, c->adapter ? "reply" : "command", need,
@@ -650,13 +638,13 @@ static int can_budget(pa10_t *arm, can_link_t *c)
     if (c->adapter || arm->opt.force_rate || arm->opt.rate <= i->max_rate)
         return PA10_OK;
     if (i->fd)
-        can_detail(arm,
+        pa10_set_detail(arm,
                    "can: %.0f Hz > %.0f Hz, the most CAN FD at %.1f/%.1f Mbit/s carries "
                    "(%.0f us/exchange); use data_rate=5M, or force the rate",
                    arm->opt.rate, i->max_rate, i->bitrate / 1e6, i->data_rate / 1e6,
                    i->exchange_s * 1e6);
     else
-        can_detail(arm,
+        pa10_set_detail(arm,
                    "can: %.0f Hz > %.0f Hz, the most classic CAN at %.1f Mbit/s carries "
                    "(%.0f us/exchange); use CAN FD at 5 Mbit/s (fd=1&data_rate=5M) or force",
                    arm->opt.rate, i->max_rate, i->bitrate / 1e6, i->exchange_s * 1e6);

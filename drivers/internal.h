@@ -57,6 +57,9 @@ int pa10_uri_each(pa10_t *arm, const pa10_driver_t *drv, const char *opts, pa10_
 /** Parse one value by the type and range of `d` (0, PA10_EURI, PA10_ERANGE). */
 int pa10_uri_value(const pa10_driver_opt_t *d, const pa10_uri_opt_t *o, pa10_opt_value_t *v);
 
+/** Format the handle's detail (pa10_error_detail); nothing when arm is NULL (a reopen). */
+void pa10_set_detail(pa10_t *arm, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
 /** Write "unknown option 'key' for scheme" (or another message) into the handle's detail. */
 void pa10_uri_error(pa10_t *arm, const char *what, const pa10_uri_opt_t *o, const char *scheme);
 

@@ -3,6 +3,7 @@
 #include <ctype.h>
 #include <errno.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -119,6 +120,16 @@ int pa10_uri_bool(const pa10_uri_opt_t *o, bool *out)
         }
     }
     return PA10_EURI;
+}
+
+void pa10_set_detail(pa10_t *arm, const char *fmt, ...)
+{
+    if (!arm)
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(arm->detail, sizeof arm->detail, fmt, ap);
+    va_end(ap);
 }
 
 void pa10_uri_error(pa10_t *arm, const char *what, const pa10_uri_opt_t *o, const char *scheme)
