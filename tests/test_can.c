@@ -544,6 +544,14 @@ static void test_classic_wrong_id(void **state)
     pair_down(&p);
 }
 
+/* A classic reply on the wire: its head, then its segments in the order given. */
+static void put_segments(pair_t *p, const unsigned *order, size_t n)
+{
+    put_head(p->peer, 84, p->ctr, crc_ccitt(REP84, 84));
+    for (size_t i = 0; i < n; i++)
+        put_seg(p->peer, REP84, 84, order[i]);
+}
+
 static void test_classic_foreign_counter(void **state)
 {
     (void)state;
@@ -563,12 +571,8 @@ static void test_classic_out_of_order_segment(void **state)
     pair_up(&p, NULL);
     fill_reply(1);
     command(&p);
-    put_head(p.peer, 84, p.ctr, crc_ccitt(REP84, 84));
-    put_seg(p.peer, REP84, 84, 1);
-    put_seg(p.peer, REP84, 84, 3);
-    put_seg(p.peer, REP84, 84, 2);
-    for (unsigned k = 4; k <= 11; k++)
-        put_seg(p.peer, REP84, 84, k);
+    static const unsigned order[] = {1, 3, 2, 4, 5, 6, 7, 8, 9, 10, 11};
+    put_segments(&p, order, sizeof order / sizeof order[0]);
     expect_rejected(&p, PA10_CAN_OUT_OF_ORDER, 0);
     pair_down(&p);
 }
@@ -580,10 +584,8 @@ static void test_classic_lost_segment(void **state)
     pair_up(&p, NULL);
     fill_reply(1);
     command(&p);
-    put_head(p.peer, 84, p.ctr, crc_ccitt(REP84, 84));
-    for (unsigned k = 1; k <= 11; k++)
-        if (k != 5)
-            put_seg(p.peer, REP84, 84, k);
+    static const unsigned no5[] = {1, 2, 3, 4, 6, 7, 8, 9, 10, 11};
+    put_segments(&p, no5, sizeof no5 / sizeof no5[0]);
     expect_rejected(&p, PA10_CAN_LOST, 0);
     /* The head lost: segments alone. */
     command(&p);
@@ -592,9 +594,8 @@ static void test_classic_lost_segment(void **state)
     expect_rejected(&p, PA10_CAN_LOST, 1);
     /* The last segment lost, then the next command: counted when it is sent. */
     command(&p);
-    put_head(p.peer, 84, p.ctr, crc_ccitt(REP84, 84));
-    for (unsigned k = 1; k <= 10; k++)
-        put_seg(p.peer, REP84, 84, k);
+    static const unsigned no11[] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
+    put_segments(&p, no11, sizeof no11 / sizeof no11[0]);
     uint8_t got[256];
     assert_int_equal(drv_recv_quick(&p, got, sizeof got), PA10_ETIMEDOUT);
     good_reply_after(&p);
@@ -609,12 +610,8 @@ static void test_classic_repeated_segment(void **state)
     pair_up(&p, NULL);
     fill_reply(1);
     command(&p);
-    put_head(p.peer, 84, p.ctr, crc_ccitt(REP84, 84));
-    put_seg(p.peer, REP84, 84, 1);
-    put_seg(p.peer, REP84, 84, 2);
-    put_seg(p.peer, REP84, 84, 2);
-    for (unsigned k = 3; k <= 11; k++)
-        put_seg(p.peer, REP84, 84, k);
+    static const unsigned order[] = {1, 2, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11};
+    put_segments(&p, order, sizeof order / sizeof order[0]);
     expect_rejected(&p, PA10_CAN_REPEATED, 0);
     pair_down(&p);
 }
