@@ -70,6 +70,9 @@ typedef struct pa10_arcnet_info {
     uint64_t send_errors;        /**< ENOBUFS, EAGAIN and other refused sends */
 } pa10_arcnet_info_t;
 
+/** The driver's descriptor (<pa10/transport.h>): scheme "arcnet", its options. */
+PA10_API extern const pa10_driver_t pa10_arcnet_driver;
+
 /**
  * Driver constructor (used by pa10_open for "arcnet:"): parse `rest` (the
  * URI after "arcnet:"), open the packet socket (or adopt ?sock=N), check the
@@ -80,9 +83,6 @@ typedef struct pa10_arcnet_info {
  * interface and the errno is kept), PA10_ECONFIG (not an ARCNET interface,
  * node id differs), PA10_ERATE (rate beyond the budget). Does not block.
  */
-/** The driver's descriptor (<pa10/transport.h>): scheme "arcnet", its options. */
-PA10_API extern const pa10_driver_t pa10_arcnet_driver;
-
 PA10_API int pa10_arcnet_open(pa10_t *arm, void *storage, size_t size, const char *rest,
                               const pa10_transport_ops_t **ops);
 

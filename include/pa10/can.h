@@ -101,6 +101,9 @@ typedef struct pa10_can_info {
     const char *last_link_error; /**< name of the last error frame ("bus-off"), or NULL */
 } pa10_can_info_t;
 
+/** The driver's descriptor (<pa10/transport.h>): scheme "can", its options. */
+PA10_API extern const pa10_driver_t pa10_can_driver;
+
 /**
  * Driver constructor (used by pa10_open for "can:"): parse `rest`, open the
  * CAN_RAW socket (or adopt ?sock=N), check the interface (it exists, is CAN,
@@ -112,9 +115,6 @@ typedef struct pa10_can_info {
  * interface, the errno is kept), PA10_ECONFIG (not CAN, not FD, queue too
  * short), PA10_ERATE (with the reason and the recommendation). Does not block.
  */
-/** The driver's descriptor (<pa10/transport.h>): scheme "can", its options. */
-PA10_API extern const pa10_driver_t pa10_can_driver;
-
 PA10_API int pa10_can_open(pa10_t *arm, void *storage, size_t size, const char *rest,
                            const pa10_transport_ops_t **ops);
 

@@ -62,10 +62,10 @@ PA10_API int pa10_sim_link_open_params(pa10_t *arm, const char *uri, const pa10_
  */
 PA10_API pa10_sim_t *pa10_sim_link_model(pa10_t *arm);
 
-/** The `sim:` driver's descriptor (scheme, constructor, options; <pa10/transport.h>). */
 /** The simulator's scheme, also the configuration section of its parameters ([sim]). */
 #define PA10_SIM_SCHEME "sim"
 
+/** The `sim:` driver's descriptor (scheme, constructor, options; <pa10/transport.h>). */
 PA10_API extern const pa10_driver_t pa10_sim_driver;
 
 #ifdef __cplusplus
