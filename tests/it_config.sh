@@ -41,10 +41,6 @@ DEVICES=("$D1" "$D2" "$D3")
 passed=0
 failed=0
 
-ok()   { passed=$((passed + 1)); echo "ok   - $1"; }
-fail() { failed=$((failed + 1)); echo "FAIL - $1"; }
-check() { local name=$1; shift; if "$@"; then ok "$name"; else fail "$name"; fi; }
-rc_is() { local want=$1; shift; "$@" >/dev/null 2>&1; [ $? -eq "$want" ]; }
 
 cleanup() {
     for d in "${DEVICES[@]}"; do
@@ -63,9 +59,6 @@ cfg_line() { local key=$1; shift; pa "$@" config 2>/dev/null | awk -v k="$key" '
 # The origin of KEY (the third column onwards) and its value (the second).
 origin_of() { cfg_line "$@" | sed -E 's/^[^ ]+ +[^ ]+ +//'; }
 value_of() { cfg_line "$@" | awk '{print $2}'; }
-col() { awk -v k="$1" '{print $k}'; }
-near() { awk -v a="$1" -v b="$2" -v t="$3" 'BEGIN{d=a-b; if(d<0)d=-d; exit !(d<=t)}'; }
-between() { awk -v a="$1" -v lo="$2" -v hi="$3" 'BEGIN{exit !(a>=lo && a<=hi)}'; }
 json() { # PYTHON-EXPR on j, reading JSON from stdin
     python3 -c "import json,sys; j=json.load(sys.stdin); print($1)"
 }

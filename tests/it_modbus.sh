@@ -15,6 +15,7 @@ O=${O:-build}
 P="$O/pa10ctl"
 [ -x "$P" ] || { echo "it_modbus: $P not built" >&2; exit 1; }
 P=$(cd "$(dirname "$P")" && pwd)/$(basename "$P")
+. "$(dirname "$0")/lib.sh"
 HERE=$(cd "$(dirname "$0")" && pwd)
 if ! command -v mbpoll >/dev/null 2>&1; then
     echo "it_modbus: mbpoll is not installed (scripts/install-deps.sh)" >&2
@@ -39,19 +40,7 @@ PIDS=()
 passed=0
 failed=0
 
-ok()   { passed=$((passed + 1)); echo "ok   - $1"; }
-fail() { failed=$((failed + 1)); echo "FAIL - $1"; }
-check() { local name=$1; shift; if "$@"; then ok "$name"; else fail "$name"; fi; }
 
-wait_for() {
-    local limit=$1; shift
-    local end=$((SECONDS + limit + 1))
-    while [ $SECONDS -lt $end ]; do
-        "$@" && return 0
-        sleep 0.05
-    done
-    return 1
-}
 
 session_pid() {
     "$P" -d "$1" status --json 2>/dev/null |

@@ -13,6 +13,7 @@ O=${O:-build}
 P="$O/pa10ctl"
 [ -x "$P" ] || { echo "it_pa10ctl: $P not built" >&2; exit 1; }
 P=$(cd "$(dirname "$P")" && pwd)/$(basename "$P")
+. "$(dirname "$0")/lib.sh"
 
 T=$(mktemp -d "${TMPDIR:-/tmp}/it_pa10ctl.XXXXXX")
 export XDG_RUNTIME_DIR="$T/run"
@@ -33,9 +34,6 @@ PIDS=()      # every process this script started (sessions included), by PID
 passed=0
 failed=0
 
-ok()   { passed=$((passed + 1)); echo "ok   - $1"; }
-fail() { failed=$((failed + 1)); echo "FAIL - $1"; }
-check() { local name=$1; shift; if "$@"; then ok "$name"; else fail "$name"; fi; }
 # played OUT ERR N: N records, each printed (OUT) or skipped (the count in ERR's warning).
 # A real-time session skips a record whose time passed in a stall of the platform (the
 # stream is due by time), so on a loaded machine "printed + skipped == records" is the
@@ -46,24 +44,7 @@ played() {
     [ $(($(wc -l <"$1") + ${skipped:-0})) -eq "$3" ]
 }
 
-# A process is running if it exists and is not a zombie (an exited session
-# whose parent, init here, has not reaped it yet counts as gone).
-running() {
-    local st
-    st=$(sed 's/^.*) //' "/proc/$1/stat" 2>/dev/null | cut -d' ' -f1)
-    [ -n "$st" ] && [ "$st" != Z ]
-}
 
-# Wait until "$@" succeeds, polling for at most $1 seconds.
-wait_for() {
-    local limit=$1; shift
-    local end=$((SECONDS + limit + 1))
-    while [ $SECONDS -lt $end ]; do
-        "$@" && return 0
-        sleep 0.02
-    done
-    return 1
-}
 
 cleanup() {
     # Every session's pid, from its lock file ("PID URI"), before `end`:
@@ -98,16 +79,12 @@ json_field() { # DEVICE PYTHON-EXPR (on j)
     pa -d "$1" status --json | python3 -c "import json,sys; j=json.load(sys.stdin); print($2)"
 }
 # Axis k (1-based) of an angle record.
-col() { awk -v k="$1" '{print $k}'; }
 # |a - b| <= tol
-near() { awk -v a="$1" -v b="$2" -v t="$3" 'BEGIN{d=a-b; if(d<0)d=-d; exit !(d<=t)}'; }
-between() { awk -v a="$1" -v lo="$2" -v hi="$3" 'BEGIN{exit !(a>=lo && a<=hi)}'; }
 # Largest per-axis difference between two angle records.
 maxdiff() {
     awk -v a="$1" -v b="$2" 'BEGIN{n=split(a,x," "); split(b,y," "); m=0;
         for(i=1;i<=n;i++){d=x[i]-y[i]; if(d<0)d=-d; if(d>m)m=d} print m}'
 }
-rc_is() { local want=$1; shift; "$@" >/dev/null 2>&1; [ $? -eq "$want" ]; }
 
 # ---- options and usage --------------------------------------------------
 

@@ -37,18 +37,6 @@ DR='sim:?watchdog=100ms'
 DS='sim:?watchdog=100ms&lag=2ms'
 passed=0
 failed=0
-ok()   { passed=$((passed + 1)); echo "ok   - $1"; }
-fail() { failed=$((failed + 1)); echo "FAIL - $1"; }
-check() { local name=$1; shift; if "$@"; then ok "$name"; else fail "$name"; fi; }
-wait_for() {
-    local limit=$1; shift
-    local end=$((SECONDS + limit + 1))
-    while [ $SECONDS -lt $end ]; do
-        "$@" && return 0
-        sleep 0.02
-    done
-    return 1
-}
 cleanup() {
     local d
     for d in "$DV" "$DR" "$DS"; do "$P" -d "$d" end >/dev/null 2>&1; done

@@ -16,6 +16,7 @@ O=${O:-build}
 P="$O/pa10ctl"
 [ -x "$P" ] || { echo "it_pa10ctl_session: $P not built" >&2; exit 1; }
 P=$(cd "$(dirname "$P")" && pwd)/$(basename "$P")
+. "$(dirname "$0")/lib.sh"
 
 T=$(mktemp -d "${TMPDIR:-/tmp}/it_pa10ctl_session.XXXXXX")
 export XDG_RUNTIME_DIR="$T/run"
@@ -35,25 +36,7 @@ DEVICES=("$D1" "$D2" "$D3" "$D4")
 passed=0
 failed=0
 
-ok()   { passed=$((passed + 1)); echo "ok   - $1"; }
-fail() { failed=$((failed + 1)); echo "FAIL - $1"; }
-check() { local name=$1; shift; if "$@"; then ok "$name"; else fail "$name"; fi; }
-rc_is() { local want=$1; shift; "$@" >/dev/null 2>&1; [ $? -eq "$want" ]; }
 
-running() {
-    local st
-    st=$(sed 's/^.*) //' "/proc/$1/stat" 2>/dev/null | cut -d' ' -f1)
-    [ -n "$st" ] && [ "$st" != Z ]
-}
-wait_for() {
-    local limit=$1; shift
-    local end=$((SECONDS + limit + 1))
-    while [ $SECONDS -lt $end ]; do
-        "$@" && return 0
-        sleep 0.02
-    done
-    return 1
-}
 # The pids of the sessions in the runtime directory (their lock files say "PID URI").
 lock_pids() {
     local f

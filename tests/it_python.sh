@@ -17,6 +17,7 @@ set -u
 O=${O:-build}
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 cd "$ROOT" || exit 1
+. tests/lib.sh
 case $O in /*) ;; *) O="$ROOT/$O" ;; esac
 [ -x "$O/pa10ctl" ] || { echo "it_python: $O/pa10ctl not built" >&2; exit 1; }
 
@@ -33,9 +34,6 @@ trap cleanup EXIT
 trap 'exit 130' INT TERM
 passed=0
 failed=0
-ok()   { passed=$((passed + 1)); echo "ok   - $1"; }
-fail() { failed=$((failed + 1)); echo "FAIL - $1"; }
-check() { local name=$1; shift; if "$@"; then ok "$name"; else fail "$name"; fi; }
 finish() { echo "python: $passed passed, $failed failed"; [ "$failed" -eq 0 ]; exit $?; }
 
 # ---- libpa10 into a temporary prefix, the base venv -------------------------

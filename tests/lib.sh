@@ -28,3 +28,36 @@ it_reap() {
     kill -KILL "${pids[@]}" 2>/dev/null
     return 0
 }
+
+# The checks' bookkeeping: each script sets passed=0 failed=0 and prints
+# "NAME: $passed passed, $failed failed" at the end.
+ok()   { passed=$((passed + 1)); echo "ok   - $1"; }
+fail() { failed=$((failed + 1)); echo "FAIL - $1"; }
+# check NAME COMMAND...: one check, passed when COMMAND succeeds.
+check() { local name=$1; shift; if "$@"; then ok "$name"; else fail "$name"; fi; }
+# rc_is CODE COMMAND...: COMMAND exits with CODE (its output discarded).
+rc_is() { local want=$1; shift; "$@" >/dev/null 2>&1; [ $? -eq "$want" ]; }
+
+# running PID: the process exists and is not a zombie (an exited session
+# whose parent, init here, has not reaped it yet counts as gone).
+running() {
+    local st
+    st=$(sed 's/^.*) //' "/proc/$1/stat" 2>/dev/null | cut -d' ' -f1)
+    [ -n "$st" ] && [ "$st" != Z ]
+}
+
+# wait_for SECONDS COMMAND...: poll until COMMAND succeeds, for at most SECONDS.
+wait_for() {
+    local limit=$1; shift
+    local end=$((SECONDS + limit + 1))
+    while [ $SECONDS -lt $end ]; do
+        "$@" && return 0
+        sleep 0.02
+    done
+    return 1
+}
+
+# Numbers: col K (field K of stdin), near A B TOL, between A LO HI.
+col() { awk -v k="$1" '{print $k}'; }
+near() { awk -v a="$1" -v b="$2" -v t="$3" 'BEGIN{d=a-b; if(d<0)d=-d; exit !(d<=t)}'; }
+between() { awk -v a="$1" -v lo="$2" -v hi="$3" 'BEGIN{exit !(a>=lo && a<=hi)}'; }
