@@ -2,6 +2,7 @@
 """Fixtures of the pa10 test suite: a simulated arm, a scenario recording, pa10ctl."""
 import os
 import shutil
+import threading
 
 import numpy as np
 import pytest
@@ -59,3 +60,42 @@ def pa10ctl():
     if not path:
         pytest.fail("pa10ctl not found: set PA10CTL")
     return path
+
+
+# pa10ctl sessions of the tests run in real time: a longer cabinet watchdog
+# than the simulator's 6 ms, since a loaded machine may stall a session.
+CTL_DEVICE = "sim:?watchdog=100ms"
+
+
+def running(pid):
+    """The process exists and is not a zombie."""
+    try:
+        with open("/proc/%d/stat" % pid) as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def stop(pid):
+    """SIGTERM (a session ends the arm), then SIGKILL if it is still there after 3 s."""
+    if not running(pid):
+        return
+    os.kill(pid, 15)
+    for _ in range(300):
+        if not running(pid):
+            return
+        threading.Event().wait(0.01)
+    if running(pid):
+        os.kill(pid, 9)
+
+
+@pytest.fixture
+def ctl_env(tmp_path, monkeypatch):
+    """A private runtime directory (returned) and no configuration files for pa10ctl."""
+    run = tmp_path / "run"
+    run.mkdir(mode=0o700)
+    monkeypatch.setenv("XDG_RUNTIME_DIR", str(run))
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
+    monkeypatch.setenv("PA10_CONFIG_SYSTEM", str(tmp_path / "none.conf"))
+    monkeypatch.delenv("PA10_DEVICE", raising=False)
+    return run

@@ -1,6 +1,5 @@
 # SPDX-License-Identifier: BSD-2-Clause
 """A recording written by `pa10ctl record` (the session's output thread) read with pa10.read_recording."""
-import os
 import struct
 import subprocess
 import sys
@@ -12,27 +11,14 @@ import pytest
 
 import pa10
 
-DEVICE = "sim:?watchdog=100ms"  # a loaded machine may stall a real-time session
-
-
-def running(pid):
-    try:
-        with open("/proc/%d/stat" % pid) as f:
-            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return False
+from conftest import CTL_DEVICE as DEVICE, stop
 
 
 @pytest.fixture
-def ctl(pa10ctl, tmp_path, monkeypatch):
+def ctl(pa10ctl, tmp_path, ctl_env):
     """Run pa10ctl on DEVICE in a private runtime directory; the session is
     ended, then stopped by its PID if it is still there, whatever the test did."""
-    run = tmp_path / "run"
-    run.mkdir(mode=0o700)
-    monkeypatch.setenv("XDG_RUNTIME_DIR", str(run))
-    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
-    monkeypatch.setenv("PA10_CONFIG_SYSTEM", str(tmp_path / "none.conf"))
-    monkeypatch.delenv("PA10_DEVICE", raising=False)
+    run = ctl_env
 
     def cmd(*args, stdin=None):
         return subprocess.run([pa10ctl, "-d", DEVICE, "--log", str(tmp_path / "s.log")] +
@@ -49,14 +35,7 @@ def ctl(pa10ctl, tmp_path, monkeypatch):
                 pass
         subprocess.run([pa10ctl, "-d", DEVICE, "end"], capture_output=True, timeout=60)
         for pid in pids:
-            if running(pid):
-                os.kill(pid, 15)
-                for _ in range(300):
-                    if not running(pid):
-                        break
-                    threading.Event().wait(0.01)
-                if running(pid):
-                    os.kill(pid, 9)
+            stop(pid)
 
 
 def wait_end_line(path):

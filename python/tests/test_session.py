@@ -1,6 +1,5 @@
 # SPDX-License-Identifier: BSD-2-Clause
 """pa10.Session against a real pa10ctl session (ended on every path), and the version check."""
-import os
 import socket
 import subprocess
 import threading
@@ -10,27 +9,13 @@ import pytest
 
 import pa10
 
-DEVICE = "sim:?watchdog=100ms"  # a loaded machine may stall a real-time session
-
-
-def running(pid):
-    try:
-        with open("/proc/%d/stat" % pid) as f:
-            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return False
+from conftest import CTL_DEVICE as DEVICE, stop
 
 
 @pytest.fixture
-def session(pa10ctl, tmp_path, monkeypatch):
+def session(pa10ctl, tmp_path, ctl_env):
     """A pa10ctl session on DEVICE in a private runtime directory; ended, then
     stopped by its PID if it is still there, whatever the test did."""
-    run = tmp_path / "run"
-    run.mkdir(mode=0o700)
-    monkeypatch.setenv("XDG_RUNTIME_DIR", str(run))
-    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
-    monkeypatch.setenv("PA10_CONFIG_SYSTEM", str(tmp_path / "none.conf"))
-    monkeypatch.delenv("PA10_DEVICE", raising=False)
     log = tmp_path / "session.log"
     pid = None
     try:
@@ -42,14 +27,8 @@ def session(pa10ctl, tmp_path, monkeypatch):
         s.close()
     finally:
         subprocess.run([pa10ctl, "-d", DEVICE, "end"], capture_output=True, timeout=60)
-        if pid is not None and running(pid):
-            os.kill(pid, 15)
-            for _ in range(300):
-                if not running(pid):
-                    break
-                threading.Event().wait(0.01)
-            if running(pid):
-                os.kill(pid, 9)
+        if pid is not None:
+            stop(pid)
 
 
 def test_session_commands(session):
