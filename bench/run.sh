@@ -117,23 +117,6 @@ except Exception:
     print("")
 EOF
 }
-# Every key of a status --json whose name mentions a stall, as PATH=VALUE lines.
-jstall() {
-    $PY - "$1" <<'EOF'
-import json, sys
-def walk(v, path):
-    if isinstance(v, dict):
-        for k, x in v.items():
-            p = path + "." + k if path else k
-            if "stall" in k.lower() and not isinstance(x, (dict, list)):
-                print(f"{p}={x}")
-            walk(x, p)
-try:
-    walk(json.load(open(sys.argv[1])), "")
-except Exception:
-    pass
-EOF
-}
 
 # The stream client runs at the session's policy and priority where allowed.
 chrt=()
@@ -265,11 +248,11 @@ session_rows() { # STATE-AT-END
         row "longest gap" "$(kv "$tmp/sess.kv" longest_gap_ms)" ms "cyclictest" "$(kv "$tmp/ct.kv" longest_gap_ms)" "between consecutive sends / wake-ups"
     fi
     local stall
-    stall=$(jstall "$tmp/live.json")
+    stall=$(jget "$tmp/live.json" realtime.stalls)
     if [ -n "$stall" ]; then
-        row "stall counter (pa10ctl status)" "$(echo "$stall" | head -1 | cut -d= -f2)" gaps "trace" "$(kv "$tmp/sess.kv" stalls)" "$(echo "$stall" | tr '\n' ' ')"
+        row "stall counter (pa10ctl status)" "$stall" gaps "trace" "$(kv "$tmp/sess.kv" stalls)" "status --json realtime.stalls"
     else
-        na "stall counter (pa10ctl status)" "pa10ctl status has no stall counter"
+        na "stall counter (pa10ctl status)" "no realtime.stalls in pa10ctl status --json"
     fi
     if [ -f "$tmp/cpu.kv" ]; then
         row "session CPU share at 1 kHz" "$(kv "$tmp/cpu.kv" cpu_pct)" "%" "" "" "target < 3; /proc/PID/stat utime+stime over the live stream"
