@@ -221,9 +221,17 @@ bench_session() {
     $AN lateness "$tmp/live.trace" $RATE "$t0" "$t1" >"$tmp/sess.kv"
     $AN latency "$tmp/live.trace" "$tmp/writer.log" >"$tmp/lat.kv"
     if command -v cyclictest >/dev/null; then
+        # its CPU share (all its threads, as the session's) over the middle of its run
         timeout $((SESSION_S + 30)) cyclictest -m -p $PRIO --policy=fifo -i $PERIOD_US -d 0 -t 1 \
-            -l $n -v -q --default-system >"$tmp/ct.out" 2>"$tmp/ct.err" || log "cyclictest failed: $(head -3 "$tmp/ct.err")"
+            -l $n -v -q --default-system >"$tmp/ct.out" 2>"$tmp/ct.err" &
+        local ctp=$! ctc c0 c1 ct0 ct1
+        pids+=("$ctp")
+        sleep 1; ctc=$(pgrep -P $ctp -x cyclictest | head -1) # timeout's child
+        ct0=$(now); c0=$(ticks "$ctc")
+        sleep $((SESSION_S > 3 ? SESSION_S - 2 : 1)); ct1=$(now); c1=$(ticks "$ctc")
+        wait $ctp || log "cyclictest failed: $(head -3 "$tmp/ct.err")"
         $AN cyclictest "$tmp/ct.out" $RATE >"$tmp/ct.kv"
+        [ -n "$c0" ] && [ -n "$c1" ] && $AN cpu "$c0" "$c1" "$(calc "$ct1 - $ct0" 6)" >"$tmp/ctcpu.kv"
     else
         echo "error=cyclictest missing (scripts/install-deps.sh bench)" >"$tmp/ct.kv"
     fi
@@ -254,12 +262,17 @@ session_rows() { # STATE-AT-END
     else
         na "stall counter (pa10ctl status)" "no realtime.stalls in pa10ctl status --json"
     fi
-    if [ -f "$tmp/cpu.kv" ]; then
-        row "session CPU share at 1 kHz" "$(kv "$tmp/cpu.kv" cpu_pct)" "%" "" "" "target < 3; /proc/PID/stat utime+stime over the live stream"
-    else
-        na "session CPU share at 1 kHz" "the session's /proc/PID/stat could not be read"
-    fi
+    cpu_row live "$tmp/cpu.kv"
     latency_rows live "$tmp/lat.kv"
+}
+
+cpu_row() { # MODE KV: the session's CPU share over a stream, against cyclictest's
+    if [ -f "$2" ]; then
+        row "session CPU share, $1 stream" "$(kv "$2" cpu_pct)" "%" "cyclictest" "$(kv "$tmp/ctcpu.kv" cpu_pct 2>/dev/null)" \
+            "target < 3; /proc/PID/stat utime+stime over the stream; cyclictest: the same over its run (a bare 1 kHz wake-up)"
+    else
+        na "session CPU share, $1 stream" "the session's /proc/PID/stat could not be read"
+    fi
 }
 
 latency_rows() { # MODE KV
@@ -278,13 +291,18 @@ latency_rows() { # MODE KV
 }
 
 bench_buffered() {
-    local dev=sim:
+    local dev=sim: pid t0 t1 k0 k1
     session_start $dev --trace "$tmp/buf.trace" --set sim.watchdog=1 || return 1
+    pid=$SPID
     timeout 10 "$CTL" -d $dev on >/dev/null || { log "on failed"; return 1; }
+    t0=$(now); k0=$(ticks "$pid")
     stream_run $dev "$BUFFERED_N" buffered
+    t1=$(now); k1=$(ticks "$pid")
     session_end $dev
+    [ -n "$k0" ] && [ -n "$k1" ] && $AN cpu "$k0" "$k1" "$(calc "$t1 - $t0" 6)" >"$tmp/bufcpu.kv"
     $AN latency "$tmp/buf.trace" "$tmp/writer.log" >"$tmp/buf.kv"
     latency_rows buffered "$tmp/buf.kv"
+    cpu_row buffered "$tmp/bufcpu.kv"
 }
 
 # Allocations of the session process while it streams, counted by the

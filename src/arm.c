@@ -1245,6 +1245,8 @@ static void pace(pa10_t *a)
     a->last_start = t;
     a->fb.time_ns = t;
     a->fb.cycle++;
+    if (a->wake_fn)
+        a->wake_fn(a, a->wake_ctx); /* the last moment for this cycle's setpoint */
 }
 
 int pa10_cycle(pa10_t *a)
@@ -1586,6 +1588,15 @@ int pa10_set_cycle_callback(pa10_t *a, pa10_cycle_fn fn, void *ctx)
         return PA10_EINVAL;
     a->cycle_fn = fn;
     a->cycle_ctx = ctx;
+    return PA10_OK;
+}
+
+int pa10_set_wake_callback(pa10_t *a, pa10_wake_fn fn, void *ctx)
+{
+    if (!valid(a))
+        return PA10_EINVAL;
+    a->wake_fn = fn;
+    a->wake_ctx = ctx;
     return PA10_OK;
 }
 

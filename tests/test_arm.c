@@ -995,6 +995,51 @@ static void test_setpoint_watchdog(void **unused)
     pa10_close(&A);
 }
 
+/*
+ * The wake callback runs at the end of every cycle's wait, before its
+ * command is built: a setpoint written there goes out in that very cycle
+ * (the command's S1 count moves in the cycle whose callback wrote it), and
+ * once removed it is no longer called.
+ */
+typedef struct wake_probe {
+    int calls;
+    int write_at; /* the call that writes the setpoint */
+    uint64_t cycle_seen;
+} wake_probe_t;
+
+static void wake_cb(pa10_t *a, void *ctx)
+{
+    wake_probe_t *w = ctx;
+    static const double v[7] = {0.1, 0, 0, 0, 0, 0, 0};
+    pa10_feedback_t fb;
+    ok(pa10_get_feedback(a, &fb));
+    w->cycle_seen = fb.cycle; /* the cycle being run: its number is already counted */
+    if (++w->calls == w->write_at)
+        ok(pa10_set_velocity(a, v));
+}
+
+static void test_wake_callback(void **unused)
+{
+    (void)unused;
+    arm_in(&A, PA10_STATE_ACTIVE);
+    wake_probe_t w = {.write_at = 5};
+    ok(pa10_set_wake_callback(&A, wake_cb, &w));
+    for (int i = 1; i <= 4; i++) {
+        ok(pa10_cycle(&A));
+        assert_int_equal(w.calls, i);
+        assert_true(feedback(&A).command[S1] == 0.0);
+        assert_int_equal(w.cycle_seen, feedback(&A).cycle);
+    }
+    ok(pa10_cycle(&A)); /* its callback writes the setpoint */
+    assert_int_equal(w.calls, 5);
+    assert_true(feedback(&A).command[S1] > 0.0);
+    ok(pa10_set_wake_callback(&A, NULL, NULL));
+    cycles(&A, 3);
+    assert_int_equal(w.calls, 5);
+    assert_int_equal(pa10_set_wake_callback(NULL, wake_cb, &w), PA10_EINVAL);
+    pa10_close(&A);
+}
+
 /* While the flag is on, setpoints are dropped; after set_flg(0) only fresh ones apply. */
 static void test_flag_drops_setpoints(void **unused)
 {
@@ -1770,6 +1815,7 @@ int main(void)
         cmocka_unit_test(test_flag_drops_setpoints),
         cmocka_unit_test(test_spec_set_flg_sequence),
         cmocka_unit_test(test_stream_s1_one_second),
+        cmocka_unit_test(test_wake_callback),
         cmocka_unit_test(test_corrupted_table_in_handle),
         cmocka_unit_test(test_s2_five_rad_s),
         cmocka_unit_test(test_soft_limits_default),

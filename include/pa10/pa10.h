@@ -118,6 +118,17 @@ struct pa10;
 /** Called after every cycle of a blocking call; return nonzero to stop it (PA10_ECANCELED). */
 typedef int (*pa10_cycle_fn)(struct pa10 *arm, void *ctx);
 
+/**
+ * Called by pa10_cycle once its wait for the cycle's deadline is over, just
+ * before the cycle's command is built: a setpoint given here with
+ * pa10_set_velocity goes out in this very cycle. For a program that reads
+ * its setpoints from a socket or a pipe as they arrive: it reads what came
+ * during the wait without waiting for it (it must not block), so a new
+ * setpoint reaches the arm within one cycle. It may call pa10_set_velocity,
+ * pa10_set_flg and the readback calls, not pa10_cycle or a service call.
+ */
+typedef void (*pa10_wake_fn)(struct pa10 *arm, void *ctx);
+
 /** Called for every frame sent ('>' ) and received ('<'); for protocol traces. */
 typedef void (*pa10_trace_fn)(void *ctx, char dir, uint64_t time_ns, const uint8_t *buf,
                               size_t len);
@@ -258,6 +269,8 @@ typedef struct pa10 {
     void *cycle_ctx;
     pa10_trace_fn trace_fn;
     void *trace_ctx;
+    pa10_wake_fn wake_fn;
+    void *wake_ctx;
     /** The driver's state (pa10_transport_storage), aligned for any type. */
     PA10_ALIGNAS_(PA10_TRANSPORT_ALIGN) unsigned char transport[PA10_TRANSPORT_STORAGE];
 } pa10_t;
@@ -460,6 +473,8 @@ PA10_API const pa10_transport_ops_t *pa10_get_transport(const pa10_t *arm, void 
 
 /** Callback after every cycle of a blocking call (NULL to remove). */
 PA10_API int pa10_set_cycle_callback(pa10_t *arm, pa10_cycle_fn fn, void *ctx);
+/** Callback at the end of every cycle's wait, before its command (NULL to remove); see pa10_wake_fn. */
+PA10_API int pa10_set_wake_callback(pa10_t *arm, pa10_wake_fn fn, void *ctx);
 /** Callback for every frame sent and received (NULL to remove). Called from pa10_cycle. */
 PA10_API int pa10_set_trace(pa10_t *arm, pa10_trace_fn fn, void *ctx);
 

@@ -4,7 +4,8 @@
  * its cycle at the configured rate, forever, until `end` or a signal.
  *
  * One cycle thread, one loop: every iteration is one pa10_cycle() (which
- * waits for the cycle's absolute deadline), then the pending service
+ * waits for the cycle's absolute deadline, then reads a live stream's newest
+ * record through its wake callback), then the pending service
  * request is checked with pa10_request_status(), the stream is fed, and
  * the UNIX socket is polled without blocking. The cycle thread writes no
  * file: its log, trace and recording go through a lock-free ring to an
@@ -168,6 +169,7 @@ static int serve_setup(server_t *s)
         s->ring.trace.f = s->trace.f; /* written by the writer thread from now on */
     }
     sess_frames_hook(s); /* send gaps, and the trace through the ring */
+    pa10_set_wake_callback(&s->arm, sess_stream_wake, s); /* live records, in the cycle */
     s->listen_fd = sess_listen(s, err, sizeof err);
     if (s->listen_fd < 0)
         return startup_fail(s, PA10_EIO, err);

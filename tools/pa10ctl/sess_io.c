@@ -131,6 +131,7 @@ static void accept_conns(server_t *s)
         s->conn[ci].fd = fd;
         s->conn[ci].in_len = 0;
         s->conn[ci].dropped = 0;
+        s->conn[ci].flush_at = 0.0;
         s->conn[ci].closing = s->conn[ci].shut = false;
         sb_init(&s->conn[ci].out);
         sb_reserve(&s->conn[ci].out, SESS_OUT_RESERVE); /* replies then never allocate */
@@ -161,7 +162,7 @@ static void too_long(server_t *s, int ci)
     c->in_len = 0;
 }
 
-static void read_conn(server_t *s, int ci)
+void sess_read_conn(server_t *s, int ci)
 {
     conn_t *c = &s->conn[ci];
     if (c->closing) {
@@ -229,6 +230,25 @@ static void write_conn(server_t *s, int ci)
     }
 }
 
+/*
+ * A buffered stream's angle records go to its client in batches, every
+ * SESS_BATCH_S or SESS_BATCH_BYTES: each send wakes the client, which costs
+ * the session more than the cycle itself, and playback from a file needs
+ * no angle at once. A live stream's go out in the cycle they are measured
+ * (a closed loop waits for them), as does every other reply.
+ */
+static bool batching(server_t *s, int ci)
+{
+    conn_t *c = &s->conn[ci];
+    if (s->st.owner != ci || s->st.live || c->out.len >= SESS_BATCH_BYTES)
+        return false;
+    double now = ctl_now();
+    if (now < c->flush_at)
+        return true;
+    c->flush_at = now + SESS_BATCH_S;
+    return false;
+}
+
 /* Non-blocking: accept, read, handle, write. */
 void sess_poll_io(server_t *s)
 {
@@ -246,9 +266,11 @@ void sess_poll_io(server_t *s)
             continue;
         short ev = 0;
         bool queue_full = s->st.owner == i && s->st.count >= SESS_QUEUE_CAP;
-        if (c->in_len < sizeof c->in && !queue_full && c->out.len < SESS_OUT_MAX / 2)
+        /* a live stream's records are read at the end of the cycle's wait (sess_stream_wake) */
+        bool live = s->st.owner == i && s->st.live;
+        if (c->in_len < sizeof c->in && !queue_full && !live && c->out.len < SESS_OUT_MAX / 2)
             ev |= POLLIN;
-        if (c->out.len)
+        if (c->out.len && !batching(s, i))
             ev |= POLLOUT;
         pfd[n].fd = c->fd;
         pfd[n].events = ev;
@@ -267,7 +289,7 @@ void sess_poll_io(server_t *s)
             continue;
         }
         if (pfd[k].revents & (POLLIN | POLLHUP | POLLERR))
-            read_conn(s, ci);
+            sess_read_conn(s, ci);
         if (s->conn[ci].fd == pfd[k].fd && (pfd[k].revents & POLLOUT))
             write_conn(s, ci);
     }

@@ -208,12 +208,23 @@ void sess_stream_pull(server_t *s)
     c->in_len -= pos;
 }
 
-/* Live: the newest record that arrived since the last cycle, at once. */
-static void live_before(server_t *s)
+/*
+ * Live, at the end of the cycle's wait (pa10_wake_fn, called by pa10_cycle
+ * just before it builds its command): what the client sent meanwhile is
+ * read without waiting, and the newest record becomes this cycle's
+ * setpoint, so that a record reaches the arm in the first cycle after it
+ * arrives. sess_stream_before has checked the arm's state for this cycle.
+ */
+void sess_stream_wake(pa10_t *arm, void *ctx)
 {
+    server_t *s = ctx;
     stream_t *t = &s->st;
-    t->playing = true;
-    if (t->stopping)
+    (void)arm;
+    if (t->owner < 0 || !t->live || !t->playing)
+        return;
+    if (!s->conn[t->owner].closing)
+        sess_read_conn(s, t->owner); /* non-blocking; may end the stream */
+    if (t->owner < 0 || t->stopping)
         return;
     if (t->count) {
         srec_t *r = &t->q[t->head];
@@ -309,7 +320,7 @@ void sess_stream_before(server_t *s)
         return;
     }
     if (t->live) {
-        live_before(s);
+        t->playing = true; /* its records are applied by sess_stream_wake, in the cycle */
         return;
     }
     if (!t->playing) {

@@ -13,8 +13,10 @@
  *                  trace and recording go to their files from there only
  *
  * The loop (server.c, ctl_serve) runs, per iteration:
- *   sess_stream_before()   apply the record due in this cycle
- *   pa10_cycle()           the cycle itself (waits for its deadline)
+ *   sess_stream_before()   apply the record due in this cycle (buffered)
+ *   pa10_cycle()           the cycle itself (waits for its deadline; then
+ *                          sess_stream_wake() reads a live stream's newest
+ *                          record, which goes out in this very cycle)
  *   sess_stream_after()    angles back, the end of a stream
  *   sess_check_request()   progress of the pending service request
  *   ctl_modbus_cycle()     the Modbus gateway's mailbox, try-locked (modbus.h)
@@ -38,6 +40,8 @@
 #define SESS_OUT_MAX ((size_t)4 << 20)  /* most output queued for one client */
 #define SESS_QUEUE_CAP 1024             /* stream records queued in the session */
 #define SESS_LINGER_S 2.0               /* a closing client's time to close its end */
+#define SESS_BATCH_S 0.01               /* a buffered stream's angles go out every 10 ms */
+#define SESS_BATCH_BYTES 4096           /* or once this much is queued */
 #define SESS_REPLY_MAX 4096             /* longest reply line (longer ones are cut) */
 #define SESS_OUT_RESERVE ((size_t)64 << 10) /* a connection's output buffer, reserved at accept */
 #define SESS_ACCEPT_PER_CYCLE 4         /* connections accepted per cycle at most */
@@ -51,6 +55,7 @@ typedef struct conn {
     bool closing;          /* read nothing more; close once `out` is sent */
     bool shut;             /* `out` sent and our end shut: drop input until the client closes */
     double close_by;       /* ctl_now() after which a shut connection is closed anyway */
+    double flush_at;       /* buffered stream: ctl_now() at which its angles are sent next */
     char in[SESS_CONN_IN];
 } conn_t;
 
@@ -172,6 +177,9 @@ void sess_check_request(server_t *s);
 /* modbus gateway: start its request (ctl_mb_host_t.request; ctx is the server_t). */
 int sess_modbus_request(void *ctx, pa10_op_t op);
 
+/* Read what client ci sent, without blocking; lines handled (a stream's queued). */
+void sess_read_conn(server_t *s, int ci);
+
 /* ---- sess_rt.c ----------------------------------------------------------- */
 
 /*
@@ -206,6 +214,8 @@ void sess_stream_begin(server_t *s, int ci, char **tok, int ntok);
 void sess_stream_pull(server_t *s);
 /* Before the cycle: apply the record that is due. */
 void sess_stream_before(server_t *s);
+/* pa10_wake_fn, at the end of the cycle's wait: a live stream's records read, the newest applied. */
+void sess_stream_wake(pa10_t *arm, void *ctx);
 /* After the cycle: angle records back, and the end of a stream. */
 void sess_stream_after(server_t *s);
 
