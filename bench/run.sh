@@ -46,6 +46,7 @@ PY=python3
 AN="$PY $root/bench/analyze.py"
 RATE=1000     # Hz, the session's default cycle rate
 PRIO=20       # SCHED_FIFO priority: pa10ctl's default session.priority
+PROBE_PRIO=30 # the stall probes': above the programs, so that only the platform delays them
 PERIOD_US=$((1000000 / RATE))
 WATCHDOG_MS=6 # the cabinet model's default watchdog (pa10-sim, sim:)
 
@@ -427,37 +428,46 @@ scenario_once() { # URI RECORDS-FILE -> prints "ok", "fault TEXT" or "fail STEP"
     else echo ok; fi
 }
 
+# The CPUs this script may use, one probe pinned to each (taskset); without
+# taskset, one probe anywhere.
+cpus() { if command -v taskset >/dev/null; then $PY -c 'import os; print(*sorted(os.sched_getaffinity(0)))'; else echo any; fi; }
+on_cpu() { local c=$1; shift; if [ "$c" = any ]; then exec "$@"; else exec taskset -c "$c" "$@"; fi; } # run it &: exec keeps $! the probe's PID
+
 bench_scenario() {
-    local tr listen uri i res t0 t1 faults coinc fails probe gaps
+    local tr listen uri i res t0 t1 faults coinc fails probe gaps cpu
     for i in $(seq $RATE); do echo "0.1 0 0 0 0 0 0"; done >"$tmp/1s.rec"
     for tr in udp pty; do
         [ $tr = udp ] && listen=udp://127.0.0.1:0 || listen=pty
         sim_start scen$tr $listen || { na "scenario $tr" "pa10-sim did not start"; continue; }
         uri=$SURI
         sessions+=("$uri")
-        : >"$tmp/probe$tr"
-        "$B/stall_probe" $PRIO 2000 "$tmp/probe$tr" 2>/dev/null &
-        probe=$!
-        pids+=("$probe")
+        # one probe on each CPU (taskset), so that a stall of either is seen
+        probe=()
+        for cpu in $(cpus); do
+            : >"$tmp/probe$tr.$cpu"
+            on_cpu $cpu "$B/stall_probe" $PROBE_PRIO 2000 "$tmp/probe$tr.$cpu" 2>/dev/null &
+            probe+=($!)
+            pids+=($!)
+        done
         faults=0 coinc=0 fails=0
         for i in $(seq "$SCEN_N"); do
             t0=$(now)
             res=$(scenario_once "$uri" "$tmp/1s.rec")
             t1=$(now)
             # probe gaps longer than the cabinet's watchdog during the run
-            gaps=$(awk -v a="$t0" -v b="$t1" -v w=$WATCHDOG_MS '$1 == "gap" && $2 >= a && $2 <= b + 0.1 && $3 > w {n++} END {print n + 0}' "$tmp/probe$tr")
+            gaps=$(awk -v a="$t0" -v b="$t1" -v w=$WATCHDOG_MS '$1 == "gap" && $2 >= a && $2 <= b + 0.1 && $3 > w {n++} END {print n + 0}' "$tmp/probe$tr".*)
             case $res in
             fault*) faults=$((faults + 1)); [ "$gaps" -gt 0 ] && coinc=$((coinc + 1)) ;;
             fail*) fails=$((fails + 1)) ;;
             esac
             [ "$res" = ok ] || log "scenario $tr run $i: $res (probe gaps > ${WATCHDOG_MS} ms: $gaps)"
         done
-        kill -TERM "$probe" 2>/dev/null; wait "$probe" 2>/dev/null
+        kill -TERM "${probe[@]}" 2>/dev/null; wait "${probe[@]}" 2>/dev/null
         sim_stop scen$tr
         local all
-        all=$(awk -v w=$WATCHDOG_MS '$1 == "gap" && $3 > w {n++} $1 == "done" {m = $3} END {printf "%d gaps > %d ms, longest %s ms", n, w, m}' "$tmp/probe$tr")
+        all=$(awk -v w=$WATCHDOG_MS -v k=${#probe[@]} '$1 == "gap" && $3 > w {n++} $1 == "done" && $3 + 0 > m + 0 {m = $3} END {printf "%d gaps > %d ms, longest %s ms (%d probes, one per CPU)", n, w, m, k}' "$tmp/probe$tr".*)
         row "scenario $tr: runs in FAULT" "$faults" "of $SCEN_N" "with a stall" "$coinc" \
-            "FAULTs coinciding with a probe gap > ${WATCHDOG_MS} ms; other failures: $fails; probe: $all; pa10-sim at FIFO $PRIO"
+            "FAULTs coinciding with a probe gap > ${WATCHDOG_MS} ms; other failures: $fails; probe: $all, FIFO $PROBE_PRIO; session and pa10-sim at FIFO $PRIO"
     done
 }
 
