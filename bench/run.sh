@@ -433,8 +433,24 @@ scenario_once() { # URI RECORDS-FILE -> prints "ok", "fault TEXT" or "fail STEP"
 cpus() { if command -v taskset >/dev/null; then $PY -c 'import os; print(*sorted(os.sched_getaffinity(0)))'; else echo any; fi; }
 on_cpu() { local c=$1; shift; if [ "$c" = any ]; then exec "$@"; else exec taskset -c "$c" "$@"; fi; } # run it &: exec keeps $! the probe's PID
 
+# probe_gaps T0 T1 FILE...: the probes' gaps between T0 and T1 (wall clock)
+# long enough to stop the cabinet, and the longest of any. A wake-up gap G
+# of a CPU probe is the period it slept plus a stall, as a send gap of the
+# session is: the cabinet stops when G > its watchdog. A pty probe's gap is
+# a byte's delay D on its way: commands then arrive a period plus D apart,
+# and the cabinet stops when D > its watchdog less one period.
+probe_gaps() {
+    local a=$1 b=$2; shift 2
+    awk -v a="$a" -v b="$b" -v w=$WATCHDOG_MS -v p="$(calc "1000 / $RATE")" '
+        $1 == "gap" && $2 >= a && $2 <= b + 0.1 {
+            if ($3 > (FILENAME ~ /\.pty$/ ? w - p : w)) n++
+            if ($3 + 0 > m + 0) m = $3
+        }
+        END { print n + 0, m + 0 }' "$@"
+}
+
 bench_scenario() {
-    local tr listen uri i res t0 t1 faults coinc fails probe gaps cpu
+    local tr listen uri i res t0 t1 faults coinc fails probe gaps longest cpu
     for i in $(seq $RATE); do echo "0.1 0 0 0 0 0 0"; done >"$tmp/1s.rec"
     for tr in udp pty; do
         [ $tr = udp ] && listen=udp://127.0.0.1:0 || listen=pty
@@ -449,25 +465,31 @@ bench_scenario() {
             probe+=($!)
             pids+=($!)
         done
+        if [ $tr = pty ]; then # and one for the pty's own way through the kernel
+            : >"$tmp/probe$tr.pty"
+            "$B/stall_probe" $PROBE_PRIO 2000 "$tmp/probe$tr.pty" pty 2>/dev/null &
+            probe+=($!)
+            pids+=($!)
+        fi
         faults=0 coinc=0 fails=0
         for i in $(seq "$SCEN_N"); do
             t0=$(now)
             res=$(scenario_once "$uri" "$tmp/1s.rec")
             t1=$(now)
-            # probe gaps longer than the cabinet's watchdog during the run
-            gaps=$(awk -v a="$t0" -v b="$t1" -v w=$WATCHDOG_MS '$1 == "gap" && $2 >= a && $2 <= b + 0.1 && $3 > w {n++} END {print n + 0}' "$tmp/probe$tr".*)
+            read -r gaps longest < <(probe_gaps "$t0" "$t1" "$tmp/probe$tr".*)
             case $res in
             fault*) faults=$((faults + 1)); [ "$gaps" -gt 0 ] && coinc=$((coinc + 1)) ;;
             fail*) fails=$((fails + 1)) ;;
             esac
-            [ "$res" = ok ] || log "scenario $tr run $i: $res (probe gaps > ${WATCHDOG_MS} ms: $gaps)"
+            [ "$res" = ok ] || log "scenario $tr run $i: $res (probe gaps that stop the cabinet: $gaps; longest gap $longest ms)"
         done
         kill -TERM "${probe[@]}" 2>/dev/null; wait "${probe[@]}" 2>/dev/null
         sim_stop scen$tr
         local all
-        all=$(awk -v w=$WATCHDOG_MS -v k=${#probe[@]} '$1 == "gap" && $3 > w {n++} $1 == "done" && $3 + 0 > m + 0 {m = $3} END {printf "%d gaps > %d ms, longest %s ms (%d probes, one per CPU)", n, w, m, k}' "$tmp/probe$tr".*)
+        read -r gaps longest < <(probe_gaps 0 1e12 "$tmp/probe$tr".*)
+        all="$gaps gaps that stop the cabinet, longest $longest ms (${#probe[@]} probes: one per CPU at FIFO $PROBE_PRIO$([ $tr = pty ] && echo ", one through a pty pair"))"
         row "scenario $tr: runs in FAULT" "$faults" "of $SCEN_N" "with a stall" "$coinc" \
-            "FAULTs coinciding with a probe gap > ${WATCHDOG_MS} ms; other failures: $fails; probe: $all, FIFO $PROBE_PRIO; session and pa10-sim at FIFO $PRIO"
+            "FAULTs coinciding with a probe gap that stops the cabinet (wake-up gap > ${WATCHDOG_MS} ms, pty delay > ${WATCHDOG_MS} ms less a period); other failures: $fails; probes: $all; session and pa10-sim at FIFO $PRIO"
     done
 }
 

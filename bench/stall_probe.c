@@ -1,12 +1,19 @@
 /* SPDX-License-Identifier: BSD-2-Clause */
 /*
- * Benchmark helper: a stall probe. Runs beside a pa10ctl scenario at the
- * same scheduling policy and priority, sleeps 1 ms in a loop and records
- * every gap between two wake-ups longer than a threshold, so that a run that
- * ended in FAULT can be matched with a platform stall seen by a program that
- * does nothing but wake up.
+ * Benchmark helper: a stall probe. Runs beside a pa10ctl scenario (one per
+ * CPU, at a real-time priority above the scenario's programs), sleeps 1 ms
+ * in a loop and records every gap between two wake-ups longer than a
+ * threshold, so that a run that ended in FAULT can be matched with a
+ * platform stall seen by a program that does nothing but wake up.
  *
- *   stall_probe PRIORITY THRESHOLD_US OUT
+ *   stall_probe PRIORITY THRESHOLD_US OUT [pty]
+ *
+ * With `pty` the probe measures instead what a serial link over a
+ * pseudo-terminal depends on: every 1 ms it writes one byte into a pty
+ * pair of its own (raw mode) and waits for it on the other side; the time
+ * from the write to the byte's arrival is its "gap" (the kernel hands pty
+ * bytes over through a work queue at normal priority, which no priority
+ * of a program can speed up).
  *
  * PRIORITY: SCHED_FIFO priority (0 keeps normal scheduling; a refused
  * priority is reported on standard error and the probe runs anyway).
@@ -27,7 +34,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <poll.h>
+#include <stdbool.h>
 #include <sys/mman.h>
+#include <termios.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -46,11 +56,46 @@ static long long ns_of(clockid_t c)
     return (long long)ts.tv_sec * 1000000000LL + ts.tv_nsec;
 }
 
+/* A raw pty pair: *m the master, *sl the slave. 0, or -1 with errno. */
+static int pty_pair(int *m, int *sl)
+{
+    *m = posix_openpt(O_RDWR | O_NOCTTY);
+    if (*m < 0 || grantpt(*m) != 0 || unlockpt(*m) != 0)
+        return -1;
+    *sl = open(ptsname(*m), O_RDWR | O_NOCTTY);
+    if (*sl < 0)
+        return -1;
+    struct termios t;
+    if (tcgetattr(*sl, &t) != 0)
+        return -1;
+    cfmakeraw(&t);
+    return tcsetattr(*sl, TCSANOW, &t);
+}
+
+/* One byte through the pair: the time from its write to its arrival, ns (-1 on error). */
+static long long pty_trip(int m, int sl)
+{
+    char c = 'x';
+    long long t0 = ns_of(CLOCK_MONOTONIC);
+    if (write(m, &c, 1) != 1)
+        return -1;
+    struct pollfd p = {.fd = sl, .events = POLLIN};
+    if (poll(&p, 1, 1000) != 1 || read(sl, &c, 1) != 1)
+        return -1;
+    return ns_of(CLOCK_MONOTONIC) - t0;
+}
+
 int main(int argc, char **argv)
 {
-    if (argc != 4) {
-        fprintf(stderr, "usage: stall_probe PRIORITY THRESHOLD_US OUT\n");
+    if (argc != 4 && !(argc == 5 && strcmp(argv[4], "pty") == 0)) {
+        fprintf(stderr, "usage: stall_probe PRIORITY THRESHOLD_US OUT [pty]\n");
         return 2;
+    }
+    bool pty = argc == 5;
+    int m = -1, sl = -1;
+    if (pty && pty_pair(&m, &sl) != 0) {
+        fprintf(stderr, "stall_probe: pty: %s\n", strerror(errno));
+        return 1;
     }
     int prio = atoi(argv[1]);
     long long threshold = atoll(argv[2]) * 1000LL;
@@ -80,6 +125,14 @@ int main(int argc, char **argv)
         clock_nanosleep(CLOCK_MONOTONIC, 0, &ms, NULL);
         long long now = ns_of(CLOCK_MONOTONIC), gap = now - prev;
         prev = now;
+        if (pty) {
+            gap = pty_trip(m, sl);
+            if (gap < 0) {
+                fprintf(stderr, "stall_probe: pty: %s\n", strerror(errno));
+                break;
+            }
+            prev = ns_of(CLOCK_MONOTONIC);
+        }
         loops++;
         if (gap > max_gap)
             max_gap = gap;
