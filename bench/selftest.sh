@@ -5,6 +5,7 @@
 #   - the allocation shim counts where it is loaded, writes nothing where it
 #     is not, and reports probe=0 in a process whose malloc is not its own
 #     (a small program built here with cc);
+#   - the stall probe logs its gaps and its end, in both of its modes;
 #   - bench/analyze.py gives the known answers on synthetic traces: stream
 #     latency by the record codes, lateness and stalls on the cycle grid,
 #     cyclictest's verbose output.
@@ -52,6 +53,25 @@ case $(cat "$tmp"/a3/*.alloc 2>/dev/null) in
 *probe=0*) ok ;;
 *) bad "shim in a process with its own malloc: probe=0 expected" ;;
 esac
+
+# ---- the stall probe: both modes log and end as documented (threshold 0:
+# every wake-up, every byte through the pty, is a "gap"), and an unknown
+# mode is refused
+for mode in "" pty; do
+    "$B/stall_probe" 0 0 "$tmp/probe$mode" $mode 2>"$tmp/probe.err" &
+    pp=$!
+    sleep 0.3
+    kill -TERM $pp; wait $pp
+    expect "stall_probe ${mode:-sleep}: exit 0 on SIGTERM" $? 0
+    n=$(grep -c '^gap ' "$tmp/probe$mode")
+    if [ "$n" -ge 10 ] && grep -q '^start ' "$tmp/probe$mode" && grep -q '^done [1-9]' "$tmp/probe$mode"; then
+        ok
+    else
+        bad "stall_probe ${mode:-sleep}: start, >= 10 gaps and done expected (gaps: $n; $(head -c 200 "$tmp/probe.err"))"
+    fi
+done
+"$B/stall_probe" 0 0 "$tmp/probex" nosuchmode 2>/dev/null
+expect "stall_probe with an unknown mode: usage error" $? 2
 
 # ---- analyze.py on synthetic data
 python3 - "$tmp" <<'EOF'
