@@ -433,13 +433,30 @@ int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
 /* Fold n bytes (whole words) into four lanes of 64-bit sums, word k into
  * lane k % 4: any one corrupted word changes its lane, as do most changes
  * of several. */
-static void fold(uint64_t s[4], const void *data, size_t n)
+static inline void fold(uint64_t s[4], const void *data, size_t n)
 {
     /* The lanes in locals (stores through `s` could alias the data) and
-     * counted loops: compilers keep the sums in registers, or vectors. */
+     * counted loops: compilers keep the sums in registers, or vectors.
+     * The main loop takes 64 bytes, two words a lane, so that it runs
+     * half as often (this fold runs every cycle, over 560 bytes). */
     const unsigned char *b = data;
     uint64_t a0 = s[0], a1 = s[1], a2 = s[2], a3 = s[3];
-    for (size_t m = n / 32; m != 0; m--, b += 32) {
+    for (size_t m = n / 64; m != 0; m--, b += 64) {
+        uint64_t w0, w1, w2, w3, w4, w5, w6, w7;
+        memcpy(&w0, b, 8);
+        memcpy(&w1, b + 8, 8);
+        memcpy(&w2, b + 16, 8);
+        memcpy(&w3, b + 24, 8);
+        memcpy(&w4, b + 32, 8);
+        memcpy(&w5, b + 40, 8);
+        memcpy(&w6, b + 48, 8);
+        memcpy(&w7, b + 56, 8);
+        a0 += w0 + w4;
+        a1 += w1 + w5;
+        a2 += w2 + w6;
+        a3 += w3 + w7;
+    }
+    if (n % 64 >= 32) {
         uint64_t w0, w1, w2, w3;
         memcpy(&w0, b, 8);
         memcpy(&w1, b + 8, 8);
@@ -449,6 +466,7 @@ static void fold(uint64_t s[4], const void *data, size_t n)
         a1 += w1;
         a2 += w2;
         a3 += w3;
+        b += 32;
     }
     for (size_t m = (n % 32) / 8; m != 0; m--, b += 8) {
         uint64_t w;
