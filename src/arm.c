@@ -5,6 +5,10 @@
  * only through its ops table and keeps time only through a pa10_clock_t.
  * docs/api.md and docs/architecture.md describe the contract implemented
  * here.
+ *
+ * The per-axis loops of one C exchange carry `#pragma GCC unroll 7` (GCC
+ * and Clang): they run every cycle, and unrolled each axis has its own
+ * constant offsets and no loop counter.
  */
 #include <pa10/pa10.h>
 
@@ -470,6 +474,7 @@ static bool supervise(pa10_t *a, const pa10_reply_c_t *r, bool servo_expected, u
 static unsigned store_feedback(pa10_t *a, const pa10_reply_c_t *r)
 {
     unsigned any = 0;
+#pragma GCC unroll 7
     for (int i = 0; i < PA10_AXES; i++) {
         const double angle = (double)r->axis[i].angle * ANGLE_PER_COUNT; /* counts_to_angle */
         a->fb.angle[i] = angle;
@@ -507,6 +512,7 @@ static int control_exchange(pa10_t *a, uint16_t word, const double want[PA10_AXE
     int16_t counts[PA10_AXES];
     const bool moving = (word & PA10_CW_SERVO) && !(word & PA10_CW_BRAKE);
     double prev[PA10_AXES];
+#pragma GCC unroll 7
     for (int i = 0; i < PA10_AXES; i++)
         prev[i] = (double)a->cmd[i] / SPEED_COUNTS; /* exactly what was sent (counts_to_speed) */
     /* While replies are missing the setpoint is zero: the arm decelerates
@@ -530,6 +536,7 @@ static int control_exchange(pa10_t *a, uint16_t word, const double want[PA10_AXE
     memset(&c, 0, sizeof c);
     c.seq = a->seq;
     c.trailer = a->opt.trailer_word;
+#pragma GCC unroll 7
     for (int i = 0; i < PA10_AXES; i++) {
         if (!used(a, i))
             continue; /* unused slot stays all zero */

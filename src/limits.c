@@ -8,6 +8,10 @@
  * safety mechanism each; tests/it_mutation.sh deletes what lies between
  * them in a copy of the tree and requires a test to fail. They are comments
  * only: the product has no switch that turns a mechanism off.
+ *
+ * The per-axis loops of the cycle's path carry `#pragma GCC unroll 7` (GCC
+ * and Clang): they run every cycle, and unrolled each axis has its own
+ * constant offsets and no loop counter.
  */
 #include <pa10/error.h>
 #include <pa10/limits.h>
@@ -167,6 +171,7 @@ static int stage_nonfinite(const double setpoint[PA10_AXES], pa10_limit_counters
     /* x - x is 0 for a finite sum and NaN when any term is NaN or
      * infinite (or the sum overflows): only then are the axes looked at. */
     double sum = 0.0;
+#pragma GCC unroll 7
     for (unsigned i = 0; i < PA10_AXES; i++)
         sum += setpoint[i];
     for (unsigned i = 0; !(sum - sum == 0.0) && i < PA10_AXES; i++) {
@@ -395,6 +400,8 @@ static int run_stages(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
                       pa10_limit_counters_t *cnt)
 {
     const int rc = stage_nonfinite(setpoint, cnt);
+    /* unrolled: seven axes every cycle, each with its own constant offsets */
+#pragma GCC unroll 7
     for (unsigned i = 0; i < PA10_AXES; i++) {
         const pa10_joint_t *j = &t->joint[i];
         /* MUTATION-POINT: unused-slot */
@@ -535,6 +542,7 @@ int pa10_limit_check_guarded(pa10_limit_guard_t *g, const pa10_joint_table_t *t,
      * (or the sum overflows: then each axis is looked at) */
     double sum = 0.0;
     bool ordered = true;
+#pragma GCC unroll 7
     for (unsigned i = 0; i < PA10_AXES; i++) {
         sum += lo[i] + hi[i] + prev[i];
         ordered &= !(lo[i] > hi[i]);

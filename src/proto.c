@@ -7,6 +7,10 @@
  * Invariants (docs/security.md): a decoder reads only buf[0 .. len-1], an
  * encoder writes only buf[0 .. cap-1], and every input either decodes or
  * yields one negative pa10_err.
+ *
+ * The loops over the seven axis slots carry `#pragma GCC unroll 7` (GCC
+ * and Clang): the C command and its reply are coded every cycle, on both
+ * ends of the link, and unrolled each slot has its own constant offsets.
  */
 #include <pa10/proto.h>
 
@@ -90,6 +94,7 @@ int pa10_encode_c(uint8_t *buf, size_t cap, const pa10_cmd_c_t *cmd)
         return PA10_ENOSPC;
     buf[OFF_SEQ] = cmd->seq;
     buf[OFF_CMD] = (uint8_t)PA10_CMD_CONTROL;
+#pragma GCC unroll 7
     for (size_t i = 0; i < PA10_AXES; i++) {
         uint8_t *p = buf + OFF_DATA + C_SLOT * i;
         put16(p, cmd->axis[i].word);
@@ -148,6 +153,7 @@ int pa10_decode_c_reply(const uint8_t *buf, size_t len, uint8_t expect_seq,
 
     memset(out, 0, sizeof *out);
     out->seq = buf[OFF_SEQ];
+#pragma GCC unroll 7
     for (size_t i = 0; i < PA10_AXES; i++) {
         const uint8_t *p = buf + OFF_DATA + R_SLOT * i;
         out->axis[i].status = get16(p);
@@ -221,7 +227,8 @@ int pa10_decode_cmd(const uint8_t *buf, size_t len, pa10_cmd_t *out)
         out->axis = get16(buf + OFF_DATA);
     } else if (cmd == PA10_CMD_CONTROL) {
         out->c.seq = buf[OFF_SEQ];
-        for (size_t i = 0; i < PA10_AXES; i++) {
+    #pragma GCC unroll 7
+    for (size_t i = 0; i < PA10_AXES; i++) {
             const uint8_t *p = buf + OFF_DATA + C_SLOT * i;
             out->c.axis[i].word = get16(p);
             out->c.axis[i].torque = s16(get16(p + 2));
@@ -241,6 +248,7 @@ int pa10_encode_c_reply(uint8_t *buf, size_t cap, const pa10_reply_c_t *r)
         return PA10_ENOSPC;
     buf[OFF_SEQ] = r->seq;
     buf[OFF_CMD] = (uint8_t)PA10_CMD_CONTROL;
+#pragma GCC unroll 7
     for (size_t i = 0; i < PA10_AXES; i++) {
         uint8_t *p = buf + OFF_DATA + R_SLOT * i;
         put16(p, r->axis[i].status);
