@@ -151,7 +151,8 @@ int pa10_decode_c_reply(const uint8_t *buf, size_t len, uint8_t expect_seq,
     if (buf[OFF_SEQ] != expect_seq)
         return PA10_ESEQ;
 
-    memset(out, 0, sizeof *out);
+    /* Every field is written (no memset of the whole struct: this runs
+     * every cycle); the inputs are 0 in the 74-byte form. */
     out->seq = buf[OFF_SEQ];
 #pragma GCC unroll 7
     for (size_t i = 0; i < PA10_AXES; i++) {
@@ -162,8 +163,10 @@ int pa10_decode_c_reply(const uint8_t *buf, size_t len, uint8_t expect_seq,
         out->axis[i].torque = s16(get16(p + 8));
     }
     out->cpu_status = get16(buf + R_CPU_STATUS);
-    if (len == PA10_LEN_C_REPLY_EXT) {
-        out->has_inputs = true;
+    out->has_inputs = len == PA10_LEN_C_REPLY_EXT;
+    out->din = 0;
+    memset(out->ain, 0, sizeof out->ain);
+    if (out->has_inputs) {
         out->din = get16(buf + R_DIN);
         for (size_t k = 0; k < 4; k++)
             out->ain[k] = get16(buf + R_AIN + 2 * k);
