@@ -8,6 +8,10 @@
  * safety mechanism each; tests/it_mutation.sh deletes what lies between
  * them in a copy of the tree and requires a test to fail. They are comments
  * only: the product has no switch that turns a mechanism off.
+ *
+ * The per-axis loops of the cycle's path carry `#pragma GCC unroll 7` (GCC
+ * and Clang): they run every cycle, and unrolled each axis has its own
+ * constant offsets and no loop counter.
  */
 #include <pa10/error.h>
 #include <pa10/limits.h>
@@ -167,6 +171,7 @@ static int stage_nonfinite(const double setpoint[PA10_AXES], pa10_limit_counters
     /* x - x is 0 for a finite sum and NaN when any term is NaN or
      * infinite (or the sum overflows): only then are the axes looked at. */
     double sum = 0.0;
+#pragma GCC unroll 7
     for (unsigned i = 0; i < PA10_AXES; i++)
         sum += setpoint[i];
     for (unsigned i = 0; !(sum - sum == 0.0) && i < PA10_AXES; i++) {
@@ -395,6 +400,8 @@ static int run_stages(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
                       pa10_limit_counters_t *cnt)
 {
     const int rc = stage_nonfinite(setpoint, cnt);
+    /* unrolled: seven axes every cycle, each with its own constant offsets */
+#pragma GCC unroll 7
     for (unsigned i = 0; i < PA10_AXES; i++) {
         const pa10_joint_t *j = &t->joint[i];
         /* MUTATION-POINT: unused-slot */
@@ -433,13 +440,30 @@ int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
 /* Fold n bytes (whole words) into four lanes of 64-bit sums, word k into
  * lane k % 4: any one corrupted word changes its lane, as do most changes
  * of several. */
-static void fold(uint64_t s[4], const void *data, size_t n)
+static inline void fold(uint64_t s[4], const void *data, size_t n)
 {
     /* The lanes in locals (stores through `s` could alias the data) and
-     * counted loops: compilers keep the sums in registers, or vectors. */
+     * counted loops: compilers keep the sums in registers, or vectors.
+     * The main loop takes 64 bytes, two words a lane, so that it runs
+     * half as often (this fold runs every cycle, over 560 bytes). */
     const unsigned char *b = data;
     uint64_t a0 = s[0], a1 = s[1], a2 = s[2], a3 = s[3];
-    for (size_t m = n / 32; m != 0; m--, b += 32) {
+    for (size_t m = n / 64; m != 0; m--, b += 64) {
+        uint64_t w0, w1, w2, w3, w4, w5, w6, w7;
+        memcpy(&w0, b, 8);
+        memcpy(&w1, b + 8, 8);
+        memcpy(&w2, b + 16, 8);
+        memcpy(&w3, b + 24, 8);
+        memcpy(&w4, b + 32, 8);
+        memcpy(&w5, b + 40, 8);
+        memcpy(&w6, b + 48, 8);
+        memcpy(&w7, b + 56, 8);
+        a0 += w0 + w4;
+        a1 += w1 + w5;
+        a2 += w2 + w6;
+        a3 += w3 + w7;
+    }
+    if (n % 64 >= 32) {
         uint64_t w0, w1, w2, w3;
         memcpy(&w0, b, 8);
         memcpy(&w1, b + 8, 8);
@@ -449,6 +473,7 @@ static void fold(uint64_t s[4], const void *data, size_t n)
         a1 += w1;
         a2 += w2;
         a3 += w3;
+        b += 32;
     }
     for (size_t m = (n % 32) / 8; m != 0; m--, b += 8) {
         uint64_t w;
@@ -517,6 +542,7 @@ int pa10_limit_check_guarded(pa10_limit_guard_t *g, const pa10_joint_table_t *t,
      * (or the sum overflows: then each axis is looked at) */
     double sum = 0.0;
     bool ordered = true;
+#pragma GCC unroll 7
     for (unsigned i = 0; i < PA10_AXES; i++) {
         sum += lo[i] + hi[i] + prev[i];
         ordered &= !(lo[i] > hi[i]);
