@@ -184,8 +184,8 @@ static void window_push(pa10_t *a, bool ok)
     } else {
         *w &= ~bit;
     }
-    a->window_pos = (pos + 1) % 100;
-    a->link.success_rate = (double)a->window_good / (double)a->window_len;
+    a->window_pos = pos + 1 < 100 ? pos + 1 : 0;
+    /* link.success_rate is computed when it is read (pa10_get_link_stats) */
 }
 
 /* ---- entering FAULT -------------------------------------------------------- */
@@ -318,7 +318,7 @@ static int exchange(pa10_t *a, const uint8_t *out, size_t n, pa10_reply_c_t *rep
         return rc;
     }
 
-    uint64_t deadline = t_send + (uint64_t)((double)a->period_ns * a->opt.reply_deadline);
+    uint64_t deadline = t_send + a->reply_ns;
     for (;;) {
         uint8_t buf[PA10_LEN_MAX + 3];
         int r = a->ops->recv(a->tstate, buf, sizeof buf, deadline);
@@ -1551,6 +1551,7 @@ int pa10_get_link_stats(const pa10_t *a, pa10_link_stats_t *st)
     if (!valid(a) || !st)
         return PA10_EINVAL;
     *st = a->link;
+    st->success_rate = a->window_len ? (double)a->window_good / (double)a->window_len : 0.0;
     return PA10_OK;
 }
 
@@ -1718,6 +1719,7 @@ int pa10_attach_checked(pa10_t *a, const pa10_transport_ops_t *ops, void *state,
     a->period_ns = to_ns(1.0 / o.rate);
     if (a->period_ns == 0)
         a->period_ns = 1;
+    a->reply_ns = (uint64_t)((double)a->period_ns * a->opt.reply_deadline);
     set_state(a, PA10_STATE_OPEN);
     a->flag = 0;
     a->fault.axis = -1;

@@ -326,8 +326,10 @@ static long stage_counts(const pa10_joint_t *j, const pa10_limit_params_t *p, un
 {
     const double dv = j->max_accel * p->period;
     const double per = (double)PA10_SPEED_COUNTS_PER_RAD_S;
-    /* positive: truncation is floor */
-    const long cmax = (long)(j->max_speed * per + 1e-9);
+    /* The most counts: cmax = floor(xmax) (xmax > 0: truncation is floor).
+     * For a whole c, c > cmax exactly when c > xmax: compared as doubles,
+     * the truncation is only needed when it clamps. */
+    const double xmax = j->max_speed * per + 1e-9;
     long c = round_half_away(v * per);
     /* Rounding must not step further from last cycle's command than
      * stage 3 allows (a count at most; only where stage 3 bounded v). */
@@ -344,11 +346,11 @@ static long stage_counts(const pa10_joint_t *j, const pa10_limit_params_t *p, un
     }
     /* END MUTATION-POINT */
     /* MUTATION-POINT: count-max */
-    if (c > cmax) {
-        c = cmax;
+    if ((double)c > xmax) {
+        c = (long)xmax;
         count(cnt, i, PA10_CLAMP_COUNT);
-    } else if (c < -cmax) {
-        c = -cmax;
+    } else if ((double)c < -xmax) {
+        c = -(long)xmax;
         count(cnt, i, PA10_CLAMP_COUNT);
     }
     /* END MUTATION-POINT */
