@@ -194,15 +194,20 @@ static uint16_t axis_status(const pa10_sim_t *s, unsigned i)
     return used(s, i) ? used_axis_status(s, i) : 0;
 }
 
-static uint16_t cpu_status(const pa10_sim_t *s)
+/* The comm-CPU status word, given whether any used axis has its servo on
+ * (the 100 V supply): reply_c knows that from its own pass over the axes. */
+static inline uint16_t cpu_status_with(const pa10_sim_t *s, bool servo_on)
 {
-    unsigned w = 0;
+    unsigned w = servo_on ? PA10_CPU_100V_ON : 0u;
     for (unsigned k = 0; k < SIM_SWITCHES; k++)
         if (s->sw[k])
             w |= switch_map[k].cpu_bit;
-    if (any_servo_on(s))
-        w |= PA10_CPU_100V_ON;
     return PA10_WITH_ALARM(w, s->cpu_alarm);
+}
+
+static uint16_t cpu_status(const pa10_sim_t *s)
+{
+    return cpu_status_with(s, any_servo_on(s));
 }
 
 static bool deadman_monitored(const pa10_sim_t *s)
@@ -642,6 +647,7 @@ PA10_API int pa10_sim_advance(pa10_sim_t *s, double dt)
 
 static void apply_c(pa10_sim_t *s, const pa10_cmd_c_t *c)
 {
+    const bool control = s->mode == PA10_SIM_CONTROL; /* unchanged in the loop */
     s->trailer = c->trailer;
     for (unsigned i = 0; i < PA10_AXES; i++) {
         pa10_sim_joint_t *j = &s->j[i];
@@ -650,7 +656,7 @@ static void apply_c(pa10_sim_t *s, const pa10_cmd_c_t *c)
         j->cmd_word = c->axis[i].word;
         j->cmd_speed = c->axis[i].speed;
         j->cmd_torque = c->axis[i].torque;
-        if (s->mode != PA10_SIM_CONTROL)
+        if (!control)
             continue; /* recorded, changes nothing */
         j->act_word = j->cmd_word;
         j->act_speed = j->cmd_speed;
@@ -659,7 +665,7 @@ static void apply_c(pa10_sim_t *s, const pa10_cmd_c_t *c)
         j->drop_servo = false;
         j->brake_cmd = (j->act_word & PA10_CW_BRAKE) != 0;
     }
-    if (s->mode != PA10_SIM_CONTROL)
+    if (!control)
         return;
     s->since_command = 0.0;
     if (switch_cause(s, PA10_SW_DEADMAN))
@@ -727,13 +733,17 @@ static int reply_c(pa10_sim_t *s, uint8_t seq, uint8_t *reply, size_t cap)
     size_t need = s->p.extended_reply ? PA10_LEN_C_REPLY_EXT : PA10_LEN_C_REPLY;
     if (cap < need)
         return PA10_ENOSPC;
+    /* Every field the codec reads is set below (no memset of the whole). */
     pa10_reply_c_t r;
-    memset(&r, 0, sizeof r);
     r.seq = seq;
+    bool servo_on = false; /* any used axis's servo on, for cpu_status_with */
     for (unsigned i = 0; i < PA10_AXES; i++) {
-        if (!used(s, i))
-            continue; /* zero in every field */
+        if (!used(s, i)) {
+            r.axis[i] = (pa10_axis_reply_t){0}; /* zero in every field */
+            continue;
+        }
         const pa10_sim_joint_t *j = &s->j[i];
+        servo_on |= j->servo_on;
         r.axis[i].status = used_axis_status(s, i);
         /* as pa10_angle_to_counts and pa10_speed_to_counts, inline */
         r.axis[i].angle = sim_round(j->angle * ((double)PA10_ANGLE_COUNTS_PER_REV / (2.0 * PI)),
@@ -742,8 +752,10 @@ static int reply_c(pa10_sim_t *s, uint8_t seq, uint8_t *reply, size_t cap)
                                              (double)PA10_COUNT16_MAX);
         r.axis[i].torque = reply_torque(s, i);
     }
-    r.cpu_status = cpu_status(s);
+    r.cpu_status = cpu_status_with(s, servo_on);
     r.has_inputs = s->p.extended_reply;
+    r.din = 0; /* the model has no inputs */
+    memset(r.ain, 0, sizeof r.ain);
     return pa10_encode_c_reply(reply, cap, &r);
 }
 
