@@ -10,6 +10,8 @@
  */
 #include <pa10/sim.h>
 
+#include "sim_internal.h"
+
 #include <math.h>
 #include <stdbool.h>
 #include <stddef.h>
@@ -19,6 +21,14 @@
 /* Tolerance for comparing accumulated sub-step times with a threshold, so
  * that twenty steps of 0.5 ms count as 10 ms. */
 #define SIM_TEPS 1e-9
+/* The cycle's path in one function, whatever the compiler would choose. */
+#if defined(__GNUC__)
+#define SIM_ALWAYS_INLINE __attribute__((always_inline))
+#else
+#define SIM_ALWAYS_INLINE
+#endif
+/* advance_steady's relative margin for rounding on its bounds */
+#define STEADY_MARGIN (1.0 + 1e-9)
 
 /* Largest number of sub-steps one pa10_sim_advance() call may take. */
 #define SIM_MAX_STEPS 4.0e9
@@ -431,8 +441,7 @@ static inline double servo_speed(pa10_sim_t *s, unsigned i, double angle, double
     const double lim = s->p.joints.joint[i].servo_limit;
     const double lag = s->p.lag[i], alpha = s->step_alpha[i], dr = s->step_ramp[i];
     /* Target, cut to zero outward while at/over the servo limit. */
-    /* as pa10_counts_to_speed, without the call */
-    double target = (double)j->act_speed / (double)PA10_SPEED_COUNTS_PER_RAD_S;
+    double target = j->target; /* act_speed in rad/s (apply_c) */
     if (fabs(angle) >= lim) { /* rare: one test in range */
         if (angle >= lim && target > 0.0)
             target = 0.0;
@@ -440,7 +449,6 @@ static inline double servo_speed(pa10_sim_t *s, unsigned i, double angle, double
             target = 0.0;
     }
     const double ramp = toward(j->ramp, target, dr); /* accel * h */
-    j->target = target;
     j->ramp = ramp;
     if (lag <= 0.0)
         return ramp;
@@ -595,6 +603,11 @@ static void step_factors(pa10_sim_t *s, double h)
         s->step_alpha[i] = s->p.lag[i] > 0.0 ? 1.0 - exp(-h / s->p.lag[i]) : 1.0;
         s->step_ramp[i] = s->p.accel[i] * h;
         s->step_overvel[i] = s->p.overvel_ratio * s->p.joints.joint[i].max_speed;
+        /* advance_steady's bound: the nearer of the servo limit (target cut,
+         * clamp) and the hard stop, less its margin; -1 (never) without a lag */
+        const pa10_joint_t *jt = &s->p.joints.joint[i];
+        const double lim = jt->servo_limit < jt->mech_limit ? jt->servo_limit : jt->mech_limit;
+        s->step_lim[i] = s->p.lag[i] > 0.0 && s->step_alpha[i] <= 1.0 ? lim / STEADY_MARGIN : -1.0;
     }
     s->step_h = h;
 }
@@ -616,8 +629,94 @@ static void substep(pa10_sim_t *s, double h)
     }
 }
 
-PA10_API int pa10_sim_advance(pa10_sim_t *s, double dt)
+/*
+ * The usual advance, joint by joint. The joints of one sub-step interact
+ * only through an alarm (which stops them all) and the watchdog; when
+ * neither can happen in these n sub-steps and every used joint is in the
+ * plain speed servo, far from its limits, each joint's n sub-steps can run
+ * in a row, in registers. They are the very operations of step_joint's
+ * speed-servo case (servo_speed, then the angle) in the same order, so the
+ * results are bitwise those of substep().
+ *
+ * "Far" is proved before anything runs, from bounds: the ramp moves from
+ * its value toward the target and stays between them, the speed follows
+ * the ramp through the lag (a convex combination, 0 < alpha <= 1) and
+ * stays between its own value and the ramp's, so every speed and ramp of
+ * the n sub-steps lies in [lo, hi], the hull of speed, ramp and target
+ * now, and the angle moves by at most n * h * max(|lo|, |hi|). With a
+ * relative margin for rounding, no sub-step can then reach the servo limit
+ * or the hard stop (nor cut the target there), exceed the over-velocity
+ * speed, or see a velocity deviation over its threshold: the alarm timers
+ * stay 0. When any joint is not that far, false, with nothing changed: the
+ * caller runs the interleaved sub-steps.
+ */
+static bool advance_steady(pa10_sim_t *s, uint64_t n, double h)
 {
+    /* the clock and the watchdog first, as substep() adds them up */
+    double t = s->time, since = s->since_command;
+    const bool control = s->mode == PA10_SIM_CONTROL;
+    for (uint64_t k = 0; k < n; k++) {
+        t += h;
+        if (control) {
+            since += h;
+            if (since > s->p.watchdog + SIM_TEPS)
+                return false;
+        }
+    }
+    const double thr = s->p.veldev_threshold, span = (double)n * h;
+    /* joint by joint: proved, then run and stored; a joint that fails the
+     * proof puts back the ones before it */
+    double saved[PA10_AXES][4];
+    for (unsigned i = 0; i < PA10_AXES; i++) {
+        pa10_sim_joint_t *j = &s->j[i];
+        if (!used(s, i))
+            continue;
+        const double target = j->target, v0 = j->speed, r0 = j->ramp, a0 = j->angle;
+        double lo = v0 < r0 ? v0 : r0, hi = v0 < r0 ? r0 : v0;
+        lo = target < lo ? target : lo;
+        hi = target > hi ? target : hi;
+        const double vmax = (-lo > hi ? -lo : hi) * STEADY_MARGIN;
+        /* the timers are sums of sub-steps, never negative: both 0 when their sum is */
+        if (!in_speed_servo(j) || j->overvel_timer + j->veldev_timer != 0.0 ||
+            !(fabs(a0) + span * vmax < s->step_lim[i] && vmax <= s->step_overvel[i] &&
+              (hi - lo) * STEADY_MARGIN <= thr)) {
+            for (unsigned k = 0; k < i; k++) {
+                if (!used(s, k))
+                    continue;
+                s->j[k].angle = saved[k][0];
+                s->j[k].speed = saved[k][1];
+                s->j[k].ramp = saved[k][2];
+                s->j[k].brake_timer = saved[k][3];
+            }
+            return false;
+        }
+        saved[i][0] = a0;
+        saved[i][1] = v0;
+        saved[i][2] = r0;
+        saved[i][3] = j->brake_timer;
+        const double alpha = s->step_alpha[i], dr = s->step_ramp[i];
+        double a = a0, v = v0, r = r0;
+        for (uint64_t k = 0; k < n; k++) {
+            r = toward(r, target, dr);
+            v = v + (r - v) * alpha;
+            a = a + v * h;
+        }
+        j->angle = a;
+        j->speed = v;
+        j->ramp = r;
+        j->brake_timer = 0.0; /* the alarm timers stay 0: nothing ran them */
+    }
+    s->time = t;
+    s->since_command = since;
+    return true;
+}
+
+/* pa10_sim_advance and pa10_sim_advance_way (sim_internal.h); inlined into
+ * both, so that pa10_sim_advance pays nothing for the choice. */
+SIM_ALWAYS_INLINE static inline int advance(pa10_sim_t *s, double dt, bool steady, bool *took_steady)
+{
+    if (took_steady)
+        *took_steady = false;
     if (!s || !nonneg_finite(dt))
         return PA10_EINVAL;
     if (dt == 0.0)
@@ -638,9 +737,24 @@ PA10_API int pa10_sim_advance(pa10_sim_t *s, double dt)
     double h = dt / nd;
     if (h != s->step_h)
         step_factors(s, h);
+    if (steady && advance_steady(s, n, h)) {
+        if (took_steady)
+            *took_steady = true;
+        return 0;
+    }
     for (uint64_t k = 0; k < n; k++)
         substep(s, h);
     return 0;
+}
+
+PA10_API int pa10_sim_advance(pa10_sim_t *s, double dt)
+{
+    return advance(s, dt, true, NULL);
+}
+
+int pa10_sim_advance_way(pa10_sim_t *s, double dt, bool steady, bool *took_steady)
+{
+    return advance(s, dt, steady, took_steady);
 }
 
 /* ---- commands ------------------------------------------------------- */
@@ -653,17 +767,22 @@ static void apply_c(pa10_sim_t *s, const pa10_cmd_c_t *c)
         pa10_sim_joint_t *j = &s->j[i];
         if (!used(s, i))
             continue; /* unused slot: frozen, command ignored */
-        j->cmd_word = c->axis[i].word;
-        j->cmd_speed = c->axis[i].speed;
-        j->cmd_torque = c->axis[i].torque;
+        /* in locals: the stores below could alias the command (same types) */
+        const uint16_t word = c->axis[i].word;
+        const int16_t speed = c->axis[i].speed, torque = c->axis[i].torque;
+        j->cmd_word = word;
+        j->cmd_speed = speed;
+        j->cmd_torque = torque;
         if (!control)
             continue; /* recorded, changes nothing */
-        j->act_word = j->cmd_word;
-        j->act_speed = j->cmd_speed;
-        j->act_torque = j->cmd_torque;
-        j->servo_on = (j->act_word & PA10_CW_SERVO) != 0;
+        j->act_word = word;
+        j->act_speed = speed;
+        /* as pa10_counts_to_speed, once per command rather than per sub-step */
+        j->target = (double)speed / (double)PA10_SPEED_COUNTS_PER_RAD_S;
+        j->act_torque = torque;
+        j->servo_on = (word & PA10_CW_SERVO) != 0;
         j->drop_servo = false;
-        j->brake_cmd = (j->act_word & PA10_CW_BRAKE) != 0;
+        j->brake_cmd = (word & PA10_CW_BRAKE) != 0;
     }
     if (!control)
         return;

@@ -116,7 +116,8 @@ typedef struct pa10_sim_state {
 
 /** Internal per-axis model state (private). */
 typedef struct pa10_sim_joint {
-    double angle, speed, target;
+    double angle, speed;
+    double target;        /* act_speed in rad/s: the speed the servo is commanded to */
     double brake_timer;   /* counts toward engage/release */
     double overvel_timer, veldev_timer;
     uint16_t cmd_word;
@@ -156,6 +157,7 @@ typedef struct pa10_sim {
     double step_alpha[PA10_AXES];
     double step_ramp[PA10_AXES];
     double step_overvel[PA10_AXES];
+    double step_lim[PA10_AXES]; /* the steady advance's angle bound (src/sim.c) */
     /* Added for the cost of a call: the last dt given to pa10_sim_advance
      * (0: none yet) and the number of sub-steps it was split into. */
     double step_dt;
