@@ -508,7 +508,6 @@ static void predict(pa10_t *a, const double prev[PA10_AXES])
 static int control_exchange(pa10_t *a, uint16_t word, const double want[PA10_AXES],
                             bool servo_expected)
 {
-    double cmd[PA10_AXES];
     int16_t counts[PA10_AXES];
     const bool moving = (word & PA10_CW_SERVO) && !(word & PA10_CW_BRAKE);
     double prev[PA10_AXES];
@@ -520,15 +519,10 @@ static int control_exchange(pa10_t *a, uint16_t word, const double want[PA10_AXE
     if (a->link.consecutive_missing > 0)
         want = zero;
     int lrc = pa10_limit_check_guarded(&a->limit_guard, &a->opt.joints, &a->opt.limits, prev,
-                                       a->est_lo, a->est_hi, moving ? want : zero, cmd, counts,
+                                       a->est_lo, a->est_hi, moving ? want : zero, NULL, counts,
                                        &a->clamps);
-    if (lrc == PA10_EINVAL) {
-        memset(cmd, 0, sizeof cmd);
-        memset(counts, 0, sizeof counts);
-    }
-    if (!moving) {
-        /* servo held by brake or off: the speed command is 0 */
-        memset(cmd, 0, sizeof cmd);
+    if (lrc == PA10_EINVAL || !moving) {
+        /* refused, or the servo held by brake or off: the speed command is 0 */
         memset(counts, 0, sizeof counts);
     }
 
@@ -624,7 +618,9 @@ static bool setpoint_fresh(pa10_t *a)
 {
     if (!a->sp_valid)
         return false;
-    if (now(a) - a->sp_time > to_ns(a->opt.setpoint_timeout)) {
+    /* older than the timeout at this cycle's start (pace); a setpoint given
+     * in the wake callback is younger than that start, never stale */
+    if (a->fb.time_ns > a->sp_time + a->sp_timeout_ns) {
         a->sp_valid = false; /* stale: never applied again */
         return false;
     }
@@ -1720,6 +1716,7 @@ int pa10_attach_checked(pa10_t *a, const pa10_transport_ops_t *ops, void *state,
     if (a->period_ns == 0)
         a->period_ns = 1;
     a->reply_ns = (uint64_t)((double)a->period_ns * a->opt.reply_deadline);
+    a->sp_timeout_ns = to_ns(a->opt.setpoint_timeout);
     set_state(a, PA10_STATE_OPEN);
     a->flag = 0;
     a->fault.axis = -1;

@@ -409,7 +409,8 @@ static int run_stages(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
         /* MUTATION-POINT: unused-slot */
         if (!j->used) {
             /* An unused slot is frozen: always 0, whatever was asked. */
-            cmd[i] = 0.0;
+            if (cmd != NULL)
+                cmd[i] = 0.0;
             counts[i] = 0;
             continue;
         }
@@ -417,7 +418,8 @@ static int run_stages(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
         const double v = rc == PA10_OK ? setpoint[i] : 0.0;
         const long c = check_axis(j, p, i, prev[i], lo[i], hi[i], v, free[i], cnt);
         counts[i] = (int16_t)c;
-        cmd[i] = (double)c / (double)PA10_SPEED_COUNTS_PER_RAD_S;
+        if (cmd != NULL) /* the guarded path's caller may want the counts only */
+            cmd[i] = (double)c / (double)PA10_SPEED_COUNTS_PER_RAD_S;
     }
     return rc;
 }
@@ -527,7 +529,7 @@ int pa10_limit_check_guarded(pa10_limit_guard_t *g, const pa10_joint_table_t *t,
                              int16_t counts[PA10_AXES], pa10_limit_counters_t *cnt)
 {
     if (g == NULL || t == NULL || p == NULL || prev == NULL || lo == NULL || hi == NULL ||
-        setpoint == NULL || cmd == NULL || counts == NULL) {
+        setpoint == NULL || counts == NULL) {
         zero_out(cmd, counts);
         return PA10_EINVAL;
     }

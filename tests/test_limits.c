@@ -825,11 +825,18 @@ static void test_guarded_same_results(void **state)
         int ra = cycle(&a);
         int rb = pa10_limit_check_guarded(&g, &b.t, &b.p, b.prev, b.angle, b.angle, b.sp, b.cmd,
                                           b.counts, &b.cnt);
-        memcpy(b.prev, b.cmd, sizeof b.prev);
         assert_int_equal(ra, rb);
         assert_memory_equal(a.counts, b.counts, sizeof a.counts);
         assert_memory_equal(a.cmd, b.cmd, sizeof a.cmd);
         assert_memory_equal(&a.cnt, &b.cnt, sizeof a.cnt);
+        /* without cmd (the cycle wants the counts only): the same counts */
+        int16_t counts[PA10_AXES];
+        pa10_limit_counters_t cnt = {0};
+        assert_int_equal(pa10_limit_check_guarded(&g, &b.t, &b.p, b.prev, b.angle, b.angle, b.sp,
+                                                  NULL, counts, &cnt),
+                         rb);
+        assert_memory_equal(counts, b.counts, sizeof counts);
+        memcpy(b.prev, b.cmd, sizeof b.prev);
     }
 }
 

@@ -148,7 +148,8 @@ PA10_API int pa10_limit_prepare(pa10_limit_guard_t *g, const pa10_joint_table_t 
  * validated again unless their checksum differs from `g`'s stamp (changed
  * or corrupted): then they are, and `g` is stamped anew. Same results as
  * pa10_limit_check otherwise; PA10_EINVAL also for lo > hi or non-finite
- * bounds (cmd/counts are then zero).
+ * bounds (cmd/counts are then zero). `cmd` may be NULL when only the
+ * counts are wanted.
  */
 PA10_API int pa10_limit_check_guarded(pa10_limit_guard_t *g, const pa10_joint_table_t *t,
                                       const pa10_limit_params_t *p,

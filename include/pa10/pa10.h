@@ -239,7 +239,8 @@ typedef struct pa10 {
     const pa10_transport_ops_t *ops;
     void *tstate;
     pa10_clock_t clock;
-    uint64_t period_ns, reply_ns, next_deadline, last_start; /* reply_ns: the reply deadline */
+    /* reply_ns: the reply deadline; sp_timeout_ns: opt.setpoint_timeout */
+    uint64_t period_ns, reply_ns, sp_timeout_ns, next_deadline, last_start;
     uint8_t seq;
     uint8_t missed_seq[4];
     unsigned missed_count;
