@@ -12,6 +12,8 @@
  */
 #include <pa10/pa10.h>
 
+#include "units.h"
+
 #include <math.h>
 #include <stddef.h>
 #include <string.h>
@@ -46,11 +48,6 @@ enum phase {
 #define SETTLE_MAX 0.25   /* s */
 
 static const double zero[PA10_AXES]; /* a velocity vector of zeros */
-
-/* The factors of pa10_counts_to_angle and pa10_counts_to_speed, for the
- * cycle's loops to convert without a call per axis (the same values). */
-#define ANGLE_PER_COUNT (2.0 * 3.14159265358979323846 / (double)PA10_ANGLE_COUNTS_PER_REV)
-#define SPEED_COUNTS ((double)PA10_SPEED_COUNTS_PER_RAD_S)
 
 /* The transport storage is cast to each driver's state struct. */
 _Static_assert(_Alignof(pa10_t) >= _Alignof(max_align_t), "the handle is aligned for any type");
@@ -476,7 +473,7 @@ static unsigned store_feedback(pa10_t *a, const pa10_reply_c_t *r)
     unsigned any = 0;
 #pragma GCC unroll 7
     for (int i = 0; i < PA10_AXES; i++) {
-        const double angle = (double)r->axis[i].angle * ANGLE_PER_COUNT; /* counts_to_angle */
+        const double angle = units_counts_to_angle(r->axis[i].angle);
         a->fb.angle[i] = angle;
         a->est_lo[i] = angle; /* measured: no spread */
         a->est_hi[i] = angle;
@@ -513,7 +510,7 @@ static int control_exchange(pa10_t *a, uint16_t word, const double want[PA10_AXE
     double prev[PA10_AXES];
 #pragma GCC unroll 7
     for (int i = 0; i < PA10_AXES; i++)
-        prev[i] = (double)a->cmd[i] / SPEED_COUNTS; /* exactly what was sent (counts_to_speed) */
+        prev[i] = units_counts_to_speed(a->cmd[i]); /* exactly what was sent */
     /* While replies are missing the setpoint is zero: the arm decelerates
      * at each axis's maximum and never accelerates on predicted angles. */
     if (a->link.consecutive_missing > 0)

@@ -16,6 +16,8 @@
 #include <pa10/error.h>
 #include <pa10/limits.h>
 
+#include "units.h"
+
 #include <math.h>
 #include <stdbool.h>
 #include <stddef.h>
@@ -306,19 +308,6 @@ static double stage_brake(const pa10_joint_t *j, const pa10_limit_params_t *p, u
     return v;
 }
 
-/* lround() without the library call: |x| is at most a few 10^4 here, so
- * truncation and the fraction are exact. */
-static long round_half_away(double x)
-{
-    long t = (long)x;
-    const double f = x - (double)t;
-    if (f >= 0.5)
-        t++;
-    else if (f <= -0.5)
-        t--;
-    return t;
-}
-
 /* Stage 5: speed counts, rounded to nearest, never above the axis maximum:
  * 2π rad/s is 31415.93 counts and goes out as 31415. */
 static long stage_counts(const pa10_joint_t *j, const pa10_limit_params_t *p, unsigned i,
@@ -330,7 +319,7 @@ static long stage_counts(const pa10_joint_t *j, const pa10_limit_params_t *p, un
      * For a whole c, c > cmax exactly when c > xmax: compared as doubles,
      * the truncation is only needed when it clamps. */
     const double xmax = j->max_speed * per + 1e-9;
-    long c = round_half_away(v * per);
+    long c = units_round(v * per); /* |v * per| is a few 10^4 */
     /* Rounding must not step further from last cycle's command than
      * stage 3 allows (a count at most; only where stage 3 bounded v). */
     /* MUTATION-POINT: accel-rounding */

@@ -14,6 +14,8 @@
  */
 #include <pa10/proto.h>
 
+#include "units.h"
+
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -315,63 +317,38 @@ int pa10_page_decode(const uint8_t *page, size_t len, uint8_t *sid, uint8_t *did
 
 /* ---- units ------------------------------------------------------------ */
 
-static const double pi = 3.14159265358979323846;
-
-/*
- * Round to nearest, ties away from zero (as lround), then clamp to
- * [-lim, lim]. NaN gives 0. No libm: x - trunc(x) is exact in binary
- * floating point, and the clamp comes first so the cast is always defined.
- */
-static int64_t round_sat(double x, double lim)
-{
-    if (x != x)
-        return 0;
-    if (x >= lim)
-        return (int64_t)lim;
-    if (x <= -lim)
-        return -(int64_t)lim;
-    int64_t t = (int64_t)x; /* truncates toward zero; |x| < lim < 2^31 */
-    double frac = x - (double)t;
-    if (frac >= 0.5)
-        t++;
-    else if (frac <= -0.5)
-        t--;
-    return t;
-}
+/* The conversions themselves are in units.h (inline, for the cycle's path too). */
 
 int32_t pa10_angle_to_counts(double rad)
 {
-    double x = rad * ((double)PA10_ANGLE_COUNTS_PER_REV / (2.0 * pi));
-    return (int32_t)round_sat(x, (double)INT32_MAX);
+    return units_angle_to_counts(rad);
 }
 
 double pa10_counts_to_angle(int32_t counts)
 {
-    return (double)counts * (2.0 * pi / (double)PA10_ANGLE_COUNTS_PER_REV);
+    return units_counts_to_angle(counts);
 }
 
 int16_t pa10_speed_to_counts(double rad_s)
 {
-    double x = rad_s * (double)PA10_SPEED_COUNTS_PER_RAD_S;
-    return (int16_t)round_sat(x, (double)PA10_COUNT16_MAX);
+    return units_speed_to_counts(rad_s);
 }
 
 double pa10_counts_to_speed(int16_t counts)
 {
-    return (double)counts / (double)PA10_SPEED_COUNTS_PER_RAD_S;
+    return units_counts_to_speed(counts);
 }
 
 int16_t pa10_torque_to_counts(double nm, double rated_nm)
 {
     if (!(rated_nm > 0.0)) /* also catches NaN */
         return 0;
-    double x = nm * (double)PA10_TORQUE_COUNTS_RATED / rated_nm;
-    return (int16_t)round_sat(x, (double)PA10_COUNT16_MAX);
+    return units_torque_to_counts(nm, rated_nm);
 }
 
 double pa10_counts_to_torque(int16_t counts, double rated_nm)
 {
-    return (double)counts * rated_nm / (double)PA10_TORQUE_COUNTS_RATED;
+    return units_counts_to_torque(counts, rated_nm);
 }
 
 /* ---- status and alarm names ------------------------------------------- */

@@ -11,6 +11,7 @@
 #include <pa10/sim.h>
 
 #include "sim_internal.h"
+#include "units.h"
 
 #include <math.h>
 #include <stdbool.h>
@@ -35,7 +36,6 @@
 
 #define SIM_SWITCHES 4
 
-#define PI 3.14159265358979323846
 
 /*
  * Switch polarity, in this one place. `on` is the input as the API names it
@@ -162,16 +162,25 @@ static double gravity_torque(const pa10_sim_t *s, unsigned i, double a)
     return g == 0.0 ? 0.0 : g * sin(a); /* most joints carry no gravity load: no sin() */
 }
 
+/* Motor torque of used axis i, N·m at the motor, with sin_a the sine of
+ * its angle (read only in speed mode under a gravity load): the torque
+ * command in torque mode, the hold against gravity in speed mode, nothing
+ * with the servo off. */
+static inline double motor_torque_at(const pa10_sim_t *s, unsigned i, double sin_a)
+{
+    const pa10_sim_joint_t *j = &s->j[i];
+    if (!j->servo_on)
+        return 0.0;
+    if (j->act_word & PA10_CW_TORQUE)
+        return units_counts_to_torque(j->act_torque, s->p.joints.joint[i].rated_torque);
+    const double g = s->p.gravity_torque[i];
+    return g == 0.0 ? 0.0 : -(g * sin_a) / s->p.gear_ratio;
+}
+
 /* Motor torque reported, N·m at the motor. */
 static double motor_torque(const pa10_sim_t *s, unsigned i)
 {
-    const pa10_sim_joint_t *j = &s->j[i];
-    if (!used(s, i) || !j->servo_on)
-        return 0.0;
-    if (j->act_word & PA10_CW_TORQUE)
-        return pa10_counts_to_torque(j->act_torque, s->p.joints.joint[i].rated_torque);
-    /* Speed mode: the servo holds against gravity. */
-    return -gravity_torque(s, i, j->angle) / s->p.gear_ratio;
+    return used(s, i) ? motor_torque_at(s, i, sin(s->j[i].angle)) : 0.0;
 }
 
 static bool any_servo_on(const pa10_sim_t *s)
@@ -474,7 +483,7 @@ static double step_speed(pa10_sim_t *s, unsigned i, double h, bool speed_servo)
         v = toward(v, 0.0, p->brake_decel[i] * h);
     } else if (j->servo_on) {
         /* Torque mode. */
-        double tau = pa10_counts_to_torque(j->act_torque, jt->rated_torque) * p->gear_ratio;
+        double tau = units_counts_to_torque(j->act_torque, jt->rated_torque) * p->gear_ratio;
         v += (tau + gravity_torque(s, i, angle)) / p->inertia[i] * h;
     } else {
         /* Free joint: gravity sag and viscous friction. */
@@ -777,8 +786,7 @@ static void apply_c(pa10_sim_t *s, const pa10_cmd_c_t *c)
             continue; /* recorded, changes nothing */
         j->act_word = word;
         j->act_speed = speed;
-        /* as pa10_counts_to_speed, once per command rather than per sub-step */
-        j->target = (double)speed / (double)PA10_SPEED_COUNTS_PER_RAD_S;
+        j->target = units_counts_to_speed(speed); /* once per command, not per sub-step */
         j->act_torque = torque;
         j->servo_on = (word & PA10_CW_SERVO) != 0;
         j->drop_servo = false;
@@ -803,25 +811,9 @@ static void apply_a(pa10_sim_t *s, uint16_t number)
     clear_cpu_alarm(s);
 }
 
-/* Round to nearest, ties away from zero, saturated at +-lim (as the
- * codec's pa10_*_to_counts, without the call; the model's angles and
- * speeds are finite, NaN still gives 0). */
-static int32_t sim_round(double x, double lim)
-{
-    if (fabs(x) < lim) { /* the usual case; NaN is not */
-        int32_t t = (int32_t)x;
-        const double f = x - (double)t;
-        return t + (f >= 0.5) - (f <= -0.5);
-    }
-    if (x != x)
-        return 0;
-    return x > 0.0 ? (int32_t)lim : -(int32_t)lim;
-}
-
-/* The torque counts reported for used axis i (as motor_torque then
- * pa10_torque_to_counts, without the calls): speed mode holds against
- * gravity, nothing to report without a load; the sine of an angle that
- * has not changed since the last reply is not computed again. */
+/* The torque counts reported for used axis i: motor_torque's, with the
+ * sine of an angle that has not changed since the last reply (a joint at
+ * rest) not computed again. */
 static int16_t reply_torque(pa10_sim_t *s, unsigned i)
 {
     const pa10_sim_joint_t *j = &s->j[i];
@@ -830,7 +822,7 @@ static int16_t reply_torque(pa10_sim_t *s, unsigned i)
     if (!j->servo_on)
         return 0;
     if (j->act_word & PA10_CW_TORQUE) {
-        tq = pa10_counts_to_torque(j->act_torque, rated);
+        tq = units_counts_to_torque(j->act_torque, rated);
     } else {
         const double g = s->p.gravity_torque[i];
         if (g == 0.0)
@@ -841,10 +833,7 @@ static int16_t reply_torque(pa10_sim_t *s, unsigned i)
         }
         tq = -(g * s->reply_sin[i]) / s->p.gear_ratio;
     }
-    if (tq == 0.0)
-        return 0;
-    return (int16_t)sim_round(tq * (double)PA10_TORQUE_COUNTS_RATED / rated,
-                              (double)PA10_COUNT16_MAX);
+    return tq == 0.0 ? 0 : units_torque_to_counts(tq, rated);
 }
 
 static int reply_c(pa10_sim_t *s, uint8_t seq, uint8_t *reply, size_t cap)
@@ -864,11 +853,8 @@ static int reply_c(pa10_sim_t *s, uint8_t seq, uint8_t *reply, size_t cap)
         const pa10_sim_joint_t *j = &s->j[i];
         servo_on |= j->servo_on;
         r.axis[i].status = used_axis_status(s, i);
-        /* as pa10_angle_to_counts and pa10_speed_to_counts, inline */
-        r.axis[i].angle = sim_round(j->angle * ((double)PA10_ANGLE_COUNTS_PER_REV / (2.0 * PI)),
-                                    (double)INT32_MAX);
-        r.axis[i].speed = (int16_t)sim_round(j->speed * (double)PA10_SPEED_COUNTS_PER_RAD_S,
-                                             (double)PA10_COUNT16_MAX);
+        r.axis[i].angle = units_angle_to_counts(j->angle);
+        r.axis[i].speed = units_speed_to_counts(j->speed);
         r.axis[i].torque = reply_torque(s, i);
     }
     r.cpu_status = cpu_status_with(s, servo_on);

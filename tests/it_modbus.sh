@@ -12,9 +12,6 @@
 set -u
 
 O=${O:-build}
-P="$O/pa10ctl"
-[ -x "$P" ] || { echo "it_modbus: $P not built" >&2; exit 1; }
-P=$(cd "$(dirname "$P")" && pwd)/$(basename "$P")
 . "$(dirname "$0")/lib.sh"
 HERE=$(cd "$(dirname "$0")" && pwd)
 if ! command -v mbpoll >/dev/null 2>&1; then
@@ -24,13 +21,7 @@ fi
 VENV="$O/venv"
 "$HERE/../scripts/venv.sh" "$VENV" || { echo "it_modbus: no venv" >&2; exit 1; }
 PY="$VENV/bin/python"
-
-T=$(mktemp -d "${TMPDIR:-/tmp}/it_modbus.XXXXXX")
-export XDG_RUNTIME_DIR="$T/run"
-mkdir -m 700 "$XDG_RUNTIME_DIR"
-unset PA10_DEVICE
-export XDG_CONFIG_HOME="$T/config"
-export PA10_CONFIG_SYSTEM="$T/no-system.conf"
+it_pa10ctl_env it_modbus
 
 # A longer cabinet watchdog than the simulator's default: a loaded machine
 # may stall a session for a few ms. Each string is a different device.
@@ -39,8 +30,6 @@ D2='sim:?watchdog=100ms&lag=1ms'
 PIDS=()
 passed=0
 failed=0
-
-
 
 session_pid() {
     "$P" -d "$1" status --json 2>/dev/null |

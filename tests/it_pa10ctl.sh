@@ -10,18 +10,8 @@
 set -u
 
 O=${O:-build}
-P="$O/pa10ctl"
-[ -x "$P" ] || { echo "it_pa10ctl: $P not built" >&2; exit 1; }
-P=$(cd "$(dirname "$P")" && pwd)/$(basename "$P")
 . "$(dirname "$0")/lib.sh"
-
-T=$(mktemp -d "${TMPDIR:-/tmp}/it_pa10ctl.XXXXXX")
-export XDG_RUNTIME_DIR="$T/run"
-mkdir -m 700 "$XDG_RUNTIME_DIR"
-unset PA10_DEVICE
-# No configuration file of this machine or user may change what is tested.
-export XDG_CONFIG_HOME="$T/config"
-export PA10_CONFIG_SYSTEM="$T/no-system.conf"
+it_pa10ctl_env it_pa10ctl
 
 # The simulator's cabinet watchdog (6 ms by default) trips when the host
 # stalls a session for a few ms (a loaded or virtual machine): give the
@@ -43,8 +33,6 @@ played() {
     skipped=$(sed -n 's/.* \([0-9][0-9]*\) of [0-9][0-9]* records skipped.*/\1/p' "$2" | head -n1)
     [ $(($(wc -l <"$1") + ${skipped:-0})) -eq "$3" ]
 }
-
-
 
 cleanup() {
     # Every session's pid, from its lock file ("PID URI"), before `end`:

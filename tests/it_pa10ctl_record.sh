@@ -16,17 +16,8 @@
 set -u
 
 O=${O:-build}
-P="$O/pa10ctl"
-[ -x "$P" ] || { echo "it_pa10ctl_record: $P not built" >&2; exit 1; }
-P=$(cd "$(dirname "$P")" && pwd)/$(basename "$P")
 . "$(dirname "$0")/lib.sh"
-
-T=$(mktemp -d "${TMPDIR:-/tmp}/it_pa10ctl_record.XXXXXX")
-export XDG_RUNTIME_DIR="$T/run"
-mkdir -m 700 "$XDG_RUNTIME_DIR"
-unset PA10_DEVICE
-export XDG_CONFIG_HOME="$T/config"
-export PA10_CONFIG_SYSTEM="$T/no-system.conf"
+it_pa10ctl_env it_pa10ctl_record
 
 # Virtual time: the session runs as fast as it can, one period per cycle on
 # the simulated clock (a busy loop: its sessions are kept short).

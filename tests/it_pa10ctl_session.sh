@@ -13,18 +13,10 @@
 set -u
 
 O=${O:-build}
-P="$O/pa10ctl"
-[ -x "$P" ] || { echo "it_pa10ctl_session: $P not built" >&2; exit 1; }
-P=$(cd "$(dirname "$P")" && pwd)/$(basename "$P")
 . "$(dirname "$0")/lib.sh"
+it_pa10ctl_env it_pa10ctl_session
 
-T=$(mktemp -d "${TMPDIR:-/tmp}/it_pa10ctl_session.XXXXXX")
-export XDG_RUNTIME_DIR="$T/run"
-mkdir -m 700 "$XDG_RUNTIME_DIR"
 RT="$XDG_RUNTIME_DIR/pa10"
-unset PA10_DEVICE
-export XDG_CONFIG_HOME="$T/config"
-export PA10_CONFIG_SYSTEM="$T/no-system.conf"
 
 # A longer cabinet watchdog than the simulator's 6 ms: a loaded machine
 # must not trip it. Each string is a different device (its own session).
@@ -35,7 +27,6 @@ D4='fault:sim:?watchdog=100ms#cut=4000'
 DEVICES=("$D1" "$D2" "$D3" "$D4")
 passed=0
 failed=0
-
 
 # The pids of the sessions in the runtime directory (their lock files say "PID URI").
 lock_pids() {

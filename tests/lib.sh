@@ -29,6 +29,25 @@ it_reap() {
     return 0
 }
 
+# it_pa10ctl_env NAME: for a script that drives $O/pa10ctl. Sets P to the
+# binary's absolute path (exits 1 if it is not built) and T to a new
+# temporary directory that holds the sessions' sockets (XDG_RUNTIME_DIR)
+# and stands in for the user's and the system's configuration, so that no
+# file of this machine or user changes what is tested; unsets PA10_DEVICE.
+# The script removes T in its EXIT trap.
+it_pa10ctl_env() {
+    local name=$1
+    P="${O:-build}/pa10ctl"
+    [ -x "$P" ] || { echo "$name: $P not built" >&2; exit 1; }
+    P=$(cd "$(dirname "$P")" && pwd)/$(basename "$P")
+    T=$(mktemp -d "${TMPDIR:-/tmp}/$name.XXXXXX") || exit 1
+    export XDG_RUNTIME_DIR="$T/run"
+    mkdir -m 700 "$XDG_RUNTIME_DIR"
+    unset PA10_DEVICE
+    export XDG_CONFIG_HOME="$T/config"
+    export PA10_CONFIG_SYSTEM="$T/no-system.conf"
+}
+
 # The checks' bookkeeping: each script sets passed=0 failed=0 and prints
 # "NAME: $passed passed, $failed failed" at the end.
 ok()   { passed=$((passed + 1)); echo "ok   - $1"; }

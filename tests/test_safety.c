@@ -107,18 +107,25 @@ static void fail_at(const rig_t *r, unsigned axis, const char *what, double valu
 }
 #define FAIL_AT(r, i, what, v) fail_at((r), (i), (what), (v), __LINE__)
 
-/* Send one C to the model and let its reply be lost (`tx`: the command too). */
-static void exchange_lost(rig_t *r, const int16_t counts[PA10_AXES], bool tx)
+/* The C command of the next exchange: `word` and counts[i] on every axis. */
+static void encode_next(const rig_t *r, uint16_t word, const int16_t counts[PA10_AXES],
+                        uint8_t buf[PA10_LEN_C])
 {
     pa10_cmd_c_t c;
     memset(&c, 0, sizeof c);
     c.seq = r->seq;
     for (unsigned i = 0; i < PA10_AXES; i++) {
-        c.axis[i].word = PA10_WORD_VELOCITY;
+        c.axis[i].word = word;
         c.axis[i].speed = counts[i];
     }
+    assert_int_equal(pa10_encode_c(buf, PA10_LEN_C, &c), PA10_LEN_C);
+}
+
+/* Send one C to the model and let its reply be lost (`tx`: the command too). */
+static void exchange_lost(rig_t *r, const int16_t counts[PA10_AXES], bool tx)
+{
     uint8_t buf[PA10_LEN_C], reply[PA10_LEN_C_REPLY_EXT];
-    assert_int_equal(pa10_encode_c(buf, sizeof buf, &c), PA10_LEN_C);
+    encode_next(r, PA10_WORD_VELOCITY, counts, buf);
     if (!tx)
         assert_int_equal(pa10_sim_handle(&r->sim, buf, sizeof buf, reply, sizeof reply),
                          PA10_LEN_C_REPLY);
@@ -128,15 +135,8 @@ static void exchange_lost(rig_t *r, const int16_t counts[PA10_AXES], bool tx)
 /* Send one C and read its reply: angles into r->meas, status checked. */
 static void exchange(rig_t *r, uint16_t word, const int16_t counts[PA10_AXES], bool check_status)
 {
-    pa10_cmd_c_t c;
-    memset(&c, 0, sizeof c);
-    c.seq = r->seq;
-    for (unsigned i = 0; i < PA10_AXES; i++) {
-        c.axis[i].word = word;
-        c.axis[i].speed = counts[i];
-    }
     uint8_t buf[PA10_LEN_C], reply[PA10_LEN_C_REPLY_EXT];
-    assert_int_equal(pa10_encode_c(buf, sizeof buf, &c), PA10_LEN_C);
+    encode_next(r, word, counts, buf);
     int n = pa10_sim_handle(&r->sim, buf, sizeof buf, reply, sizeof reply);
     assert_int_equal(n, PA10_LEN_C_REPLY);
     pa10_reply_c_t rep;

@@ -132,6 +132,17 @@ static void start_control(pa10_sim_t *s)
     send_short(s, 1, 'S');
 }
 
+/* A default model with S2 at 30 degrees (gravity loads it), taken into
+ * control mode with S. */
+static void start_s2_loaded(pa10_sim_t *s)
+{
+    pa10_sim_start_t start;
+    memset(&start, 0, sizeof start);
+    start.angle[S2] = DEG(30.0);
+    init_default(s, &start);
+    send_short(s, 1, 'S');
+}
+
 /* Parameters with an instant cabinet ramp and no release delay, so that a
  * commanded speed is the ramp value from the first sub-step on. */
 static void params_instant(pa10_sim_params_t *p)
@@ -1021,11 +1032,7 @@ static void test_torque_follows_angle(void **state)
 {
     (void)state;
     pa10_sim_t s;
-    pa10_sim_start_t start;
-    memset(&start, 0, sizeof start);
-    start.angle[S2] = DEG(30.0);
-    init_default(&s, &start);
-    send_short(&s, 1, 'S');
+    start_s2_loaded(&s);
     pa10_cmd_c_t c = cmd_all(PA10_WORD_VELOCITY);
     pa10_reply_c_t r;
     const double rated = s.p.joints.joint[S2].rated_torque;
@@ -1079,11 +1086,7 @@ static void test_torque_mode(void **state)
 {
     (void)state;
     pa10_sim_t s;
-    pa10_sim_start_t start;
-    memset(&start, 0, sizeof start);
-    start.angle[S2] = DEG(30.0);
-    init_default(&s, &start);
-    send_short(&s, 1, 'S');
+    start_s2_loaded(&s);
     pa10_reply_c_t r;
     /* Torque bit clear (0x0002) with a torque value: speed mode, no motion. */
     pa10_cmd_c_t c = cmd_all(PA10_WORD_VELOCITY);

@@ -208,6 +208,25 @@ void sess_stream_pull(server_t *s)
     c->in_len -= pos;
 }
 
+/* A record becomes the setpoint of this cycle (counted as applied). */
+static void apply_record(server_t *s, const srec_t *r)
+{
+    int rc = pa10_set_velocity(&s->arm, r->v);
+    if (rc)
+        sess_log("set_velocity: %s", pa10_strerror(rc));
+    sess_note_setpoint(s, r->v);
+    s->st.applied++;
+    s->st.applied_now = true;
+}
+
+/* The input ended and its last record was played: zero, then wait until the arm stopped. */
+static void begin_stop(server_t *s)
+{
+    sess_command_zero(s);
+    s->st.stopping = true;
+    s->st.stop_cycles = 0;
+}
+
 /*
  * Live, at the end of the cycle's wait (pa10_wake_fn, called by pa10_cycle
  * just before it builds its command): what the client sent meanwhile is
@@ -227,18 +246,10 @@ void sess_stream_wake(pa10_t *arm, void *ctx)
     if (t->owner < 0 || t->stopping)
         return;
     if (t->count) {
-        srec_t *r = &t->q[t->head];
-        int rc = pa10_set_velocity(&s->arm, r->v);
-        if (rc)
-            sess_log("set_velocity: %s", pa10_strerror(rc));
-        sess_note_setpoint(s, r->v);
+        apply_record(s, &t->q[t->head]);
         t->count = 0;
-        t->applied++;
-        t->applied_now = true;
     } else if (t->input_ended) {
-        sess_command_zero(s);
-        t->stopping = true;
-        t->stop_cycles = 0;
+        begin_stop(s);
     }
 }
 
@@ -281,14 +292,9 @@ static void buffered_apply(server_t *s, uint64_t due, bool jumped)
         t->late += due - r->c;
         t->shift += due - r->c;
     }
-    int rc = pa10_set_velocity(&s->arm, r->v);
-    if (rc)
-        sess_log("set_velocity: %s", pa10_strerror(rc));
-    sess_note_setpoint(s, r->v);
+    apply_record(s, r);
     t->head = (t->head + 1) % SESS_QUEUE_CAP;
     t->count--;
-    t->applied++;
-    t->applied_now = true;
 }
 
 /* Before the cycle: apply the record that is due. */
@@ -345,9 +351,7 @@ void sess_stream_before(server_t *s)
     if (t->count) {
         buffered_apply(s, due, jumped);
     } else if (t->input_ended && due >= t->end_c) {
-        sess_command_zero(s);
-        t->stopping = true;
-        t->stop_cycles = 0;
+        begin_stop(s);
     }
 }
 
