@@ -159,10 +159,12 @@ p.stdin.close()
 rest = p.stdout.read()
 sys.exit(p.wait() or (1 if rest.strip() else 0))
 EOF
+before=$(done_lines)
 check "stream --live: a source that waits for each answer gets one per record, exit 0" \
     python3 "$T/live.py" "$P" -d "$D1" --live stream -
-check "... no record superseded" \
-    bash -c "grep 'stream done' '$T/s1.log' | tail -n 1 | grep -q '20 records, 0 cycles late, 0 skipped'"
+# this stream's "stream done" line, once the output thread has written it (5 s at most)
+newest_done_is() { [ "$(done_lines)" -gt "$before" ] && last_done | grep -q "$1"; }
+check "... no record superseded" wait_for 5 newest_done_is '20 records, 0 cycles late, 0 skipped'
 check "... the arm is still active, held" bash -c "'$P' -d '$D1' status | grep -q 'active'"
 
 # ---- the stream client names the fault that ended its stream -----------------------

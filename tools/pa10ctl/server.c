@@ -219,7 +219,7 @@ static void output_stop(server_t *s)
     log_ring = NULL;
     sess_ring_stop(&s->ring);
     if (s->rec.closing) {
-        sess_after_cycle(s, 0); /* the ring is empty now: the last line fits */
+        sess_rec_close(s); /* the ring is empty now: the last line fits */
         sess_ring_drain(&s->ring);
     }
 }
@@ -336,7 +336,7 @@ static void run_cycles(server_t *s)
         ctl_modbus_cycle(s->gw, &(ctl_mb_host_t){&s->arm, s->req_pending, s->req_op,
                                                  s->st.owner >= 0, sess_modbus_request, s});
         /* ---- after the cycle, outside its critical window ---- */
-        sess_after_cycle(s, rc); /* send gaps, the recording's row (into the ring) */
+        sess_after_cycle(s); /* send gaps, the recording's row (into the ring) */
         if (!s->sock_lost)
             socket_lost(s);
         sess_poll_io(s);

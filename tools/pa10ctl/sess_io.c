@@ -132,6 +132,7 @@ static void accept_conns(server_t *s)
         s->conn[ci].in_len = 0;
         s->conn[ci].dropped = 0;
         s->conn[ci].flush_at = 0.0;
+        s->conn[ci].eof = false;
         s->conn[ci].closing = s->conn[ci].shut = false;
         sb_init(&s->conn[ci].out);
         sb_reserve(&s->conn[ci].out, SESS_OUT_RESERVE); /* replies then never allocate */
@@ -210,6 +211,24 @@ void sess_read_conn(server_t *s, int ci)
     too_long(s, ci);
 }
 
+void sess_read_live(server_t *s)
+{
+    conn_t *c = &s->conn[s->st.owner];
+    if (c->closing || c->eof || c->in_len == sizeof c->in)
+        return;
+    ssize_t r = recv(c->fd, c->in + c->in_len, sizeof c->in - c->in_len, 0);
+    if (r == 0 || (r < 0 && errno != EAGAIN && errno != EINTR)) {
+        c->eof = true;
+        return;
+    }
+    if (r < 0)
+        return;
+    c->in_len += (size_t)r;
+    sess_stream_pull(s);
+    if (s->st.owner >= 0)
+        too_long(s, s->st.owner);
+}
+
 static void write_conn(server_t *s, int ci)
 {
     conn_t *c = &s->conn[ci];
@@ -267,7 +286,7 @@ void sess_poll_io(server_t *s)
         short ev = 0;
         bool queue_full = s->st.owner == i && s->st.count >= SESS_QUEUE_CAP;
         /* a live stream's records are read at the end of the cycle's wait (sess_stream_wake) */
-        bool live = s->st.owner == i && s->st.live;
+        bool live = s->st.owner == i && s->st.live && !c->eof;
         if (c->in_len < sizeof c->in && !queue_full && !live && c->out.len < SESS_OUT_MAX / 2)
             ev |= POLLIN;
         if (c->out.len && !batching(s, i))

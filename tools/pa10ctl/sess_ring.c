@@ -41,7 +41,6 @@ void sess_ring_init(sess_ring_t *r, int log_fd)
     memset(r->dropped, 0, sizeof r->dropped);
     atomic_store(&r->stop, false);
     r->running = false;
-    r->write_errors = 0;
     out_init(&r->log, log_fd);
     out_init(&r->trace, -1);
     out_init(&r->rec, -1);
@@ -87,39 +86,35 @@ bool sess_ring_push(sess_ring_t *r, sess_msg_kind_t kind, const void *data, size
 
 /* ---- the writer ------------------------------------------------------------ */
 
-static void out_flush(sess_ring_t *r, sess_out_t *o)
+static void out_flush(sess_out_t *o)
 {
     size_t done = 0;
     while (done < o->n) {
         if (o->f) {
             size_t w = fwrite(o->buf + done, 1, o->n - done, o->f);
-            if (w == 0) {
-                r->write_errors++;
-                break;
-            }
+            if (w == 0)
+                break; /* the data is lost: nowhere to say so */
             done += w;
             continue;
         }
         ssize_t w = write(o->fd, o->buf + done, o->n - done);
         if (w < 0 && errno == EINTR)
             continue;
-        if (w <= 0) {
-            r->write_errors++;
+        if (w <= 0)
             break;
-        }
         done += (size_t)w;
     }
     o->n = 0;
-    if (o->f && fflush(o->f) != 0)
-        r->write_errors++;
+    if (o->f)
+        (void)fflush(o->f);
 }
 
-static void out_add(sess_ring_t *r, sess_out_t *o, const unsigned char *p, size_t n)
+static void out_add(sess_out_t *o, const unsigned char *p, size_t n)
 {
     if (o->fd < 0 && !o->f)
         return;
     if (o->n + n > sizeof o->buf)
-        out_flush(r, o);
+        out_flush(o);
     memcpy(o->buf + o->n, p, n);
     o->n += n;
 }
@@ -128,24 +123,24 @@ static void handle(sess_ring_t *r, int kind, const unsigned char *p, size_t n)
 {
     switch (kind) {
     case SESS_MSG_LOG:
-        out_add(r, &r->log, p, n);
-        out_flush(r, &r->log); /* a log line is seen at once */
+        out_add(&r->log, p, n);
+        out_flush(&r->log); /* a log line is seen at once */
         break;
     case SESS_MSG_TRACE:
-        out_add(r, &r->trace, p, n);
+        out_add(&r->trace, p, n);
         break;
     case SESS_MSG_REC:
-        out_add(r, &r->rec, p, n);
+        out_add(&r->rec, p, n);
         break;
     case SESS_MSG_REC_OPEN:
         if (n == sizeof(int)) {
-            out_flush(r, &r->rec);
+            out_flush(&r->rec);
             memcpy(&r->rec.fd, p, sizeof(int));
         }
         break;
     case SESS_MSG_REC_CLOSE:
-        out_add(r, &r->rec, p, n);
-        out_flush(r, &r->rec);
+        out_add(&r->rec, p, n);
+        out_flush(&r->rec);
         if (r->rec.fd >= 0)
             close(r->rec.fd);
         r->rec.fd = -1;
@@ -185,8 +180,8 @@ static void *writer(void *arg)
     for (;;) {
         bool stop = atomic_load_explicit(&r->stop, memory_order_acquire);
         if (sess_ring_drain(r) == 0) {
-            out_flush(r, &r->trace);
-            out_flush(r, &r->rec);
+            out_flush(&r->trace);
+            out_flush(&r->rec);
             if (stop)
                 break;
             struct timespec ts = {0, WRITER_IDLE_NS};
@@ -228,7 +223,7 @@ void sess_ring_stop(sess_ring_t *r)
         r->running = false;
     }
     sess_ring_drain(r);
-    out_flush(r, &r->log);
-    out_flush(r, &r->trace);
-    out_flush(r, &r->rec);
+    out_flush(&r->log);
+    out_flush(&r->trace);
+    out_flush(&r->rec);
 }

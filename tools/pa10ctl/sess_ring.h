@@ -50,7 +50,6 @@ typedef struct sess_ring {
     bool running;
     pthread_t thread;
     sess_out_t log, trace, rec; /* the writer's own */
-    uint64_t write_errors;       /* writer: failed writes (counted, the data is lost) */
     unsigned char buf[SESS_RING_SIZE];
 } sess_ring_t;
 

@@ -297,7 +297,7 @@ int sess_rec_start(server_t *s, const char *path, unsigned long every, bool for_
 }
 
 /* The last line, and the file closed by the writer; retried until the ring has room. */
-static void rec_close(server_t *s)
+void sess_rec_close(server_t *s)
 {
     char line[128];
     int n = snprintf(line, sizeof line, "# end rows=%llu dropped=%llu\n",
@@ -315,19 +315,18 @@ void sess_rec_stop(server_t *s)
     rc->closing = true;
     sess_log("recording to %s stopped: %llu rows, %llu dropped", rc->path,
              (unsigned long long)rc->rows, (unsigned long long)rc->dropped);
-    rec_close(s);
+    sess_rec_close(s);
 }
 
-void sess_after_cycle(server_t *s, int rc)
+void sess_after_cycle(server_t *s)
 {
-    (void)rc;
     if (!s->gaps.sent)
         s->gaps.armed = false; /* a cycle without a send: the next one starts afresh */
     s->gaps.sent = false;
     if (s->rec.on && s->rec.n++ % s->rec.every == 0)
         rec_row(s);
     if (s->rec.closing)
-        rec_close(s);
+        sess_rec_close(s);
     if (s->stall_ms > 0)
         test_stall(s);
 }

@@ -241,8 +241,7 @@ void sess_stream_wake(pa10_t *arm, void *ctx)
     (void)arm;
     if (t->owner < 0 || !t->live || !t->playing)
         return;
-    if (!s->conn[t->owner].closing)
-        sess_read_conn(s, t->owner); /* non-blocking; may end the stream */
+    sess_read_live(s); /* non-blocking; may end the stream */
     if (t->owner < 0 || t->stopping)
         return;
     if (t->count) {

@@ -56,6 +56,8 @@ typedef struct conn {
     bool shut;             /* `out` sent and our end shut: drop input until the client closes */
     double close_by;       /* ctl_now() after which a shut connection is closed anyway */
     double flush_at;       /* buffered stream: ctl_now() at which its angles are sent next */
+    bool eof;              /* its end seen closed in the cycle (sess_stream_wake); sess_poll_io
+                            * reads the end and closes it, outside the cycle's window */
     char in[SESS_CONN_IN];
 } conn_t;
 
@@ -179,6 +181,9 @@ int sess_modbus_request(void *ctx, pa10_op_t op);
 
 /* Read what client ci sent, without blocking; lines handled (a stream's queued). */
 void sess_read_conn(server_t *s, int ci);
+/* The same for the live stream's client inside the cycle: what came is queued; an end
+ * seen closed (or an error) is only marked (conn.eof), for sess_poll_io to close. */
+void sess_read_live(server_t *s);
 
 /* ---- sess_rt.c ----------------------------------------------------------- */
 
@@ -191,12 +196,15 @@ int sess_rt_setup(server_t *s, char *err, size_t cap);
 /* Hook the arm's frame callback: gap counting, and the trace through the ring. */
 void sess_frames_hook(server_t *s);
 /* After every cycle: close the cycle for gap counting, the test stall, the recording's row. */
-void sess_after_cycle(server_t *s, int rc);
+void sess_after_cycle(server_t *s);
 /* Start recording into path (absolute) every `every` cycles. 0 or a pa10_err with msg set. */
 int sess_rec_start(server_t *s, const char *path, unsigned long every, bool for_stream,
                    char *msg, size_t cap);
 /* Stop recording: the last line ("# end rows=N dropped=M") goes through the ring. */
 void sess_rec_stop(server_t *s);
+/* Push that last line; while the ring has no room rec.closing stays set, and every
+ * sess_after_cycle tries again. */
+void sess_rec_close(server_t *s);
 /* Remember the setpoint the session wrote (the recording's sp_ columns). */
 void sess_note_setpoint(server_t *s, const double v[PA10_AXES]);
 
