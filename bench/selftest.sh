@@ -19,7 +19,8 @@ case $O in /*) OD=$O ;; *) OD=$root/$O ;; esac
 B=$OD/bench
 AN="python3 $root/bench/analyze.py"
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/pa10-bench-selftest.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT
+pp="" # a stall probe running (the self-test of the probe below)
+trap '[ -n "$pp" ] && kill "$pp" 2>/dev/null; rm -rf "$tmp"' EXIT
 pass=0 fail=0
 ok() { pass=$((pass + 1)); }
 bad() { fail=$((fail + 1)); echo "selftest: FAIL - $1" >&2; }
@@ -60,9 +61,13 @@ esac
 for mode in "" pty; do
     "$B/stall_probe" 0 0 "$tmp/probe$mode" $mode 2>"$tmp/probe.err" &
     pp=$!
-    sleep 0.3
+    for _ in $(seq 250); do # until it logged 10 gaps, 5 s at most
+        [ "$(grep -c '^gap ' "$tmp/probe$mode")" -ge 10 ] && break
+        sleep 0.02
+    done
     kill -TERM $pp; wait $pp
     expect "stall_probe ${mode:-sleep}: exit 0 on SIGTERM" $? 0
+    pp=""
     n=$(grep -c '^gap ' "$tmp/probe$mode")
     if [ "$n" -ge 10 ] && grep -q '^start ' "$tmp/probe$mode" && grep -q '^done [1-9]' "$tmp/probe$mode"; then
         ok

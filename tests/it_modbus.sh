@@ -144,16 +144,17 @@ link() {
     "$P" -d "$D1" status --json | python3 -c \
         'import json,sys; l=json.load(sys.stdin)["link"]; print(l["cycles"], l["overruns"])'
 }
-# overruns over the next N cycles while "$@" runs (nothing: a quiet run)
+# overruns over the next N cycles (a session that stops counting: 120 s at
+# most, then what was counted so far)
 overruns_over() {
-    local n=$1 c0 r0 c r
+    local n=$1 c0 r0 c r end=$((SECONDS + 120))
     read -r c0 r0 < <(link)
-    while :; do
+    while [ $SECONDS -lt $end ]; do
         read -r c r < <(link)
-        [ $((c - c0)) -ge "$n" ] && break
+        [ $((${c:-$c0} - c0)) -ge "$n" ] && break
         sleep 0.1
     done
-    echo $((r - r0))
+    echo $((${r:-$r0} - r0))
 }
 # A silent and a garbage client for 60 s at most (ended after each round).
 bad_clients() {

@@ -157,9 +157,9 @@ rec_rows() { "$P" -d "$DR" status --json | python3 -c 'import json,sys; sys.exit
 "$P" -d "$DR" --every 10 record "$T/every.csv"
 wait_for 20 rec_rows
 "$P" -d "$DR" record stop >/dev/null
+wait_for 10 grep -q '^# end' "$T/every.csv" # written by the session's output thread
 check "record --every 10: a row every 10th cycle" \
-    sh -c 'until grep -q "^# end" "$1"; do sleep 0.02; done; python3 "$2" "$1" 10 0 >/dev/null' \
-    sh "$T/every.csv" "$T/check.py"
+    sh -c 'python3 "$2" "$1" 10 0 >/dev/null' sh "$T/every.csv" "$T/check.py"
 "$P" -d "$DR" on >/dev/null 2>&1
 "$P" -d "$DR" --record "$T/stream.csv" stream "$T/ramp.txt" >/dev/null 2>&1
 check "stream --record: the recording ends with the stream" \
@@ -175,7 +175,8 @@ spid=$!
 wait_for 20 "$P" -d "$DS" status >/dev/null 2>&1
 "$P" -d "$DS" reset >/dev/null 2>&1
 "$P" -d "$DS" end >/dev/null 2>&1
-wait "$spid"
+wait_for 20 eval '! running "$spid"' # it ends with the arm (bounded: else the trap ends it)
+wait "$spid" 2>/dev/null
 check "serve --record: the file is complete when the session ends" \
     sh -c 'python3 "$1" "$2" 1 0 >/dev/null' sh "$T/check.py" "$T/serve.csv"
 

@@ -96,8 +96,10 @@ def master_limit(arm, port):
     ninth.settimeout(5)
     try:
         closed = ninth.recv(1) == b""
+    except socket.timeout:
+        closed = False  # still open after 5 s (socket.timeout is an OSError too)
     except OSError:
-        closed = True
+        closed = True  # reset
     check("a ninth master is closed", closed)
     check("... while the others are still answered", arm.state() in (1, 2, 3, 6, 7))
     for c in silent + [ninth]:

@@ -568,6 +568,13 @@ static void test_link_loss_random(void **state)
     }
 }
 
+/* Add a rig's braking-stage clamps per axis to `sum` (a rig starts its counters afresh). */
+static void add_brake_clamps(unsigned long sum[PA10_AXES], const rig_t *r)
+{
+    for (unsigned i = 0; i < PA10_AXES; i++)
+        sum[i] += r->cnt.n[i][PA10_CLAMP_BRAKE];
+}
+
 /*
  * The random run with windows of missing replies: now and then 1 to 5
  * replies in a row are lost (a third of the windows of up to 4 lose the
@@ -591,7 +598,7 @@ static void test_random_run_gaps(void **state)
     g.rng.s = 0x51A9E7C3D2B14F6Bull;
     long n = random_cycles() / 2;
     unsigned gap = 0, windows = 0, long_windows = 0;
-    unsigned long ridden = 0;
+    unsigned long ridden = 0, braked[PA10_AXES] = {0};
     bool tx = false;
     for (long k = 0; k < n; k++) {
         if (gap == 0 && rng_below(&g.rng, 300) == 0) {
@@ -609,11 +616,13 @@ static void test_random_run_gaps(void **state)
         if (r.missing >= lost_after) {
             long_windows++;
             lose_link(&r);
+            add_brake_clamps(braked, &r);
             rig_init(&r, PA10_VARIANT_7C, NULL);
         }
     }
+    add_brake_clamps(braked, &r);
     for (unsigned i = 0; i < PA10_AXES; i++) {
-        if (n >= 100000 && r.cnt.n[i][PA10_CLAMP_BRAKE] == 0 && long_windows == 0)
+        if (n >= 100000 && braked[i] == 0) /* over every rig of the run */
             FAIL_AT(&r, i, "braking stage never acted", 0);
     }
     if (n >= 100000)
