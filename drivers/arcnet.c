@@ -353,7 +353,7 @@ static int arc_budget(pa10_t *arm, arc_link_t *a)
     a->max_rate = frac / wire;
     a->info.max_rate = a->max_rate;
     if (!arm->opt.force_rate && arm->opt.rate > a->max_rate) {
-        snprintf(arm->detail, sizeof arm->detail,
+        pa10_set_detail(arm,
                  "arcnet: %.0f Hz beyond the budget at %.1f Mbit/s (%u bits, %.0f us of a "
                  "%.0f%% deadline: at most %.0f Hz); force the rate to override",
                  arm->opt.rate, a->info.bit_rate / 1e6, a->info.bits_per_exchange, wire * 1e6,

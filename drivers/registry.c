@@ -69,7 +69,7 @@ int pa10_transport_open_uri(pa10_t *arm, void *storage, size_t size, const char 
     char known[128];
     known_schemes(known, sizeof known);
     if (!colon || colon == uri) {
-        snprintf(arm->detail, sizeof arm->detail,
+        pa10_set_detail(arm,
                  "'%.40s' is not a URI (want scheme:..., one of %.50s)", uri, known);
         return PA10_EURI;
     }
@@ -77,7 +77,7 @@ int pa10_transport_open_uri(pa10_t *arm, void *storage, size_t size, const char 
     const pa10_driver_t *d = pa10_driver_find(uri, n);
     if (d)
         return d->open(arm, storage, size, colon + 1, ops);
-    snprintf(arm->detail, sizeof arm->detail, "unknown transport scheme '%.*s:' (known: %.50s)",
+    pa10_set_detail(arm, "unknown transport scheme '%.*s:' (known: %.50s)",
              (int)(n > 40 ? 40 : n), uri, known);
     return PA10_EURI;
 }
@@ -98,7 +98,7 @@ int pa10_open_checked(pa10_t *arm, const char *uri, const pa10_options_t *opts,
     else
         pa10_options_default(&arm->opt);
     if (strlen(uri) >= PA10_URI_MAX) {
-        snprintf(arm->detail, sizeof arm->detail, "URI longer than %d bytes", PA10_URI_MAX - 1);
+        pa10_set_detail(arm, "URI longer than %d bytes", PA10_URI_MAX - 1);
         return PA10_EURI;
     }
 

@@ -418,7 +418,7 @@ int pa10_serial_open(pa10_t *arm, void *storage, size_t size, const char *rest,
         }
     }
     if (!found) {
-        snprintf(arm->detail, sizeof arm->detail,
+        pa10_set_detail(arm,
                  "serial: baud rate %lu not supported (9600..%lu, standard rates only)", s->baud,
                  rates[sizeof rates / sizeof rates[0] - 1].baud);
         return PA10_ERANGE;
@@ -428,7 +428,7 @@ int pa10_serial_open(pa10_t *arm, void *storage, size_t size, const char *rest,
     int rc = serial_setup(s, &what);
     if (rc) {
         arm->os_error = s->err;
-        snprintf(arm->detail, sizeof arm->detail, "serial: %.60s: %s: %s", s->path, what,
+        pa10_set_detail(arm, "serial: %.60s: %s: %s", s->path, what,
                  strerror(s->err));
         return rc;
     }

@@ -102,7 +102,7 @@ static int sim_props(const void *st, pa10_link_props_t *p)
 }
 
 static const pa10_transport_ops_t sim_ops = {
-    .name = "sim",
+    .name = PA10_SIM_SCHEME,
     .send = sim_send,
     .recv = sim_recv,
     .close = sim_close,

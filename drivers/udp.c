@@ -196,7 +196,7 @@ static int split_authority(pa10_t *arm, const char *rest, char *host, size_t hca
         return PA10_EURI;
     }
     if (v < 1 || v > 65535) {
-        snprintf(arm->detail, sizeof arm->detail, "bad port '%.20s' for udp: (want 1..65535)",
+        pa10_set_detail(arm, "bad port '%.20s' for udp: (want 1..65535)",
                  port);
         return PA10_EURI;
     }
@@ -232,7 +232,7 @@ int pa10_udp_open(pa10_t *arm, void *storage, size_t size, const char *rest,
     hints.ai_flags = AI_NUMERICSERV;
     int g = getaddrinfo(host, port, &hints, &res);
     if (g != 0) {
-        snprintf(arm->detail, sizeof arm->detail, "udp: cannot resolve '%.60s': %s", host,
+        pa10_set_detail(arm, "udp: cannot resolve '%.60s': %s", host,
                  gai_strerror(g));
         if (g == EAI_SYSTEM)
             arm->os_error = errno;
@@ -254,7 +254,7 @@ int pa10_udp_open(pa10_t *arm, void *storage, size_t size, const char *rest,
     freeaddrinfo(res);
     if (rc) {
         arm->os_error = u->err;
-        snprintf(arm->detail, sizeof arm->detail, "udp: cannot connect to %.60s:%s: %s", host,
+        pa10_set_detail(arm, "udp: cannot connect to %.60s:%s: %s", host,
                  port, strerror(u->err));
         return rc;
     }

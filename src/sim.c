@@ -442,6 +442,13 @@ static double toward(double x, double target, double max_delta)
     return target;
 }
 
+/* The speed lag over one sub-step: from v toward the ramp r, alpha = 1 -
+ * exp(-h / lag) (step_factors): exact for a first-order lag. */
+static inline double follow(double v, double r, double alpha)
+{
+    return v + (r - v) * alpha;
+}
+
 /* The speed servo of axis i at `angle` and speed v: the new speed; the
  * target and the ramp updated. */
 static inline double servo_speed(pa10_sim_t *s, unsigned i, double angle, double v)
@@ -461,7 +468,7 @@ static inline double servo_speed(pa10_sim_t *s, unsigned i, double angle, double
     j->ramp = ramp;
     if (lag <= 0.0)
         return ramp;
-    return v + (ramp - v) * alpha; /* 1 - exp(-h / lag), see step_factors */
+    return follow(v, ramp, alpha);
 }
 
 /* The speed of used axis i after a sub-step of h, from what drives it
@@ -616,7 +623,7 @@ static void step_factors(pa10_sim_t *s, double h)
          * clamp) and the hard stop, less its margin; -1 (never) without a lag */
         const pa10_joint_t *jt = &s->p.joints.joint[i];
         const double lim = jt->servo_limit < jt->mech_limit ? jt->servo_limit : jt->mech_limit;
-        s->step_lim[i] = s->p.lag[i] > 0.0 && s->step_alpha[i] <= 1.0 ? lim / STEADY_MARGIN : -1.0;
+        s->step_lim[i] = s->p.lag[i] > 0.0 ? lim / STEADY_MARGIN : -1.0;
     }
     s->step_h = h;
 }
@@ -707,7 +714,7 @@ static bool advance_steady(pa10_sim_t *s, uint64_t n, double h)
         double a = a0, v = v0, r = r0;
         for (uint64_t k = 0; k < n; k++) {
             r = toward(r, target, dr);
-            v = v + (r - v) * alpha;
+            v = follow(v, r, alpha);
             a = a + v * h;
         }
         j->angle = a;

@@ -124,7 +124,7 @@ typedef struct pa10_sim_joint {
     int16_t cmd_speed, cmd_torque;
     bool brake_cmd, brake_engaged, servo_on, pinned;
     uint8_t alarm;
-    /* Added for the model: the command in force (the last C applied in
+    /* The command in force (the last C applied in
      * control mode; cmd_* above is the last C received), the speed ramp r,
      * and "drop the servo once the brake holds" (watchdog trip). */
     double ramp;
@@ -146,23 +146,22 @@ typedef struct pa10_sim {
     uint8_t last_seq;
     uint32_t watchdog_trips;
     uint64_t commands, rejected;
-    /* Added for the link cut (pa10_sim_cut_link), taken from the reserved
-     * bytes so that the model keeps its size. */
+    /* The link cut (pa10_sim_cut_link) and the payloads lost on it. */
     bool link_cut;
     uint64_t lost;
-    /* Added for the cost of a step, for the sub-step h = step_h (0: none
-     * yet), recomputed when h or a lag changes: per axis 1 - exp(-h / lag),
-     * the ramp's step accel * h, and the over-velocity threshold. */
+    /* What a sub-step h = step_h (0: none yet) uses, recomputed when h or a
+     * lag changes: per axis 1 - exp(-h / lag), the ramp's step accel * h,
+     * the over-velocity threshold and the steady advance's angle bound. */
     double step_h;
     double step_alpha[PA10_AXES];
     double step_ramp[PA10_AXES];
     double step_overvel[PA10_AXES];
-    double step_lim[PA10_AXES]; /* the steady advance's angle bound (src/sim.c) */
-    /* Added for the cost of a call: the last dt given to pa10_sim_advance
+    double step_lim[PA10_AXES];
+    /* The last dt given to pa10_sim_advance
      * (0: none yet) and the number of sub-steps it was split into. */
     double step_dt;
     double step_nd;
-    /* Added for the cost of a reply: per axis the angle whose sine the
+    /* Per axis the angle whose sine the
      * gravity torque of the last reply used (NaN: none) and that sine. */
     double reply_angle[PA10_AXES];
     double reply_sin[PA10_AXES];
