@@ -8,8 +8,8 @@
 #
 #   O=build bash bench/run.sh [--quick] [--json FILE] [--only NAME...]
 #
-#   --quick   short durations (about a minute in all) instead of the full
-#             run (about four minutes on a 2-core machine)
+#   --quick   short durations (about two minutes in all) instead of the full
+#             run (about nine minutes on a 2-core machine)
 #   --only    run only the named parts: insn alloc wall session buffered
 #             alloc_session lockstep scenario
 #   --keep    copy the traces, logs and outputs of the run into DIR

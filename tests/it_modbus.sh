@@ -226,12 +226,8 @@ check "the session is still there after a Modbus end" [ -n "$(session_pid "$D1")
 check "mbpoll: reset after that end" command 1 2
 PID1=$(session_pid "$D1")
 check "pa10ctl end stops the session" "$P" -d "$D1" end
-# gone: no such process, or a zombie that init has not reaped yet
-gone() {
-    local st
-    st=$(sed 's/^.*) //' "/proc/$PID1/stat" 2>/dev/null | cut -d' ' -f1)
-    [ -z "$st" ] || [ "$st" = Z ]
-}
+# gone: no such process, or a zombie that init has not reaped yet (lib.sh's running)
+gone() { ! running "$PID1"; }
 check "the session is gone after pa10ctl end" wait_for 20 gone
 
 # ---- Modbus RTU on a pseudo-terminal pair --------------------------------------

@@ -150,7 +150,8 @@ typedef struct session_settings {
 static session_settings_t tsession;
 static pa10sim_settings_t tsim;
 
-/* pa10_config_init, then the sections pa10ctl registers (82 keys in all). */
+/* pa10_config_init, then a [session] section like pa10ctl's (its first three keys) and
+ * pa10-sim's section: 83 keys in all (pa10ctl's whole set is checked by it_config.sh). */
 static int config_init(pa10_config_t *c)
 {
 #define F(f) offsetof(session_settings_t, f)

@@ -129,22 +129,6 @@ void ctl_no_session(const ctl_opts_t *o)
 /* ---- starting a session ----------------------------------------------- */
 
 /* An absolute path, for a file the session opens after it moved to "/". */
-static char *absolute(const char *path)
-{
-    if (!path)
-        return NULL;
-    if (path[0] == '/')
-        return strdup(path);
-    char cwd[PATH_MAX];
-    if (!getcwd(cwd, sizeof cwd))
-        return strdup(path);
-    size_t n = strlen(cwd) + strlen(path) + 2;
-    char *p = malloc(n);
-    if (p)
-        snprintf(p, n, "%s/%s", cwd, path);
-    return p;
-}
-
 static void exec_session(const ctl_opts_t *o, int ready, const char *log)
 {
     /* pa10ctl [--config F]... [--set KEY=VALUE]... serve --ready-fd N:
@@ -219,11 +203,17 @@ static void exec_session(const ctl_opts_t *o, int ready, const char *log)
  */
 static int spawn_session(const ctl_opts_t *o, char *msg, size_t cap)
 {
-    char *log = absolute(o->log);
+    char logbuf[4096], *log = NULL;
+    if (o->log) {
+        if (ctl_abs_path(o->log, logbuf, sizeof logbuf) != 0) {
+            snprintf(msg, cap, "--log %.200s: path too long", o->log);
+            return -1;
+        }
+        log = logbuf;
+    }
     int p[2];
     if (pipe2(p, O_CLOEXEC) != 0) {
         snprintf(msg, cap, "pipe: %s", strerror(errno));
-        free(log);
         return -1;
     }
     fflush(NULL);
@@ -232,7 +222,6 @@ static int spawn_session(const ctl_opts_t *o, char *msg, size_t cap)
         snprintf(msg, cap, "fork: %s", strerror(errno));
         close(p[0]);
         close(p[1]);
-        free(log);
         return -1;
     }
     if (pid == 0) {
@@ -244,7 +233,6 @@ static int spawn_session(const ctl_opts_t *o, char *msg, size_t cap)
         exec_session(o, p[1], log);
     }
     close(p[1]);
-    free(log);
     while (waitpid(pid, NULL, 0) < 0 && errno == EINTR)
         ;
 
@@ -517,14 +505,10 @@ int ctl_record_path(const char *path, char *out, size_t cap)
         ctl_err("record '%s': want a file name without blanks", path);
         return -1;
     }
-    char *abs = absolute(path);
-    if (!abs || strlen(abs) >= cap) {
+    if (ctl_abs_path(path, out, cap) != 0) {
         ctl_err("record '%s': path too long", path);
-        free(abs);
         return -1;
     }
-    snprintf(out, cap, "%s", abs);
-    free(abs);
     return 0;
 }
 

@@ -102,6 +102,7 @@ static void usage(FILE *f)
         "  config             every configuration key, its value and where it came from\n"
         "  record FILE|stop   the session writes every cycle (--every N: every Nth) to FILE\n"
         "                     as CSV (docs/recording.md), until `record stop` or `end`\n"
+        "  stall MS           test hook, virtual time only: the session sleeps MS ms once\n"
         "\n",
         f);
     fputs(

@@ -65,8 +65,6 @@
 #define CMD_DONE 2
 #define CMD_FAILED 3
 
-#define SPEED_UNIT 0.0002            /* rad/s per count */
-#define ANGLE_COUNTS 819200.0        /* per revolution */
 
 /* Modbus exception codes. */
 #define EX_FUNCTION MODBUS_EXCEPTION_ILLEGAL_FUNCTION
@@ -327,7 +325,7 @@ static int write_velocity(struct ctl_modbus *g, const uint8_t *p)
     } else {
         for (int i = 0; i < PA10_AXES; i++) {
             g->hr[HR_VEL + i] = (uint16_t)be16(p + 2 * i);
-            g->vel[i] = (double)(int16_t)g->hr[HR_VEL + i] * SPEED_UNIT;
+            g->vel[i] = pa10_counts_to_speed((int16_t)g->hr[HR_VEL + i]);
         }
         g->vel_post = true;
     }
@@ -649,16 +647,6 @@ static void put32(uint16_t *r, int64_t v)
     r[1] = (uint16_t)(u & 0xFFFFu);
 }
 
-static uint16_t speed_reg(double radps)
-{
-    double c = round(radps / SPEED_UNIT);
-    if (!(c >= -32767.0))
-        c = -32767.0;
-    if (c > 32767.0)
-        c = 32767.0;
-    return (uint16_t)(int16_t)c;
-}
-
 /* The input-register image of this cycle (IR_MASTERS is the gateway's). */
 static void build_image(const ctl_modbus_t *g, const ctl_mb_host_t *h, uint16_t ir[IR_N])
 {
@@ -686,9 +674,9 @@ static void build_image(const ctl_modbus_t *g, const ctl_mb_host_t *h, uint16_t 
     ir[IR_STREAMING] = h->streaming;
     ir[IR_REQUEST] = h->req_pending ? (uint16_t)h->req_op : 0;
     for (int i = 0; i < PA10_AXES; i++) {
-        double c = round(th[i] * (ANGLE_COUNTS / (2.0 * CTL_PI)));
-        put32(ir + IR_ANGLE + 2 * i, isfinite(c) ? (int64_t)c : 0);
-        ir[IR_SPEED + i] = speed_reg(fb.speed[i]);
+        /* the wire's units (the codec's conversions): counts, as the cabinet reports them */
+        put32(ir + IR_ANGLE + 2 * i, pa10_angle_to_counts(th[i]));
+        ir[IR_SPEED + i] = (uint16_t)pa10_speed_to_counts(fb.speed[i]);
         ir[IR_AXIS_STATUS + i] = fb.status[i];
         uint64_t sum = 0;
         for (int k = 0; k < PA10_CLAMP_KINDS; k++)

@@ -140,6 +140,10 @@ int ctl_parse_ulong(const char *s, unsigned long min, unsigned long max, unsigne
 
 /* Monotonic seconds. */
 double ctl_now(void);
+/* `path` made absolute against the working directory, into out (the
+ * session moves to "/"); a path stays as given when the working directory
+ * cannot be read. 0, or -1 when it does not fit in cap. */
+int ctl_abs_path(const char *path, char *out, size_t cap);
 int ctl_set_nonblock(int fd);
 int ctl_set_cloexec(int fd, bool on);
 /* Write all of buf (blocking fd; retries EINTR). 0 or -errno. */

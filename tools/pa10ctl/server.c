@@ -154,13 +154,8 @@ static int serve_setup(server_t *s)
 
     if (s->o->trace) {
         /* as the status shows it: absolute (the session moves to "/") */
-        if (s->o->trace[0] != '/' && getcwd(s->trace_path, sizeof s->trace_path) &&
-            strlen(s->trace_path) + strlen(s->o->trace) + 2 <= sizeof s->trace_path) {
-            strcat(s->trace_path, "/");
-            strcat(s->trace_path, s->o->trace);
-        } else {
+        if (ctl_abs_path(s->o->trace, s->trace_path, sizeof s->trace_path) != 0)
             snprintf(s->trace_path, sizeof s->trace_path, "%s", s->o->trace);
-        }
         rc = ctl_trace_open(&s->trace, &s->arm, s->o->trace);
         if (rc) {
             snprintf(err, sizeof err, "--trace %s: %s", s->o->trace, strerror(-rc));
@@ -199,11 +194,8 @@ static int output_start(server_t *s)
     log_ring = &s->ring;
     if (s->o->record) {
         char path[4096], msg[600];
-        if (s->o->record[0] == '/' || !getcwd(path, sizeof path) ||
-            strlen(path) + strlen(s->o->record) + 2 > sizeof path)
+        if (ctl_abs_path(s->o->record, path, sizeof path) != 0)
             snprintf(path, sizeof path, "%s", s->o->record);
-        else
-            snprintf(path + strlen(path), sizeof path - strlen(path), "/%s", s->o->record);
         int rc = sess_rec_start(s, path, s->o->every_set ? s->o->every : 1, false, msg,
                                 sizeof msg);
         if (rc)

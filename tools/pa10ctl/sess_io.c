@@ -135,7 +135,9 @@ static void accept_conns(server_t *s)
         s->conn[ci].eof = false;
         s->conn[ci].closing = s->conn[ci].shut = false;
         sb_init(&s->conn[ci].out);
-        sb_reserve(&s->conn[ci].out, SESS_OUT_RESERVE); /* replies then never allocate */
+        /* the replies of a stream then never allocate (status and the other
+         * multi-line answers still build their text in a growing buffer) */
+        sb_reserve(&s->conn[ci].out, SESS_OUT_RESERVE);
     }
 }
 

@@ -230,6 +230,17 @@ int ctl_parse_ulong(const char *s, unsigned long min, unsigned long max, unsigne
 
 /* ---- time, fds, signals ----------------------------------------------- */
 
+int ctl_abs_path(const char *path, char *out, size_t cap)
+{
+    char cwd[4096];
+    int n;
+    if (path[0] == '/' || !getcwd(cwd, sizeof cwd))
+        n = snprintf(out, cap, "%s", path);
+    else
+        n = snprintf(out, cap, "%s/%s", cwd, path);
+    return n >= 0 && (size_t)n < cap ? 0 : -1;
+}
+
 double ctl_now(void)
 {
     struct timespec ts;
