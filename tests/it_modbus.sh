@@ -69,12 +69,32 @@ mbr()  { mb -t "$1" -r "$2" -c "${3:-1}" 127.0.0.1; }           # TABLE ADDR [CO
 mbw()  { local a=$1; shift; mb -t 4 -r "$a" 127.0.0.1 "$@"; }  # ADDR VALUES...
 state_is()   { [ "$(mbr 3 0)" = "$1" ]; }
 cmd_done()   { [ "$(mbr 4 1)" = 2 ]; }
-# COMMAND CODE, then wait until it is done and the state is STATE
-command() { mbw 0 "$1" | grep -q Written && wait_for 20 cmd_done && wait_for 20 state_is "$2"; }
+# command CODE STATE: write the command code, then wait until it is done and
+# the state is STATE. Like a PLC it writes again, for 20 s at most, while
+# the gateway answers busy (exception 06: the cycle did not take it within
+# 0.5 s) or not at all (mbpoll's 2 s), as a loaded machine may make it; a
+# command register that shows the code says it was taken and only the
+# answer was lost. Any other answer fails at once. A retry is printed, and
+# a failure with mbpoll's answer and the end of the session's log.
+command() {
+    local end=$((SECONDS + 20)) out
+    while out=$(mbw 0 "$1"); [[ $out != *Written* ]]; do
+        if [[ $out != *busy* && $out != *"timed out"* ]] || [ $SECONDS -ge $end ]; then
+            echo "  mbpoll: ${out:-no answer}"
+            tail -n 5 "$SESSION_LOG" | sed 's/^/  log: /'
+            return 1
+        fi
+        echo "  ($out: again)"
+        [ "$(mbr 4 0)" = "$1" ] && break
+        sleep 0.1
+    done
+    wait_for 20 cmd_done && wait_for 20 state_is "$2"
+}
 s1_counts()  { mb -t 3:int -B -r 10 -c 1 127.0.0.1 | grep -E "^-?[0-9]+$"; }
 s1_speed()   { mb -t 3 -r 30 -c 1 127.0.0.1; }
 
-"$P" -d "$D1" --modbus "tcp://127.0.0.1:$PORT" --modbus-motion --log "$T/session1.log" reset \
+SESSION_LOG=$T/session1.log
+"$P" -d "$D1" --modbus "tcp://127.0.0.1:$PORT" --modbus-motion --log "$SESSION_LOG" reset \
     >/dev/null 2>&1
 check "session with the gateway starts" [ -n "$(session_pid "$D1")" ]
 check "the session log names the gateway" grep -q "Modbus gateway: tcp 127.0.0.1:$PORT" \
@@ -238,8 +258,9 @@ PIDS+=("$PTY_PID")
 wait_for 10 test -s "$T/ptys"
 GW_TTY=$(sed -n 1p "$T/ptys")
 MB_TTY=$(sed -n 2p "$T/ptys")
+SESSION_LOG=$T/session2.log
 "$P" -d "$D2" --modbus "rtu:$GW_TTY?baud=19200&parity=E&unit=5" --modbus-motion \
-    --log "$T/session2.log" reset >/dev/null 2>&1
+    --log "$SESSION_LOG" reset >/dev/null 2>&1
 check "RTU: session with the gateway on $GW_TTY starts" [ -n "$(session_pid "$D2")" ]
 mb() {
     mbpoll -m rtu -b 19200 -P even -a 5 -0 -1 -q -o 2 "$@" 2>&1 |
