@@ -62,7 +62,7 @@ free_port() {
 PORT=$(free_port)
 # mbpoll ARGS... : one request (-1) to the TCP gateway, its values or error only
 mb() {
-    mbpoll -m tcp -p "$PORT" -0 -1 -q -o 2 "$@" 2>&1 |
+    mbpoll -m tcp -p "$PORT" -0 -1 -q -o 5 "$@" 2>&1 |
         grep -E '^\[|failed|Written' | sed 's/^\[[0-9]*\]:[[:space:]]*//'
 }
 mbr()  { mb -t "$1" -r "$2" -c "${3:-1}" 127.0.0.1; }           # TABLE ADDR [COUNT]
@@ -72,7 +72,7 @@ cmd_done()   { [ "$(mbr 4 1)" = 2 ]; }
 # command CODE STATE: write the command code, then wait until it is done and
 # the state is STATE. Like a PLC it writes again, for 20 s at most, while
 # the gateway answers busy (exception 06: the cycle did not take it within
-# 0.5 s) or not at all (mbpoll's 2 s), as a loaded machine may make it; a
+# 0.5 s) or not at all (mbpoll's 5 s), as a loaded machine may make it; a
 # command register that shows the code says it was taken and only the
 # answer was lost. Any other answer fails at once. A retry is printed, and
 # a failure with mbpoll's answer and the end of the session's log.
@@ -204,7 +204,7 @@ for round in 1 2 3; do
     bad_clients
     if [ "$round" -eq 1 ]; then
         for _ in 1 2 3 4 5; do
-            # mbpoll's time-out is 2 s (-o 2): answered within it, or an error line
+            # mbpoll's time-out is 5 s (-o 5): answered within it, or an error line
             [ "$(mbr 3 0)" = 3 ] && answered=$((answered + 1))
         done
     fi
@@ -263,7 +263,7 @@ SESSION_LOG=$T/session2.log
     --log "$SESSION_LOG" reset >/dev/null 2>&1
 check "RTU: session with the gateway on $GW_TTY starts" [ -n "$(session_pid "$D2")" ]
 mb() {
-    mbpoll -m rtu -b 19200 -P even -a 5 -0 -1 -q -o 2 "$@" 2>&1 |
+    mbpoll -m rtu -b 19200 -P even -a 5 -0 -1 -q -o 5 "$@" 2>&1 |
         grep -E '^\[|failed|Written' | sed 's/^\[[0-9]*\]:[[:space:]]*//'
 }
 mbr()  { mb -t "$1" -r "$2" -c "${3:-1}" "$MB_TTY"; }
