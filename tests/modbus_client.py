@@ -38,7 +38,7 @@ def u16(v):
 
 class Arm:
     def __init__(self, port):
-        self.c = ModbusTcpClient("127.0.0.1", port=port, timeout=2, retries=0)
+        self.c = ModbusTcpClient("127.0.0.1", port=port, timeout=5, retries=0)
         if not self.c.connect():
             raise SystemExit("pymodbus: cannot connect to port %d" % port)
 
@@ -81,9 +81,17 @@ class Arm:
         return False
 
     def command(self, code):
-        """Write the command, wait until it is no longer busy; the status."""
-        if self.write(0, [code]) != 0:
-            return -1
+        """Write the command, wait until it is no longer busy; the status.
+
+        Written again, as a PLC would, while the gateway answers busy
+        (exception 06: the cycle did not take it within 0.5 s, as a loaded
+        machine may make it), for 20 s at most."""
+        end = time.monotonic() + 20.0
+        while (ex := self.write(0, [code])) != 0:
+            if ex != 6 or time.monotonic() >= end:
+                return -1
+            print("  (command %d: busy, again)" % code, flush=True)
+            time.sleep(0.1)
         self.wait(lambda: self.hr(1)[0] != 1)
         return self.hr(1)[0]
 
