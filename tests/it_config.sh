@@ -11,7 +11,7 @@
 #
 # PA10_CONFIG_SYSTEM and XDG_CONFIG_HOME point into the test's directory,
 # so the machine's own files are never read. Sessions use the simulator
-# with a 100 ms cabinet watchdog (a loaded machine must not trip it). The
+# with a 2 s cabinet watchdog (a loaded machine must not trip it). The
 # script waits for conditions, never for a fixed time, and stops only the
 # sessions it started.
 #
@@ -34,9 +34,9 @@ export PA10_CONFIG_SYSTEM="$T/etc/pa10.conf"
 USER_CONF="$XDG_CONFIG_HOME/pa10/pa10.conf"
 unset PA10_DEVICE
 
-D1='sim:?watchdog=100ms'
-D2='sim:?watchdog=100ms&lag=4ms'
-D3='sim:?watchdog=100ms&lag=3ms'
+D1='sim:?watchdog=2s'
+D2='sim:?watchdog=2s&lag=4ms'
+D3='sim:?watchdog=2s&lag=3ms'
 DEVICES=("$D1" "$D2" "$D3")
 passed=0
 failed=0

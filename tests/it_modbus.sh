@@ -23,10 +23,12 @@ VENV="$O/venv"
 PY="$VENV/bin/python"
 it_pa10ctl_env it_modbus
 
-# A longer cabinet watchdog than the simulator's default: a loaded machine
-# may stall a session for a few ms. Each string is a different device.
-D1='sim:?watchdog=100ms'
-D2='sim:?watchdog=100ms&lag=1ms'
+# A longer cabinet watchdog (2 s) than the simulator's 6 ms: a loaded or
+# virtual machine may stall a session's cycle for far more than a few ms,
+# and no check here is about that watchdog. Each string is a different
+# device.
+D1='sim:?watchdog=2s'
+D2='sim:?watchdog=2s&lag=1ms'
 PIDS=()
 passed=0
 failed=0
@@ -75,13 +77,15 @@ cmd_done()   { [ "$(mbr 4 1)" = 2 ]; }
 # 0.5 s) or not at all (mbpoll's 5 s), as a loaded machine may make it; a
 # command register that shows the code says it was taken and only the
 # answer was lost. Any other answer fails at once. A retry is printed, and
-# a failure with mbpoll's answer and the end of the session's log.
+# a failure with mbpoll's answer, the end of the session's log and its
+# status.
 command() {
     local end=$((SECONDS + 20)) out
     while out=$(mbw 0 "$1"); [[ $out != *Written* ]]; do
         if [[ $out != *busy* && $out != *"timed out"* ]] || [ $SECONDS -ge $end ]; then
             echo "  mbpoll: ${out:-no answer}"
             tail -n 5 "$SESSION_LOG" | sed 's/^/  log: /'
+            "$P" -d "$SESSION_DEV" status 2>&1 | sed 's/^/  status: /'
             return 1
         fi
         echo "  ($out: again)"
@@ -93,7 +97,7 @@ command() {
 s1_counts()  { mb -t 3:int -B -r 10 -c 1 127.0.0.1 | grep -E "^-?[0-9]+$"; }
 s1_speed()   { mb -t 3 -r 30 -c 1 127.0.0.1; }
 
-SESSION_LOG=$T/session1.log
+SESSION_DEV=$D1 SESSION_LOG=$T/session1.log
 "$P" -d "$D1" --modbus "tcp://127.0.0.1:$PORT" --modbus-motion --log "$SESSION_LOG" reset \
     >/dev/null 2>&1
 check "session with the gateway starts" [ -n "$(session_pid "$D1")" ]
@@ -258,7 +262,7 @@ PIDS+=("$PTY_PID")
 wait_for 10 test -s "$T/ptys"
 GW_TTY=$(sed -n 1p "$T/ptys")
 MB_TTY=$(sed -n 2p "$T/ptys")
-SESSION_LOG=$T/session2.log
+SESSION_DEV=$D2 SESSION_LOG=$T/session2.log
 "$P" -d "$D2" --modbus "rtu:$GW_TTY?baud=19200&parity=E&unit=5" --modbus-motion \
     --log "$SESSION_LOG" reset >/dev/null 2>&1
 check "RTU: session with the gateway on $GW_TTY starts" [ -n "$(session_pid "$D2")" ]

@@ -14,12 +14,13 @@ O=${O:-build}
 it_pa10ctl_env it_pa10ctl
 
 # The simulator's cabinet watchdog (6 ms by default) trips when the host
-# stalls a session for a few ms (a loaded or virtual machine): give the
-# test devices a longer one. Each string is a different device.
-D1='sim:?watchdog=100ms'
-D2='sim:?watchdog=100ms&lag=5ms'
-D3='sim:?watchdog=100ms&lag=2ms'
-D4='sim:?watchdog=100ms&lag=1ms'
+# stalls a session's cycle (a loaded or virtual machine may stall it for
+# far more than a few ms): give the test devices a 2 s one. Each string is
+# a different device.
+D1='sim:?watchdog=2s'
+D2='sim:?watchdog=2s&lag=5ms'
+D3='sim:?watchdog=2s&lag=2ms'
+D4='sim:?watchdog=2s&lag=1ms'
 PIDS=()      # every process this script started (sessions included), by PID
 passed=0
 failed=0

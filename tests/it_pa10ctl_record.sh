@@ -22,10 +22,10 @@ it_pa10ctl_env it_pa10ctl_record
 # Virtual time: the session runs as fast as it can, one period per cycle on
 # the simulated clock (a busy loop: its sessions are kept short).
 DV='sim:?realtime=0'
-# Real time with a longer cabinet watchdog than the simulator's 6 ms: a
-# loaded machine must not trip it.
-DR='sim:?watchdog=100ms'
-DS='sim:?watchdog=100ms&lag=2ms'
+# Real time with a longer cabinet watchdog (2 s) than the simulator's 6 ms:
+# a loaded machine must not trip it.
+DR='sim:?watchdog=2s'
+DS='sim:?watchdog=2s&lag=2ms'
 passed=0
 failed=0
 cleanup() {

@@ -18,11 +18,12 @@ it_pa10ctl_env it_pa10ctl_session
 
 RT="$XDG_RUNTIME_DIR/pa10"
 
-# A longer cabinet watchdog than the simulator's 6 ms: a loaded machine
-# must not trip it. Each string is a different device (its own session).
-D1='sim:?watchdog=100ms'
-D2='sim:?watchdog=100ms&lag=5ms'
-D3='sim:?watchdog=100ms&lag=2ms'
+# A longer cabinet watchdog (2 s) than the simulator's 6 ms: a loaded
+# machine must not trip it (D4's 100 ms only shortens the wait for the
+# fault its cut causes). Each string is a different device (its own session).
+D1='sim:?watchdog=2s'
+D2='sim:?watchdog=2s&lag=5ms'
+D3='sim:?watchdog=2s&lag=2ms'
 D4='fault:sim:?watchdog=100ms#cut=4000'
 DEVICES=("$D1" "$D2" "$D3" "$D4")
 passed=0
