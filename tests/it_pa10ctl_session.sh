@@ -172,12 +172,14 @@ check "... the arm is still active, held" bash -c "'$P' -d '$D1' status | grep -
 # fault: cuts the link after 4000 commands: the arm goes to FAULT (link lost)
 # while the client is still sending a long stream.
 awk 'BEGIN { for (i = 0; i < 60000; i++) print "0.01 0 0 0 0 0 0" }' >"$T/long.txt"
-pa -d "$D4" reset >/dev/null && pa -d "$D4" on >/dev/null
+pa --log "$T/s4.log" -d "$D4" reset >/dev/null && pa -d "$D4" on >/dev/null
 pa -d "$D4" stream "$T/long.txt" >/dev/null 2>"$T/fault.err"; rc=$?
 check "a stream ended by a fault exits 1 (exit $rc)" [ $rc -eq 1 ]
 check "... and the client names the fault" grep -qi 'fault' "$T/fault.err"
 check "... not just that the session closed the connection" \
     bash -c "! grep -q 'closed the connection\|went away' '$T/fault.err'"
+check "... and the session's log names it (link lost, at its cycle)" \
+    wait_for 20 grep -q 'cycle: .*: link lost, at cycle [0-9]' "$T/s4.log"
 pa -d "$D4" end >/dev/null 2>&1
 
 # ---- a session whose socket is removed or replaced ends the arm and exits ----------

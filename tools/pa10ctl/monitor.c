@@ -77,12 +77,9 @@ int ctl_monitor(const ctl_opts_t *o)
         if (rc || pa10_get_state(&arm) != PA10_STATE_MONITOR) {
             pa10_fault_info_t f;
             pa10_get_fault(&arm, &f);
-            strbuf_t b;
-            sb_init(&b);
-            ctl_out_fault(&b, &f);
-            ctl_err("monitor stopped: the arm is '%s': %s",
-                    pa10_state_name(pa10_get_state(&arm)), b.p);
-            sb_free(&b);
+            char ft[CTL_FAULT_STR];
+            ctl_err("monitor stopped: the arm is '%s': %s", pa10_state_name(pa10_get_state(&arm)),
+                    ctl_fault_str(ft, sizeof ft, &f));
             ex = CTL_EXIT_FAIL;
             break;
         }

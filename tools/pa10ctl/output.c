@@ -74,20 +74,24 @@ static void alarm_json(strbuf_t *b, pa10_word_kind_t kind, unsigned code)
     sb_puts(b, "}");
 }
 
-static void fault_text(strbuf_t *b, const pa10_fault_info_t *f)
+const char *ctl_fault_str(char *buf, size_t cap, const pa10_fault_info_t *f)
 {
-    sb_puts(b, pa10_fault_name(f->kind));
-    if (f->kind == PA10_FAULT_NONE)
-        return;
+    const char *name = pa10_fault_name(f->kind);
+    if (f->kind == PA10_FAULT_NONE) {
+        snprintf(buf, cap, "%s", name);
+        return buf;
+    }
+    char on[16] = "", what[96] = "";
     if (f->axis >= 0 && f->axis < PA10_AXES)
-        sb_printf(b, " on %s", axis_names[f->axis]);
-    if (f->kind == PA10_FAULT_AXIS_ALARM)
-        sb_printf(b, ": alarm 0x%02x %s", f->code, alarm_name(PA10_WORD_AXIS, f->code));
-    else if (f->kind == PA10_FAULT_CPU_ALARM)
-        sb_printf(b, ": alarm 0x%02x %s", f->code, alarm_name(PA10_WORD_CPU, f->code));
+        snprintf(on, sizeof on, " on %s", axis_names[f->axis]);
+    if (f->kind == PA10_FAULT_AXIS_ALARM || f->kind == PA10_FAULT_CPU_ALARM)
+        snprintf(what, sizeof what, ": alarm 0x%02x %s", f->code,
+                 alarm_name(f->kind == PA10_FAULT_AXIS_ALARM ? PA10_WORD_AXIS : PA10_WORD_CPU,
+                            f->code));
     else if (f->code)
-        sb_printf(b, " (code 0x%x)", f->code);
-    sb_printf(b, ", at cycle %llu", (unsigned long long)f->cycle);
+        snprintf(what, sizeof what, " (code 0x%x)", f->code);
+    snprintf(buf, cap, "%s%s%s, at cycle %llu", name, on, what, (unsigned long long)f->cycle);
+    return buf;
 }
 
 /* The session's real-time health and its recording, as text. */
@@ -143,9 +147,8 @@ static void status_text(strbuf_t *b, const ctl_status_t *s, bool deg)
               s->flag);
     sb_printf(b, "request   %s\n",
               s->request == PA10_OP_NONE ? "none" : ctl_op_name(s->request));
-    sb_puts(b, "fault     ");
-    fault_text(b, &s->fault);
-    sb_puts(b, "\n");
+    char ft[CTL_FAULT_STR];
+    sb_printf(b, "fault     %s\n", ctl_fault_str(ft, sizeof ft, &s->fault));
     if (s->streaming)
         sb_printf(b, "stream    playing: %zu queued, %llu applied, %llu cycles late, %llu skipped\n",
                   s->queued, (unsigned long long)s->applied, (unsigned long long)s->late,
@@ -235,11 +238,8 @@ static void status_json(strbuf_t *b, const ctl_status_t *s, bool deg)
     }
     sb_printf(b, ", \"code\": %u, \"cycle\": %llu, \"text\": ", s->fault.code,
               (unsigned long long)s->fault.cycle);
-    strbuf_t ft;
-    sb_init(&ft);
-    fault_text(&ft, &s->fault);
-    sb_json_str(b, ft.p);
-    sb_free(&ft);
+    char ft[CTL_FAULT_STR];
+    sb_json_str(b, ctl_fault_str(ft, sizeof ft, &s->fault));
     sb_printf(b, "},\n  \"stream\": {\"active\": %s, \"queued\": %zu, ",
               s->streaming ? "true" : "false", s->queued);
     u64_field(b, "applied", s->applied, true);
@@ -303,11 +303,6 @@ static void status_json(strbuf_t *b, const ctl_status_t *s, bool deg)
     sb_puts(b, "\"success_rate\": ");
     sb_json_num(b, l->success_rate);
     sb_puts(b, "}\n}\n");
-}
-
-void ctl_out_fault(strbuf_t *b, const pa10_fault_info_t *f)
-{
-    fault_text(b, f);
 }
 
 void ctl_out_status(strbuf_t *b, const ctl_status_t *s, bool json, bool deg)

@@ -298,8 +298,11 @@ void ctl_out_vector(strbuf_t *b, const double v[PA10_AXES], bool deg);
 /* The same into buf[cap] (NUL-terminated, cut at cap); returns its length. Never allocates. */
 size_t ctl_fmt_vector(char *buf, size_t cap, const double v[PA10_AXES], bool deg);
 void ctl_out_status(strbuf_t *b, const ctl_status_t *s, bool json, bool deg);
-/* "axis alarm on S2: alarm 0x0f over-velocity, at cycle 123" (or "none"). */
-void ctl_out_fault(strbuf_t *b, const pa10_fault_info_t *f);
+/* Room that ctl_fault_str's text always fits in. */
+#define CTL_FAULT_STR 192
+/* "axis alarm on S2: alarm 0x0f over-velocity, at cycle 123" (or "none") into
+ * buf[cap] (cut at cap); returns buf. Never allocates. */
+const char *ctl_fault_str(char *buf, size_t cap, const pa10_fault_info_t *f);
 void ctl_out_limits(strbuf_t *b, const pa10_joint_table_t *t, double scale, bool json, bool deg);
 
 /* ---- trace.c ----------------------------------------------------------- */
