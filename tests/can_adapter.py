@@ -193,7 +193,7 @@ class Adapter:
             counter, payload = got
             self.note_command(counter, payload)
             self.sim.send(payload)
-            self.sim.settimeout(0.2)
+            self.sim.settimeout(5.0)  # longer than the host's grace: never a reply behind
             try:
                 r = self.sim.recv(512)
             except socket.timeout:
