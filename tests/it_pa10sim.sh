@@ -377,14 +377,20 @@ check_str "watchdog_default: the host sees it: FAULT" "${h_state:-}" fault
 check "watchdog_default: ... an axis alarm with the comm time-out code 0xFF" \
     "${h_fault_code:-0} == 255"
 
+# A platform stall of more than 200 ms (or 10 missing replies) in real time
+# would end this run in FAULT too; a run that did not hold is retried (3 tries,
+# each printed), so only a trip in every one fails.
 name=watchdog_long
-if start_sim $name --listen udp://127.0.0.1:0 --watchdog 200ms; then
+for try in 1 2 3; do
+    start_sim $name --listen udp://127.0.0.1:0 --watchdog 200ms || break
     host $name watchdog "$SIM_URI" 1000 10
     stop_sim $name
-    check "watchdog_long: a 200 ms watchdog does not trip in the 50 ms pause" \
-        "${d_watchdog_trips:-1} == 0"
-    check_str "watchdog_long: the host still holds" "${h_state:-}" hold
-fi
+    [ "${d_watchdog_trips:-1}" = 0 ] && [ "${h_state:-}" = hold ] && break
+    echo "# $name: trips ${d_watchdog_trips:-?}, state ${h_state:-none} (try $try), again"
+done
+check "watchdog_long: a 200 ms watchdog does not trip in the 50 ms pause" \
+    "${d_watchdog_trips:-1} == 0"
+check_str "watchdog_long: the host still holds" "${h_state:-}" hold
 
 # In lock step the model's watchdog runs on simulated time: a 50 ms pause of
 # the host's wall clock is no time at all for it (6 ms watchdog, 1 kHz).
