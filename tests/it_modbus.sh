@@ -70,6 +70,7 @@ mb() {
 mbr()  { mb -t "$1" -r "$2" -c "${3:-1}" 127.0.0.1; }           # TABLE ADDR [COUNT]
 mbw()  { local a=$1; shift; mb -t 4 -r "$a" 127.0.0.1 "$@"; }  # ADDR VALUES...
 state_is()   { [ "$(mbr 3 0)" = "$1" ]; }
+enable_off() { [ "$(mbr 4 3)" = 0 ]; }
 cmd_done()   { [ "$(mbr 4 1)" = 2 ]; }
 # command CODE STATE: write the command code, then wait until it is done and
 # the state is STATE. Like a PLC it writes again, for 20 s at most, while
@@ -139,8 +140,10 @@ vel_loop() {
     done
 }
 vel_stop() { touch "$T/vel.stop"; wait "$VEL_PID" 2>/dev/null; rm -f "$T/vel.stop"; }
+# the closed connection's thread clears it, while another serves the next read
 check "mbpoll: enable alone does not outlive its master's connection" bash -c \
-    "$(declare -f mb mbw mbr); PORT=$PORT; mbw 3 1 | grep -q Written && [ \"\$(mbr 4 3)\" = 0 ]"
+    "$(declare -f mb mbw mbr enable_off wait_for); PORT=$PORT; mbw 3 1 | grep -q Written &&
+     wait_for 20 enable_off"
 START=$(s1_counts)
 vel_loop -m tcp -p "$PORT" 127.0.0.1 &
 VEL_PID=$!
@@ -158,8 +161,7 @@ check "the master goes silent: S1 ramps to zero" wait_for 20 still
 check "the setpoint-timeout register is 1" bash -c \
     "$(declare -f mb mbr); PORT=$PORT; [ \"\$(mbr 3 7)\" = 1 ]"
 check "still active after the setpoint watchdog" state_is 3
-check "enable is 0 once its master is gone" bash -c \
-    "$(declare -f mb mbr); PORT=$PORT; [ \"\$(mbr 4 3)\" = 0 ]"
+check "enable is 0 once its master is gone" wait_for 20 enable_off
 
 # ---- a silent and a garbage client disturb neither the cycle nor a master ----
 

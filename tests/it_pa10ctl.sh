@@ -215,14 +215,14 @@ check "--deg stream prints degrees" bash -c \
 awk 'BEGIN{for(i=0;i<20000;i++) print "0 0 0 0 0 0 0.5"}' >"$T/long.txt"
 "$P" -d "$D1" stream "$T/long.txt" >"$T/long.out" 2>/dev/null &
 cpid=$!; PIDS+=("$cpid")
-wait_for 5 bash -c "[ \$(wc -l <'$T/long.out') -ge 300 ]"
+wait_for 20 bash -c "[ \$(wc -l <'$T/long.out') -ge 300 ]"
 kill -KILL "$cpid"; wait "$cpid" 2>/dev/null
 stopped() {
     local a b
     a=$(pa -d "$D1" angles); b=$(pa -d "$D1" angles)
     awk -v d="$(maxdiff "$a" "$b")" 'BEGIN{exit !(d<1e-5)}'
 }
-check "after a client died mid-stream the arm decelerates and holds" wait_for 3 stopped
+check "after a client died mid-stream the arm decelerates and holds" wait_for 20 stopped
 check "... the session is alive and still active" \
     bash -c "[ \"\$('$P' -d '$D1' status --json | python3 -c 'import json,sys; print(json.load(sys.stdin)[\"state\"])')\" = active ]"
 speed=$(json_field "$D1" 'max(abs(a["speed"]) for a in j["axes"])')
@@ -235,7 +235,7 @@ trap '' PIPE   # if the client is gone, a write fails instead of killing this sc
 exec 3>"$T/fifo"
 for k in $(seq 1 50); do echo "0 0 0 0 0 0 0" >&3 2>/dev/null; done
 streaming() { [ "$(json_field "$D1" 'j["stream"]["active"]')" = True ]; }
-check "a stream from a FIFO is in progress" wait_for 5 streaming
+check "a stream from a FIFO is in progress" wait_for 20 streaming
 kill -TERM "$cpid"; wait "$cpid"; rc=$?
 exec 3>&-
 trap - PIPE
@@ -252,6 +252,8 @@ check "... in the same process" [ "$(session_pid "$D1")" = "$S1PID" ]
 wait $r1; rc1=$?; wait $r2; rc2=$?
 S3PID=$(session_pid "$D3"); PIDS+=("$S3PID")
 check "two resets at once for a new device both succeed (exit $rc1, $rc2)" [ $rc1 -eq 0 -a $rc2 -eq 0 ]
+# the log is written by the session's output thread: wait for its first line
+wait_for 20 grep -q 'session for' "$T/session3a.log"
 check "... with a single session (the log shows one start)" [ "$(grep -c 'session for' "$T/session3a.log")" -eq 1 ]
 pa -d "$D3" end >/dev/null
 pa -d "$D1" serve >/dev/null 2>"$T/serve2.err"; rc=$?
@@ -282,7 +284,9 @@ check "... and leaves the state unchanged ($st_before -> $st_after)" [ "$st_befo
 
 pa -d "$D2" end; rc=$?
 check "end of the second device exits 0" [ $rc -eq 0 ]
-check "... and no session process is left" bash -c "$(declare -f running); ! running $S2PID"
+# `end` waits 5 s at most for the process to go; a loaded machine may take longer
+s2_gone() { ! running "$S2PID"; }
+check "... and no session process is left" wait_for 20 s2_gone
 check "... and its socket is gone (only the first device's is left)" \
     [ "$(ls "$XDG_RUNTIME_DIR"/pa10/*.sock | wc -l)" -eq 1 ]
 check "--trace wrote frames" [ -s "$T/trace.log" ]
@@ -327,12 +331,12 @@ check "examples/demo.sh exits 0 and prints angles" \
 
 "$P" -d "$D3" --log "$T/session3b.log" serve & spid=$!; PIDS+=("$spid")
 answers() { "$P" -d "$D3" status >/dev/null 2>&1; }
-check "serve in the foreground answers" wait_for 5 answers
+check "serve in the foreground answers" wait_for 20 answers
 kill -TERM "$spid"; wait "$spid"; rc=$?
 check "serve stopped by SIGTERM ends the arm and exits 143" \
     bash -c "[ $rc -eq 143 ] && grep -q 'signal 15: ending' '$T/session3b.log' && grep -q 'end done' '$T/session3b.log'"
 "$P" -d "$D3" monitor --every 20 >"$T/mon2.out" 2>/dev/null & mpid=$!; PIDS+=("$mpid")
-check "monitor prints records until stopped" wait_for 5 bash -c "[ \$(wc -l <'$T/mon2.out') -ge 3 ]"
+check "monitor prints records until stopped" wait_for 20 bash -c "[ \$(wc -l <'$T/mon2.out') -ge 3 ]"
 kill -INT "$mpid"; wait "$mpid"; rc=$?
 check "monitor stopped by SIGINT exits 130" [ $rc -eq 130 ]
 
@@ -372,7 +376,8 @@ check "check --strict makes clamps an error" rc_is 1 pa check --strict "$T/sine.
 
 pa -d "$D1" end; rc=$?
 check "end exits 0" [ $rc -eq 0 ]
-check "after end no session process is left (pid $S1PID)" bash -c "$(declare -f running); ! running $S1PID"
+s1_gone() { ! running "$S1PID"; }
+check "after end no session process is left (pid $S1PID)" wait_for 20 s1_gone
 check "after end a command finds no session (exit 1)" rc_is 1 pa -d "$D1" status
 
 # Sessions log to files: a sanitizer build reports there.

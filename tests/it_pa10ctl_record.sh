@@ -50,8 +50,9 @@ check "stalls of 4 and 2.5 ms are counted, 1.2 ms (under 1.5 periods) is not; lo
 check "status shows the stalls and the longest gap" \
     grep -q '^stalls    2 gaps between sends over 1.5 periods, longest gap 4.000 ms$' \
     <("$P" -d "$DV" status)
-check "the session's log names each test stall" \
-    test "$(grep -c 'test stall: .* on the transport.s clock' "$T/v.log")" -eq 3
+# the log is written by the output thread: its lines come a little later
+three_stalls_logged() { test "$(grep -c 'test stall: .* on the transport.s clock' "$T/v.log")" -eq 3; }
+check "the session's log names each test stall" wait_for 20 three_stalls_logged
 
 # ---- buffered playback by time: in virtual time nothing is skipped -----------
 "$P" -d "$DV" init >/dev/null 2>&1 && "$P" -d "$DV" on >/dev/null 2>&1

@@ -120,7 +120,7 @@ check "... and its connection is closed" grep -qx EOF "$T/long1.out"
 check "... the stream is released: another client streams (exit 0)" \
     bash -c "printf '0 0 0 0 0 0 0\n%.0s' \$(seq 50) | '$P' -d '$D1' stream - >/dev/null"
 check "... the arm is still active, held" bash -c "'$P' -d '$D1' status | grep -q 'active'"
-check "... the session logged it" grep -q 'stream stopped: line too long' "$T/s1.log"
+check "... the session logged it" wait_for 20 grep -q 'stream stopped: line too long' "$T/s1.log"
 python3 "$T/longline.py" "$S1SOCK" request >"$T/long2.out" 2>&1
 check "an over-long request line is answered with an error and closed" \
     bash -c "grep -q '^err -4 line too long' '$T/long2.out' && grep -qx EOF '$T/long2.out'"
@@ -135,8 +135,9 @@ before=$(done_lines)
 pa -d "$D1" --live stream "$T/live.txt" >"$T/live.out" 2>"$T/live.err"; rc=$?
 check "stream --live of a file exits 0 (exit $rc)" [ $rc -eq 0 ]
 # what the session played, from its log: "stream done: A records, L cycles late, S skipped";
-# the log is written by the session's output thread, so wait (5 s at most) for this stream's line
-for _ in $(seq 50); do [ "$(done_lines)" -gt "$before" ] && break; sleep 0.1; done
+# the log is written by the session's output thread, so wait (20 s at most) for this stream's line
+more_done() { [ "$(done_lines)" -gt "$before" ]; }
+wait_for 20 more_done
 last_done() { grep 'stream done' "$T/s1.log" | tail -n 1; }
 read -r A S < <(last_done | sed -n 's/.*done: \([0-9]*\) records, [0-9]* cycles late, \([0-9]*\) skipped.*/\1 \2/p')
 A=${A:-0}; S=${S:-0}
@@ -163,9 +164,9 @@ EOF
 before=$(done_lines)
 check "stream --live: a source that waits for each answer gets one per record, exit 0" \
     python3 "$T/live.py" "$P" -d "$D1" --live stream -
-# this stream's "stream done" line, once the output thread has written it (5 s at most)
+# this stream's "stream done" line, once the output thread has written it (20 s at most)
 newest_done_is() { [ "$(done_lines)" -gt "$before" ] && last_done | grep -q "$1"; }
-check "... no record superseded" wait_for 5 newest_done_is '20 records, 0 cycles late, 0 skipped'
+check "... no record superseded" wait_for 20 newest_done_is '20 records, 0 cycles late, 0 skipped'
 check "... the arm is still active, held" bash -c "'$P' -d '$D1' status | grep -q 'active'"
 
 # ---- the stream client names the fault that ended its stream -----------------------

@@ -162,7 +162,13 @@ def main():
     check("velocity refused after off (exception 01)",
           arm.write(10, [2500, 0, 0, 0, 0, 0, 0]) == 1)
     check("end: ended, session still serving", arm.command(5) == 2 and arm.state() == 7)
-    check("on while ended: refused as pa10ctl refuses it (exception 06)", arm.write(0, [3]) == 6)
+    # 06 is a refusal when the status says failed (3); a command the cycle did
+    # not take within 0.5 s is answered 06 too, and written again (20 s at most)
+    end = time.monotonic() + 20.0
+    while (ex := arm.write(0, [3])) == 6 and arm.hr(1)[0] != 3 and time.monotonic() < end:
+        print("  (on: not taken, again)", flush=True)
+        time.sleep(0.1)
+    check("on while ended: refused as pa10ctl refuses it (exception 06)", ex == 6)
     check("... status 3 failed, error 2 (PA10_ESTATE), command still 5",
           arm.hr(0, 3) == [5, 3, 2])
     check("reset after end: hold", arm.command(1) == 2 and arm.state() == 2)
