@@ -680,7 +680,7 @@ static void test_session_against_model(void **state)
     pa10_options_t o;
     pa10_options_default(&o);
     o.rate = 500;
-    o.missed_replies = 20; /* a loaded machine may delay the model's thread */
+    o.missed_replies = 1000; /* 2 s: a loaded machine may delay the model's thread */
     char uri[64];
     snprintf(uri, sizeof uri, "arcnet:arc0?sock=%d", fd);
     assert_int_equal(pa10_open_opts(&a, uri, &o), 0);

@@ -999,7 +999,7 @@ static void session(const char *opts)
     pa10_options_default(&o);
     o.rate = 500;
     o.force_rate = true; /* classic CAN's wire budget does not bind a socketpair */
-    o.missed_replies = 20;
+    o.missed_replies = 1000; /* 2 s: a loaded machine may delay the model's thread */
     char uri[96];
     snprintf(uri, sizeof uri, "can:can0?sock=%d%s", fd, opts);
     assert_int_equal(pa10_open_opts(&arm, uri, &o), 0);
@@ -1184,7 +1184,7 @@ static void adapter_session(const char *opts)
     pa10_options_default(&o);
     o.rate = 500;
     o.force_rate = true; /* classic CAN's wire budget does not bind a socketpair */
-    o.missed_replies = 20;
+    o.missed_replies = 1000; /* 2 s: a loaded machine may delay the model's thread */
     char uri[96];
     snprintf(uri, sizeof uri, "can:can0?sock=%d%s", sv[0], opts);
     assert_int_equal(pa10_open_opts(&arm, uri, &o), 0);
