@@ -204,13 +204,14 @@ static const pa10_transport_ops_t *open_link(pty_t *p)
     return ops;
 }
 
-/* Read exactly n bytes from the master (2 s at most). */
+/* Read exactly n bytes from the master (10 s at most: a loaded machine may
+ * delay the kernel's tty work). */
 static void master_read(const pty_t *p, uint8_t *buf, size_t n)
 {
     size_t got = 0;
     while (got < n) {
         struct pollfd pfd = {.fd = p->master, .events = POLLIN};
-        assert_int_equal(poll(&pfd, 1, 2000), 1);
+        assert_int_equal(poll(&pfd, 1, 10000), 1);
         ssize_t r = read(p->master, buf + got, n - got);
         assert_true(r > 0);
         got += (size_t)r;
@@ -224,7 +225,7 @@ static void master_write(const pty_t *p, const uint8_t *buf, size_t n)
 
 static int drv_recv(const pa10_transport_ops_t *ops, uint8_t *buf, size_t cap)
 {
-    return ops->recv(storage, buf, cap, now_ns() + 2000000000u);
+    return ops->recv(storage, buf, cap, now_ns() + 10000000000u);
 }
 
 /* S, sequence 6, framed (worked out by hand in tests/test_framing.c). */

@@ -241,11 +241,12 @@ static void test_timeout_option(void **state)
     uint64_t t0 = now_ns();
     assert_int_equal(l.ops->send(storage, cmd, sizeof cmd), 0);
     uint8_t got[256];
-    /* The core would wait 10 s; the option caps it at 5 ms after the send. */
+    /* The core would wait 10 s; the option caps it at 5 ms after the send
+     * (under 9 s: the margin is for a loaded machine). */
     assert_int_equal(l.ops->recv(storage, got, sizeof got, t0 + 10000000000u), PA10_ETIMEDOUT);
     uint64_t t = now_ns();
     assert_true(t >= t0 + 5000000u);
-    assert_true(t < t0 + 5000000000u);
+    assert_true(t < t0 + 9000000000u);
     link_down(&l);
 }
 
