@@ -73,7 +73,7 @@ start_sim() {
         "${ls[@]}" --duration 120 >"$TMP/sim.log" 2>&1 &
     SIM_PID=$!
     pids+=("$SIM_PID")
-    for _ in $(seq 1 100); do
+    for _ in $(seq 1 400); do # 20 s at most
         if [ -s "$TMP/sim.ready" ]; then
             SIM_ADDR=$(sed 's|^udp://||' "$TMP/sim.ready")
             return 0

@@ -421,8 +421,10 @@ fi
 
 # ---- a second UDP peer: refused, counted; a new one after E and silence ------
 
+# --peer-idle 30s: the host is silent while its intruder waits for answers
+# (2 s at most); only E and silence may release it.
 name=peer
-if start_sim $name --listen udp://127.0.0.1:0 --watchdog 50ms --lockstep=1ms; then
+if start_sim $name --listen udp://127.0.0.1:0 --watchdog 50ms --lockstep=1ms --peer-idle 30s; then
     host $name peer "lockstep:$SIM_URI#grace=$LS_GRACE" 1000 10
     stop_sim $name
     check "$name: the host's calls succeed" "HOST_RC == 0" "$TMP/$name.host" "$TMP/$name.host.err"

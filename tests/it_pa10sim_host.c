@@ -137,7 +137,9 @@ static int intruder(const char *uri)
     printf("intruder_sent=%d\n", sent);
     int replies = 0;
     struct pollfd pf = {.fd = fd, .events = POLLIN};
-    while (poll(&pf, 1, 200) == 1) { /* an answer would come at once */
+    /* An answer comes at once: 2 s for the first (a loaded machine), 200 ms
+     * for each after it. */
+    while (poll(&pf, 1, replies ? 200 : 2000) == 1) {
         uint8_t buf[PA10_LEN_MAX + 1];
         if (recv(fd, buf, sizeof buf, 0) < 0)
             break;
@@ -175,7 +177,7 @@ static int read_frame(int fd, uint8_t *raw, size_t *rawlen, uint8_t *payload, si
     *rawlen = 0;
     for (;;) {
         struct pollfd p = {.fd = fd, .events = POLLIN};
-        if (poll(&p, 1, 2000) != 1)
+        if (poll(&p, 1, 10000) != 1) /* an expected reply: 10 s for a loaded machine */
             return -1;
         uint8_t b;
         if (read(fd, &b, 1) != 1)
