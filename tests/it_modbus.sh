@@ -234,7 +234,8 @@ check "pymodbus: the whole scenario ($(grep -c '^ok' "$T/pymodbus.out") checks p
 # ---- velocity writes while `pa10ctl stream` plays: exception 06 --------------
 
 check "mbpoll: on again" command 3 3
-python3 -c 'print("\n".join("0 0 0 0 0 0 0" for _ in range(4000)))' > "$T/zero.txt"
+# 30 s of records, far more than the checks need; the client is stopped after them
+python3 -c 'print("\n".join("0 0 0 0 0 0 0" for _ in range(30000)))' > "$T/zero.txt"
 "$P" -d "$D1" stream "$T/zero.txt" >/dev/null 2>&1 &
 ST_PID=$!
 PIDS+=("$ST_PID")
@@ -242,7 +243,10 @@ check "the stream plays (register 8)" wait_for 20 bash -c \
     "$(declare -f mb mbr); PORT=$PORT; [ \"\$(mbr 3 8)\" = 1 ]"
 check "velocity write while the stream plays: exception 06" bash -c \
     "$(declare -f mb mbw); PORT=$PORT; mbw 3 1 0 0 0 0 0 0 2500 0 0 0 0 0 0 | grep -q busy"
-wait "$ST_PID"
+kill "$ST_PID" 2>/dev/null
+wait "$ST_PID" 2>/dev/null
+stream_over() { [ "$(mbr 3 8)" = 0 ]; }
+wait_for 20 stream_over
 
 # ---- mbpoll: off, end (the session keeps serving), reset, pa10ctl end ---------
 

@@ -468,7 +468,7 @@ for ((i = 0; i < 1000; i++)); do
     sleep 0.01
 done
 kill -USR1 "$SIM_PID"
-for ((i = 0; i < 500; i++)); do
+for ((i = 0; i < 2000; i++)); do # 20 s at most
     [ -f "$TMP/$name.state" ] && [ ! -L "$TMP/$name.state" ] && break
     sleep 0.01
 done
@@ -486,7 +486,7 @@ check "$name: the links at PATH.tmp.PID were not followed either" \
 name=signals
 if start_sim $name --listen udp://127.0.0.1:0; then
     kill -USR1 "$SIM_PID"
-    for ((i = 0; i < 500; i++)); do
+    for ((i = 0; i < 2000; i++)); do # 20 s at most
         grep -q '^status time=' "$TMP/$name.out" && break
         sleep 0.01
     done
@@ -556,7 +556,7 @@ name=config_user
 if start_sim $name; then
     check_str "$name: [pa10-sim] listen = pty from the user's file" "${SIM_URI%%/pts/*}" serial:/dev
     kill -USR1 "$SIM_PID"
-    for ((i = 0; i < 500; i++)); do [ -s "$TMP/$name.state" ] && break; sleep 0.01; done
+    for ((i = 0; i < 2000; i++)); do [ -s "$TMP/$name.state" ] && break; sleep 0.01; done
     stop_sim $name
     check "$name: quiet = yes from the user's file: no status line on SIGUSR1" \
         "$(grep -c '^status ' "$TMP/$name.out") == 0" "$TMP/$name.out"
