@@ -279,14 +279,15 @@ check "reset init on stream flag 1 off init on flag 0 off end with --config: eve
     [ $seq_ok -eq 1 ]
 
 # ---- the lowered speeds, from the session's trace ----------------------------------
-# 1 s of 1.0 rad/s on S1 (above the example's 0.8) and 4 rad/s on W2 (above
-# its 3): the session commands at most 0.8 rad/s = 4000 counts on S1 and
+# 2 s of 1.0 rad/s on S1 (above the example's 0.8) and, in the first second
+# (it stays within its range), 4 rad/s on W2 (above its 3): the session commands at most 0.8 rad/s = 4000 counts on S1 and
 # 3 rad/s = 15000 counts on W2 (1 count = 0.0002 rad/s), and S1 moves at
-# most 0.8 rad in the ramp up, the second at full speed and the ramp down
-# (0.8^2/1.5 + 0.8 * (1 - 0.8/1.5) = 0.80 rad; the built-in 1 rad/s would
-# give 1.0 rad).
+# most 1.6 rad in the ramp up, the rest of the 2 s at full speed and the
+# ramp down (0.8^2/1.5 + 0.8 * (2 - 0.8/1.5) = 1.60 rad; the built-in 1 rad/s
+# would give 2.0 rad). A platform stall skips records (playback keeps to
+# time), so the lower bound leaves 0.4 s for it.
 
-awk 'BEGIN{for(i=0;i<1000;i++) print "1.0 0 0 0 0 0 4.0"}' >"$T/fast.txt"
+awk 'BEGIN{for(i=0;i<2000;i++) print "1.0 0 0 0 0 0", (i < 1000 ? 4.0 : 0)}' >"$T/fast.txt"
 fast_ok=1
 fstep() { if ! "$P" --config "$EXAMPLE" -d "$D2" "$@" >"$T/fstep.out" 2>"$T/fstep.err"; then
             fast_ok=0; echo "  step '$*' failed: $(cat "$T/fstep.err")"; fi; }
@@ -323,8 +324,8 @@ check "... and it did reach 0.8 rad/s (at least 3990 counts)" [ "${s1max:-0}" -g
 check "W2 was never commanded above 3 rad/s: at most 15000 counts (max $w2max)" \
     [ "${w2max:-99999}" -le 15000 ]
 moved=$(awk -v a="$s1_1" -v b="$s1_0" 'BEGIN{print a-b}')
-check "S1 moved no more than the lowered speed allows (0.6..0.82 rad; moved $moved)" \
-    between "$moved" 0.6 0.82
+check "S1 moved no more than the lowered speed allows (1.2..1.62 rad; moved $moved)" \
+    between "$moved" 1.2 1.62
 
 # ---- a running session keeps its settings -----------------------------------------
 
