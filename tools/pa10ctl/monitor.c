@@ -75,11 +75,9 @@ int ctl_monitor(const ctl_opts_t *o)
         rc = pa10_cycle(&arm);
         ctl_trace_tick(&trace);
         if (rc || pa10_get_state(&arm) != PA10_STATE_MONITOR) {
-            pa10_fault_info_t f;
-            pa10_get_fault(&arm, &f);
             char ft[CTL_FAULT_STR];
             ctl_err("monitor stopped: the arm is '%s': %s", pa10_state_name(pa10_get_state(&arm)),
-                    ctl_fault_str(ft, sizeof ft, &f));
+                    ctl_arm_fault_str(ft, sizeof ft, &arm));
             ex = CTL_EXIT_FAIL;
             break;
         }

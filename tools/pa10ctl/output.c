@@ -94,6 +94,13 @@ const char *ctl_fault_str(char *buf, size_t cap, const pa10_fault_info_t *f)
     return buf;
 }
 
+const char *ctl_arm_fault_str(char *buf, size_t cap, const pa10_t *arm)
+{
+    pa10_fault_info_t f;
+    pa10_get_fault(arm, &f);
+    return ctl_fault_str(buf, cap, &f);
+}
+
 /* The session's real-time health and its recording, as text. */
 static void health_text(strbuf_t *b, const ctl_status_t *s)
 {

@@ -303,6 +303,8 @@ void ctl_out_status(strbuf_t *b, const ctl_status_t *s, bool json, bool deg);
 /* "axis alarm on S2: alarm 0x0f over-velocity, at cycle 123" (or "none") into
  * buf[cap] (cut at cap); returns buf. Never allocates. */
 const char *ctl_fault_str(char *buf, size_t cap, const pa10_fault_info_t *f);
+/* The same for the arm's fault now. */
+const char *ctl_arm_fault_str(char *buf, size_t cap, const pa10_t *arm);
 void ctl_out_limits(strbuf_t *b, const pa10_joint_table_t *t, double scale, bool json, bool deg);
 
 /* ---- trace.c ----------------------------------------------------------- */

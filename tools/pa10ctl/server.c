@@ -317,11 +317,8 @@ static void run_cycles(server_t *s)
         int rc = pa10_cycle(&s->arm);
         if (rc != last_rc && rc != 0) {
             char m[300], ft[CTL_FAULT_STR] = "";
-            if (pa10_get_state(&s->arm) == PA10_STATE_FAULT) { /* and what it is */
-                pa10_fault_info_t f;
-                pa10_get_fault(&s->arm, &f);
-                ctl_fault_str(ft, sizeof ft, &f);
-            }
+            if (pa10_get_state(&s->arm) == PA10_STATE_FAULT) /* and what it is */
+                ctl_arm_fault_str(ft, sizeof ft, &s->arm);
             sess_log("cycle: %s%s%s", ctl_pa10_msg(&s->arm, rc, m, sizeof m), *ft ? ": " : "", ft);
         }
         last_rc = rc;

@@ -54,11 +54,9 @@ void sess_reply_err(server_t *s, int ci, int rc, const char *what)
         snprintf(msg, sizeof msg, "%s: %s ('%s' in progress)", what, pa10_strerror(rc),
                  ctl_op_name(s->req_op));
     } else if (rc == PA10_EFAULT || state == PA10_STATE_FAULT) {
-        pa10_fault_info_t f;
-        pa10_get_fault(&s->arm, &f);
         char ft[CTL_FAULT_STR];
         snprintf(msg, sizeof msg, "%s: %s: the arm is in fault: %s (`pa10ctl reset` recovers)",
-                 what, pa10_strerror(rc), ctl_fault_str(ft, sizeof ft, &f));
+                 what, pa10_strerror(rc), ctl_arm_fault_str(ft, sizeof ft, &s->arm));
     } else if (rc == PA10_EIO || rc == PA10_ELINK || rc == PA10_ECONFIRM) {
         char m[256];
         snprintf(msg, sizeof msg, "%s: %s", what, ctl_pa10_msg(&s->arm, rc, m, sizeof m));

@@ -310,10 +310,9 @@ void sess_stream_before(server_t *s)
     if (state != PA10_STATE_ACTIVE) {
         char msg[128];
         if (state == PA10_STATE_FAULT) {
-            pa10_fault_info_t f;
-            pa10_get_fault(&s->arm, &f);
             char ft[CTL_FAULT_STR];
-            snprintf(msg, sizeof msg, "the arm is in fault: %s", ctl_fault_str(ft, sizeof ft, &f));
+            snprintf(msg, sizeof msg, "the arm is in fault: %s",
+                     ctl_arm_fault_str(ft, sizeof ft, &s->arm));
             sess_stream_fail(s, PA10_EFAULT, msg);
         } else {
             snprintf(msg, sizeof msg, "the arm left 'active' (now '%s')", pa10_state_name(state));
