@@ -225,8 +225,8 @@ int pa10_uri_each(pa10_t *arm, const pa10_driver_t *drv, const char *opts, pa10_
         pa10_opt_value_t v;
         int e = pa10_uri_value(d, &o, &v);
         if (!e && d->check && d->check(&v)) {
-            snprintf(arm->detail, sizeof arm->detail, "%.*s=%.*s not supported by %s:",
-                     (int)o.klen, o.key, (int)(o.vlen > 40 ? 40 : o.vlen), o.val, drv->scheme);
+            pa10_set_detail(arm, "%.*s=%.*s not supported by %s:", (int)o.klen, o.key,
+                            (int)(o.vlen > 40 ? 40 : o.vlen), o.val, drv->scheme);
             return PA10_ERANGE;
         }
         if (!e)

@@ -1245,8 +1245,6 @@ static void pace(pa10_t *a)
     a->last_start = t;
     a->fb.time_ns = t;
     a->fb.cycle++;
-    if (a->wake_fn)
-        a->wake_fn(a, a->wake_ctx); /* the last moment for this cycle's setpoint */
 }
 
 int pa10_cycle(pa10_t *a)
@@ -1256,6 +1254,8 @@ int pa10_cycle(pa10_t *a)
     if (a->state == PA10_STATE_CLOSED)
         return PA10_ESTATE;
     pace(a);
+    if (a->wake_fn)
+        a->wake_fn(a, a->wake_ctx); /* the last moment for this cycle's setpoint */
     pa10_state_t before = a->state;
     int rc;
     if (a->req.op != PA10_OP_NONE) {

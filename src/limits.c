@@ -35,7 +35,7 @@
 #define LAG_FACTOR 4.0
 
 /* Half an angle count in radians: the measured angle is known to +/- this. */
-#define HALF_ANGLE_COUNT (3.14159265358979323846 / (double)PA10_ANGLE_COUNTS_PER_REV)
+#define HALF_ANGLE_COUNT (UNITS_PI / (double)PA10_ANGLE_COUNTS_PER_REV)
 
 static const char *const clamp_names[PA10_CLAMP_KINDS] = {
     "nonfinite", "speed", "accel", "brake", "range", "count",
@@ -408,7 +408,7 @@ static int run_stages(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
         const long c = check_axis(j, p, i, prev[i], lo[i], hi[i], v, free[i], cnt);
         counts[i] = (int16_t)c;
         if (cmd != NULL) /* the guarded path's caller may want the counts only */
-            cmd[i] = (double)c / (double)PA10_SPEED_COUNTS_PER_RAD_S;
+            cmd[i] = units_counts_to_speed(counts[i]);
     }
     return rc;
 }
@@ -436,27 +436,13 @@ int pa10_limit_check(const pa10_joint_table_t *t, const pa10_limit_params_t *p,
 static inline void fold(uint64_t s[4], const void *data, size_t n)
 {
     /* The lanes in locals (stores through `s` could alias the data) and
-     * counted loops: compilers keep the sums in registers, or vectors.
-     * The main loop takes 64 bytes, two words a lane, so that it runs
-     * half as often (this fold runs every cycle, over 560 bytes). */
+     * counted loops: compilers keep the sums in registers, or vectors. The
+     * main loop is unrolled twice, so that it runs half as often (this fold
+     * runs every cycle, over 560 bytes). */
     const unsigned char *b = data;
     uint64_t a0 = s[0], a1 = s[1], a2 = s[2], a3 = s[3];
-    for (size_t m = n / 64; m != 0; m--, b += 64) {
-        uint64_t w0, w1, w2, w3, w4, w5, w6, w7;
-        memcpy(&w0, b, 8);
-        memcpy(&w1, b + 8, 8);
-        memcpy(&w2, b + 16, 8);
-        memcpy(&w3, b + 24, 8);
-        memcpy(&w4, b + 32, 8);
-        memcpy(&w5, b + 40, 8);
-        memcpy(&w6, b + 48, 8);
-        memcpy(&w7, b + 56, 8);
-        a0 += w0 + w4;
-        a1 += w1 + w5;
-        a2 += w2 + w6;
-        a3 += w3 + w7;
-    }
-    if (n % 64 >= 32) {
+#pragma GCC unroll 2
+    for (size_t m = n / 32; m != 0; m--, b += 32) {
         uint64_t w0, w1, w2, w3;
         memcpy(&w0, b, 8);
         memcpy(&w1, b + 8, 8);
@@ -466,7 +452,6 @@ static inline void fold(uint64_t s[4], const void *data, size_t n)
         a1 += w1;
         a2 += w2;
         a3 += w3;
-        b += 32;
     }
     for (size_t m = (n % 32) / 8; m != 0; m--, b += 8) {
         uint64_t w;

@@ -232,8 +232,8 @@ int pa10_decode_cmd(const uint8_t *buf, size_t len, pa10_cmd_t *out)
         out->axis = get16(buf + OFF_DATA);
     } else if (cmd == PA10_CMD_CONTROL) {
         out->c.seq = buf[OFF_SEQ];
-    #pragma GCC unroll 7
-    for (size_t i = 0; i < PA10_AXES; i++) {
+#pragma GCC unroll 7
+        for (size_t i = 0; i < PA10_AXES; i++) {
             const uint8_t *p = buf + OFF_DATA + C_SLOT * i;
             out->c.axis[i].word = get16(p);
             out->c.axis[i].torque = s16(get16(p + 2));

@@ -681,7 +681,9 @@ static bool advance_steady(pa10_sim_t *s, uint64_t n, double h)
     }
     const double thr = s->p.veldev_threshold, span = (double)n * h;
     /* joint by joint: proved, then run and stored; a joint that fails the
-     * proof puts back the ones before it */
+     * proof puts back the ones before it (each proof reads its own joint
+     * only, so proving all first would do too, but costs 13 instructions a
+     * cycle more by callgrind) */
     double saved[PA10_AXES][4];
     for (unsigned i = 0; i < PA10_AXES; i++) {
         pa10_sim_joint_t *j = &s->j[i];
@@ -820,7 +822,8 @@ static void apply_a(pa10_sim_t *s, uint16_t number)
 
 /* The torque counts reported for used axis i: motor_torque's, with the
  * sine of an angle that has not changed since the last reply (a joint at
- * rest) not computed again. */
+ * rest) not computed again (written out: through motor_torque_at it costs
+ * 26 instructions a cycle more by callgrind). */
 static int16_t reply_torque(pa10_sim_t *s, unsigned i)
 {
     const pa10_sim_joint_t *j = &s->j[i];

@@ -400,7 +400,8 @@ PA10_API int pa10_get_angles(const pa10_t *arm, double th[PA10_AXES]);
 
 /**
  * One cycle: wait for the cycle's absolute deadline (when pacing is on),
- * then one lock-step exchange: limit check, C command, reply, supervision.
+ * then the wake callback (pa10_set_wake_callback), if one is set, then one
+ * lock-step exchange: limit check, C command, reply, supervision.
  * In states without traffic (OPEN, ENDED, FAULT, BRAKE_RELEASE) it only
  * keeps time. On a simulated clock pacing is always on (waiting costs no
  * time there). Returns 0, PA10_EFAULT (entered FAULT in this cycle; a
