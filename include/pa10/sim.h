@@ -125,8 +125,9 @@ typedef struct pa10_sim_joint {
     bool brake_cmd, brake_engaged, servo_on, pinned;
     uint8_t alarm;
     /* The command in force (the last C applied in
-     * control mode; cmd_* above is the last C received), the speed ramp r,
-     * and "drop the servo once the brake holds" (watchdog trip). */
+     * control mode; cmd_* above is the last C received; the model reads its
+     * speed as `target`, act_speed only shows it), the speed ramp r, and
+     * "drop the servo once the brake holds" (watchdog trip). */
     double ramp;
     uint16_t act_word;
     int16_t act_speed, act_torque;
