@@ -128,7 +128,6 @@ void ctl_no_session(const ctl_opts_t *o)
 
 /* ---- starting a session ----------------------------------------------- */
 
-/* An absolute path, for a file the session opens after it moved to "/". */
 static void exec_session(const ctl_opts_t *o, int ready, const char *log)
 {
     /* pa10ctl [--config F]... [--set KEY=VALUE]... serve --ready-fd N:

@@ -16,7 +16,6 @@
 #include "modbus.h"
 
 #include <errno.h>
-#include <math.h>
 #include <netdb.h>
 #include <poll.h>
 #include <pthread.h>

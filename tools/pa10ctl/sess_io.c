@@ -130,8 +130,9 @@ static void accept_conns(server_t *s)
         s->conn[ci].eof = false;
         s->conn[ci].closing = s->conn[ci].shut = false;
         sb_init(&s->conn[ci].out);
-        /* the replies of a stream then never allocate (status and the other
-         * multi-line answers still build their text in a growing buffer) */
+        /* the replies of a stream then never allocate while the client keeps
+         * up (status and the other multi-line answers still build their text
+         * in a growing buffer) */
         sb_reserve(&s->conn[ci].out, SESS_OUT_RESERVE);
     }
 }
@@ -142,6 +143,19 @@ static void accept_conns(server_t *s)
  * owned is stopped safely first (zero commanded: the arm decelerates and
  * holds) and released, so that another client can stream.
  */
+/* What waits on connection c, appended to its input: the bytes read, 0 for
+ * none yet, -1 when it closed or failed. */
+static ssize_t recv_in(conn_t *c)
+{
+    ssize_t r = recv(c->fd, c->in + c->in_len, sizeof c->in - c->in_len, 0);
+    if (r == 0 || (r < 0 && errno != EAGAIN && errno != EINTR))
+        return -1;
+    if (r < 0)
+        return 0;
+    c->in_len += (size_t)r;
+    return r;
+}
+
 static void too_long(server_t *s, int ci)
 {
     conn_t *c = &s->conn[ci];
@@ -172,14 +186,11 @@ void sess_read_conn(server_t *s, int ci)
     }
     if (c->in_len == sizeof c->in)
         return; /* no room: the queue drains it first */
-    ssize_t r = recv(c->fd, c->in + c->in_len, sizeof c->in - c->in_len, 0);
-    if (r == 0 || (r < 0 && errno != EAGAIN && errno != EINTR)) {
-        sess_close_conn(s, ci);
-        return;
-    }
+    ssize_t r = recv_in(c);
     if (r < 0)
+        sess_close_conn(s, ci);
+    if (r <= 0)
         return;
-    c->in_len += (size_t)r;
     if (s->st.owner == ci) {
         sess_stream_pull(s);
         too_long(s, ci);
@@ -213,14 +224,11 @@ void sess_read_live(server_t *s)
     conn_t *c = &s->conn[s->st.owner];
     if (c->closing || c->eof || c->in_len == sizeof c->in)
         return;
-    ssize_t r = recv(c->fd, c->in + c->in_len, sizeof c->in - c->in_len, 0);
-    if (r == 0 || (r < 0 && errno != EAGAIN && errno != EINTR)) {
-        c->eof = true;
-        return;
-    }
+    ssize_t r = recv_in(c);
     if (r < 0)
+        c->eof = true; /* sess_poll_io closes it, outside the cycle's window */
+    if (r <= 0)
         return;
-    c->in_len += (size_t)r;
     sess_stream_pull(s);
     if (s->st.owner >= 0)
         too_long(s, s->st.owner);

@@ -182,7 +182,9 @@ int sess_modbus_request(void *ctx, pa10_op_t op);
 /* Read what client ci sent, without blocking; lines handled (a stream's queued). */
 void sess_read_conn(server_t *s, int ci);
 /* The same for the live stream's client inside the cycle: what came is queued; an end
- * seen closed (or an error) is only marked (conn.eof), for sess_poll_io to close. */
+ * seen closed (or an error) is only marked (conn.eof), for sess_poll_io to close. A
+ * malformed or too long line ends the stream there and then (its reply and log line go
+ * into the connection's buffer and the ring). */
 void sess_read_live(server_t *s);
 
 /* ---- sess_rt.c ----------------------------------------------------------- */
