@@ -119,19 +119,22 @@ int main(int argc, char **argv)
         fprintf(stderr, "stall_probe: mlockall: %s\n", strerror(errno));
     fprintf(out, "start %.6f\n", (double)ns_of(CLOCK_REALTIME) / 1e9);
     fflush(out);
-    long long prev = ns_of(CLOCK_MONOTONIC), max_gap = 0, loops = 0;
+    long long prev = ns_of(CLOCK_MONOTONIC), max_gap = 0, loops = 0; /* prev: the sleep mode's */
     const struct timespec ms = {0, 1000000};
     while (!stop) {
         clock_nanosleep(CLOCK_MONOTONIC, 0, &ms, NULL);
-        long long now = ns_of(CLOCK_MONOTONIC), gap = now - prev;
-        prev = now;
+        long long gap;
         if (pty) {
             gap = pty_trip(m, sl);
             if (gap < 0) {
-                fprintf(stderr, "stall_probe: pty: %s\n", strerror(errno));
+                if (!(stop && errno == EINTR)) /* a signal to end it is no error */
+                    fprintf(stderr, "stall_probe: pty: %s\n", strerror(errno));
                 break;
             }
-            prev = ns_of(CLOCK_MONOTONIC);
+        } else {
+            long long now = ns_of(CLOCK_MONOTONIC);
+            gap = now - prev;
+            prev = now;
         }
         loops++;
         if (gap > max_gap)
