@@ -21,18 +21,12 @@ cd "$(dirname "$0")/.." || exit 1
 . tests/lib.sh
 
 O=${O:-build}
-P="$O/pa10ctl"
-[ -x "$P" ] || { echo "it_config: $P not built" >&2; echo "config: 0 passed, 1 failed"; exit 1; }
-P=$(cd "$(dirname "$P")" && pwd)/$(basename "$P")
+it_pa10ctl_env it_config
 EXAMPLE=$(pwd)/examples/pa10.conf
-
-T=$(mktemp -d "${TMPDIR:-/tmp}/it_config.XXXXXX")
-export XDG_RUNTIME_DIR="$T/run"
-mkdir -m 700 "$XDG_RUNTIME_DIR"
+# configuration files of the test's own, where the tests write them
 export XDG_CONFIG_HOME="$T/xdg"
 export PA10_CONFIG_SYSTEM="$T/etc/pa10.conf"
 USER_CONF="$XDG_CONFIG_HOME/pa10/pa10.conf"
-unset PA10_DEVICE
 
 D1='sim:?watchdog=2s'
 D2='sim:?watchdog=2s&lag=4ms'

@@ -141,9 +141,8 @@ vel_loop() {
 }
 vel_stop() { touch "$T/vel.stop"; wait "$VEL_PID" 2>/dev/null; rm -f "$T/vel.stop"; }
 # the closed connection's thread clears it, while another serves the next read
-check "mbpoll: enable alone does not outlive its master's connection" bash -c \
-    "$(declare -f mb mbw mbr enable_off wait_for); PORT=$PORT; mbw 3 1 | grep -q Written &&
-     wait_for 20 enable_off"
+enable_alone() { mbw 3 1 | grep -q Written && wait_for 20 enable_off; }
+check "mbpoll: enable alone does not outlive its master's connection" enable_alone
 START=$(s1_counts)
 vel_loop -m tcp -p "$PORT" 127.0.0.1 &
 VEL_PID=$!
@@ -246,7 +245,7 @@ check "velocity write while the stream plays: exception 06" bash -c \
 kill "$ST_PID" 2>/dev/null
 wait "$ST_PID" 2>/dev/null
 stream_over() { [ "$(mbr 3 8)" = 0 ]; }
-wait_for 20 stream_over
+wait_for 20 stream_over || echo "  (register 8: the stream still plays after 20 s)"
 
 # ---- mbpoll: off, end (the session keeps serving), reset, pa10ctl end ---------
 
@@ -256,9 +255,7 @@ check "the session is still there after a Modbus end" [ -n "$(session_pid "$D1")
 check "mbpoll: reset after that end" command 1 2
 PID1=$(session_pid "$D1")
 check "pa10ctl end stops the session" "$P" -d "$D1" end
-# gone: no such process, or a zombie that init has not reaped yet (lib.sh's running)
-gone() { ! running "$PID1"; }
-check "the session is gone after pa10ctl end" wait_for 20 gone
+check "the session is gone after pa10ctl end" wait_for 20 gone "$PID1"
 
 # ---- Modbus RTU on a pseudo-terminal pair --------------------------------------
 
@@ -336,7 +333,7 @@ check "RTU mbpoll: end" command 5 7
 check "RTU mbpoll: reset after that end" command 1 2
 PID1=$(session_pid "$D2")
 check "RTU: pa10ctl end stops the session" "$P" -d "$D2" end
-check "RTU: the session is gone" wait_for 20 gone
+check "RTU: the session is gone" wait_for 20 gone "$PID1"
 # a sanitizer build (O=build-san) reports into the sessions' logs
 check "the sessions' logs report no sanitizer error" bash -c \
     "! grep -E 'Sanitizer|runtime error:' '$T'/session*.log"

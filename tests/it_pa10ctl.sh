@@ -50,7 +50,7 @@ cleanup() {
     for pid in "${PIDS[@]}"; do
         if running "$pid"; then
             kill -TERM "$pid" 2>/dev/null
-            wait_for 3 bash -c "! [ -e /proc/$pid ] || grep -q '^[0-9]* ([^)]*) Z' /proc/$pid/stat"
+            wait_for 3 gone "$pid"
             running "$pid" && kill -KILL "$pid" 2>/dev/null
         fi
     done
@@ -285,8 +285,7 @@ check "... and leaves the state unchanged ($st_before -> $st_after)" [ "$st_befo
 pa -d "$D2" end; rc=$?
 check "end of the second device exits 0" [ $rc -eq 0 ]
 # `end` waits 5 s at most for the process to go; a loaded machine may take longer
-s2_gone() { ! running "$S2PID"; }
-check "... and no session process is left" wait_for 20 s2_gone
+check "... and no session process is left" wait_for 20 gone "$S2PID"
 check "... and its socket is gone (only the first device's is left)" \
     [ "$(ls "$XDG_RUNTIME_DIR"/pa10/*.sock | wc -l)" -eq 1 ]
 check "--trace wrote frames" [ -s "$T/trace.log" ]
@@ -376,8 +375,7 @@ check "check --strict makes clamps an error" rc_is 1 pa check --strict "$T/sine.
 
 pa -d "$D1" end; rc=$?
 check "end exits 0" [ $rc -eq 0 ]
-s1_gone() { ! running "$S1PID"; }
-check "after end no session process is left (pid $S1PID)" wait_for 20 s1_gone
+check "after end no session process is left (pid $S1PID)" wait_for 20 gone "$S1PID"
 check "after end a command finds no session (exit 1)" rc_is 1 pa -d "$D1" status
 
 # Sessions log to files: a sanitizer build reports there.

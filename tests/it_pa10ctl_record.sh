@@ -176,7 +176,7 @@ spid=$!
 wait_for 20 "$P" -d "$DS" status >/dev/null 2>&1
 "$P" -d "$DS" reset >/dev/null 2>&1
 "$P" -d "$DS" end >/dev/null 2>&1
-wait_for 20 eval '! running "$spid"' # it ends with the arm (bounded: else the trap ends it)
+wait_for 20 gone "$spid" || kill -TERM "$spid" # it ends with the arm; bounded
 wait "$spid" 2>/dev/null
 check "serve --record: the file is complete when the session ends" \
     sh -c 'python3 "$1" "$2" 1 0 >/dev/null' sh "$T/check.py" "$T/serve.csv"

@@ -64,6 +64,8 @@ running() {
     st=$(sed 's/^.*) //' "/proc/$1/stat" 2>/dev/null | cut -d' ' -f1)
     [ -n "$st" ] && [ "$st" != Z ]
 }
+# gone PID: not running (for wait_for N gone PID).
+gone() { ! running "$1"; }
 
 # wait_for SECONDS COMMAND...: poll until COMMAND succeeds, for at most SECONDS.
 wait_for() {
