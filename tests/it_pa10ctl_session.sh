@@ -54,7 +54,7 @@ cleanup() {
     for pid in $pids; do
         if running "$pid" && grep -qa pa10ctl "/proc/$pid/cmdline" 2>/dev/null; then
             kill -TERM "$pid" 2>/dev/null
-            wait_for 3 bash -c "$(declare -f running); ! running $pid"
+            wait_for 3 gone "$pid"
             running "$pid" && kill -KILL "$pid" 2>/dev/null
         fi
     done
@@ -86,7 +86,8 @@ check "session 1 is active" bash -c "'$P' -d '$D1' status | grep -q 'active'"
 S1SOCK=$(sock_of "$D1")
 check "session 1 has a socket" test -S "$S1SOCK"
 
-# A raw client: MODE stream starts a stream first; then 8 KiB without a newline.
+# A raw client: MODE stream (or live: a live stream, read in the cycle) starts a
+# stream first; then 8 KiB without a newline.
 cat >"$T/longline.py" <<'EOF'
 import socket, sys
 path, mode = sys.argv[1], sys.argv[2]
@@ -94,8 +95,8 @@ s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
 s.settimeout(10)
 s.connect(path)
 f = s.makefile("rb")
-if mode == "stream":
-    s.sendall(b"stream every=0 deg=0\n")
+if mode in ("stream", "live"):
+    s.sendall(b"stream every=0 deg=0" + (b" live=1" if mode == "live" else b"") + b"\n")
     line = f.readline().decode()
     if not line.startswith("s "):
         print("no stream: " + line.strip()); sys.exit(1)
@@ -121,10 +122,38 @@ check "... the stream is released: another client streams (exit 0)" \
     bash -c "printf '0 0 0 0 0 0 0\n%.0s' \$(seq 50) | '$P' -d '$D1' stream - >/dev/null"
 check "... the arm is still active, held" bash -c "'$P' -d '$D1' status | grep -q 'active'"
 check "... the session logged it" wait_for 20 grep -q 'stream stopped: line too long' "$T/s1.log"
+python3 "$T/longline.py" "$S1SOCK" live >"$T/long3.out" 2>&1
+check "a live stream's 8 KiB line is answered with an error, and closed" \
+    bash -c "grep -q '^err -4 stream stopped: line too long' '$T/long3.out' && grep -qx EOF '$T/long3.out'"
+check "... the arm is still active, held" bash -c "'$P' -d '$D1' status | grep -q 'active'"
 python3 "$T/longline.py" "$S1SOCK" request >"$T/long2.out" 2>&1
 check "an over-long request line is answered with an error and closed" \
     bash -c "grep -q '^err -4 line too long' '$T/long2.out' && grep -qx EOF '$T/long2.out'"
 check "... and the session still answers" rc_is 0 pa -d "$D1" status
+
+# A live stream whose client goes away mid-stream (its end is seen in the cycle):
+# 0.3 s of W2 at 0.5 rad/s, then the socket closes without `fin`.
+cat >"$T/livedie.py" <<'EOF'
+import socket, sys, time
+s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+s.settimeout(10)
+s.connect(sys.argv[1])
+s.sendall(b"stream every=0 deg=0 live=1\n")
+if not s.makefile("rb").readline().startswith(b"s "):
+    sys.exit(1)
+for k in range(300):
+    s.sendall(b"r %d 0 0 0 0 0 0 0.5\n" % k)
+    time.sleep(0.001)
+s.close()
+EOF
+live_held() {
+    pa -d "$D1" status --json | python3 -c 'import json, sys; j = json.load(sys.stdin)
+sys.exit(not (j["state"] == "active" and not j["stream"]["active"] and
+              max(abs(a["speed"]) for a in j["axes"]) < 1e-3))'
+}
+check "a live stream's client that goes away mid-stream: its records went out (exit 0)" \
+    python3 "$T/livedie.py" "$S1SOCK"
+check "... the stream ends, the arm decelerates and holds, still active" wait_for 20 live_held
 
 # ---- stream --live: no prefill, the newest record at the next cycle -----------------
 check "--live with --pace is a usage error" rc_is 2 pa -d "$D1" --live --pace 10 stream /dev/null
@@ -189,7 +218,7 @@ S2SOCK=$(sock_of "$D2")
 S2PID=$(cut -d' ' -f1 "${S2SOCK%.sock}.lock")
 rm -f "$S2SOCK"
 check "a session whose socket was removed exits" \
-    wait_for 10 bash -c "$(declare -f running); ! running $S2PID"
+    wait_for 10 gone "$S2PID"
 check "... after ending the arm, and says why in its log" \
     bash -c "grep -q 'was removed' '$T/s2.log' && grep -q 'end done' '$T/s2.log'"
 
@@ -198,7 +227,7 @@ S3SOCK=$(sock_of "$D3")
 S3PID=$(cut -d' ' -f1 "${S3SOCK%.sock}.lock")
 mv "$S3SOCK" "$T/old.sock" && : >"$S3SOCK"
 check "a session whose socket was replaced exits" \
-    wait_for 10 bash -c "$(declare -f running); ! running $S3PID"
+    wait_for 10 gone "$S3PID"
 check "... after ending the arm, and says why in its log" \
     bash -c "grep -q 'was replaced' '$T/s3.log' && grep -q 'end done' '$T/s3.log'"
 check "... leaving the replacement in place" test -f "$S3SOCK"
